@@ -68,12 +68,26 @@ impl ImuStats {
     }
 }
 
-/// Reads `vehicle`'s IMU on `instance` until the run's last tick (or Ctrl-C, or 5 s of silence).
-fn subscribe(instance: &Instance, vehicle: &str) -> Result<ImuStats, String> {
+/// The reader's ports on `vehicle`'s IMU and clock, and the estimator's wake-up event. Services
+/// are opened or created, so the ports may exist before the run starts: nothing is missed.
+struct Ports {
+    _bus: Bus,
+    imu: rotorsim::transport::ipc::Sub<VehicleImu>,
+    clock: rotorsim::transport::ipc::Sub<Clock>,
+    waiter: rotorsim::transport::ipc::Waiter,
+}
+
+fn attach(instance: &Instance, vehicle: &str) -> Result<Ports, String> {
     let bus = Bus::open(instance, "external_subscriber", true).map_err(|e| e.to_string())?;
     let imu = bus.subscriber::<VehicleImu>(vehicle, Topic::Imu).map_err(|e| e.to_string())?;
     let clock = bus.subscriber::<Clock>(vehicle, Topic::Clock).map_err(|e| e.to_string())?;
     let waiter = bus.waiter(vehicle, Wake::Estimator).map_err(|e| e.to_string())?;
+    Ok(Ports { _bus: bus, imu, clock, waiter })
+}
+
+/// Reads the IMU until the run's last tick (or Ctrl-C, or 5 s of silence).
+fn subscribe(ports: &Ports) -> Result<ImuStats, String> {
+    let Ports { imu, clock, waiter, .. } = ports;
     let mut stats = ImuStats::default();
     let mut silent = 0;
     loop {
@@ -108,19 +122,26 @@ fn main() -> std::process::ExitCode {
             return simulate(&Instance::new(&id)?);
         }
         let vehicle = arg("--vehicle").unwrap_or_else(|| "quad".into());
-        let (instance, child) = match arg("--instance") {
-            Some(id) => (Instance::new(&id)?, None),
+        let (instance, ports, child) = match arg("--instance") {
+            Some(id) => {
+                let instance = Instance::new(&id)?;
+                let ports = attach(&instance, &vehicle)?;
+                (instance, ports, None)
+            }
             None => {
+                // Attach before the run starts, so the demo sees the stream from its first sample.
                 let instance = Instance::unique();
+                let ports = attach(&instance, &vehicle)?;
                 let exe = std::env::current_exe().map_err(|e| e.to_string())?;
                 let child = std::process::Command::new(exe)
                     .args(["--simulate", &instance.id])
                     .spawn()
                     .map_err(|e| format!("cannot start the SITL child: {e}"))?;
-                (instance, Some(child))
+                (instance, ports, Some(child))
             }
         };
-        let result = subscribe(&instance, &vehicle);
+        let result = subscribe(&ports);
+        drop(ports);
         if let Some(mut child) = child {
             let status = child.wait().map_err(|e| e.to_string())?;
             remove_instance(&instance);

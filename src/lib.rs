@@ -9,6 +9,7 @@
 
 pub mod actuators;
 pub mod aero;
+pub mod bridge;
 pub mod controller;
 pub mod estimator;
 pub mod math;

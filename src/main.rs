@@ -62,6 +62,10 @@ fn main() -> ExitCode {
             commands::replay(&world, &cmds, &out, vehicle.as_deref(), duration)
         }
         Command::Simulate { world } => commands::simulate(&world),
+        Command::Ardupilot { world, bind, timeout, vehicle, duration, print_params, recording } => {
+            let a = commands::ArdupilotArgs { world, bind, timeout, vehicle, duration, print_params };
+            commands::ardupilot(a, &recording, verbosity)
+        }
         Command::Messages => {
             print!("{}", rotorsim::transport::layout::layout_markdown());
             Ok(())

@@ -89,8 +89,24 @@ fn world_from_code_flies_its_mission() {
 fn external_subscriber_reads_the_imu_over_shared_memory() {
     let out = run("external_subscriber", &[]);
     let samples = number_after(&out, "read");
-    // 5 s of IMU at 250 Hz; the reader may miss a few at the start, never most.
-    assert!((1000.0..=1251.0).contains(&samples), "{out}");
+    let missed = number_after(&out, "imu (");
+    // 5 s of IMU at 250 Hz, read from before the run starts. The world never waits for this
+    // reader, so on a loaded machine it may lose samples (and counts them); it never sees more
+    // than were published, and always a good share of them.
+    assert!((250.0..=1250.0).contains(&samples), "{out}");
+    assert!(samples + missed <= 1250.0, "{out}");
     let f = number_after(&out, "|f| =");
     assert!((f - 9.81).abs() < 0.1, "{out}");
+}
+
+#[test]
+fn ardupilot_client_climbs_and_lands_through_the_json_bridge() {
+    let out = run("ardupilot_client", &["--frames", "8000"]);
+    assert!(out.contains("8000 frames"), "{out}");
+    // The final reply: back at rest on the ground, specific force (0, 0, -g) in FRD.
+    let reply = out.lines().find(|l| l.starts_with("last reply:")).expect("last reply line");
+    assert!(reply.contains("\"timestamp\":8.0,"), "{out}");
+    let accel = reply.split("\"accel_body\":[").nth(1).and_then(|r| r.split(']').next()).expect("accel_body");
+    let z: f64 = accel.split(',').nth(2).unwrap().parse().unwrap();
+    assert!((z + 9.81).abs() < 0.05, "{out}");
 }

@@ -1,5 +1,6 @@
 //! Command-line arguments (clap), shared between subcommands.
 
+use std::net::SocketAddr;
 use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
@@ -206,4 +207,29 @@ pub enum Command {
     },
     /// Print the byte layout of every message (the reference in docs/messages.md).
     Messages,
+    /// Be ArduPilot SITL's physics: serve its JSON interface so ArduCopter flies the world's
+    /// vehicle in lockstep (docs/ardupilot.md).
+    Ardupilot {
+        world: PathBuf,
+        /// UDP address to listen on (default: the vehicle's `[vehicles.autopilot] bind`, else
+        /// 127.0.0.1:9002, where ArduPilot's JSON backend sends).
+        #[arg(long)]
+        bind: Option<SocketAddr>,
+        /// Stop when ArduPilot has sent nothing for this many seconds (wall time) after it
+        /// started sending.
+        #[arg(long, default_value_t = 10.0)]
+        timeout: f64,
+        /// Vehicle ArduPilot flies (default: the first).
+        #[arg(long)]
+        vehicle: Option<String>,
+        /// Stop after this many simulated seconds (default: only when ArduPilot goes away or on
+        /// Ctrl-C; the world's scenario duration does not apply).
+        #[arg(long)]
+        duration: Option<f64>,
+        /// Print the ArduCopter parameter file estimated for the vehicle and exit.
+        #[arg(long)]
+        print_params: bool,
+        #[command(flatten)]
+        recording: Recording,
+    },
 }

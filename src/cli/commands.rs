@@ -334,3 +334,75 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     println!("batch report: {}", path.display());
     Ok(())
 }
+
+pub struct ArdupilotArgs {
+    pub world: PathBuf,
+    pub bind: Option<std::net::SocketAddr>,
+    pub timeout: f64,
+    pub vehicle: Option<String>,
+    pub duration: Option<f64>,
+    pub print_params: bool,
+}
+
+pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Outcome {
+    use rotorsim::bridge::ardupilot::{params, Bridge, BridgeError, BridgeOptions};
+    use std::sync::atomic::{AtomicBool, Ordering};
+    let w = load_world(&a.world)?;
+    let file = a.world.display();
+    let vehicle = match &a.vehicle {
+        Some(name) => {
+            w.vehicle_index(name).ok_or_else(|| Failure::BadInput(format!("{file}: no vehicle named {name:?}")))?
+        }
+        None => 0,
+    };
+    if a.print_params {
+        let text = params::parm_for_vehicle(&w, vehicle)
+            .map_err(|e| Failure::BadInput(format!("{file}: vehicles[{vehicle}].autopilot.channels: {e}")))?;
+        print!("{text}");
+        return Ok(());
+    }
+    let stop = std::sync::Arc::new(AtomicBool::new(false));
+    let flag = stop.clone();
+    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let (dir, paths, _) = recording_paths(rec, &w.name)?;
+    let opts = BridgeOptions {
+        bind: a.bind,
+        vehicle: a.vehicle.clone(),
+        timeout_s: a.timeout,
+        duration_s: a.duration,
+        stop: Some(stop),
+        echo: verbosity != Verbosity::Quiet,
+    };
+    let bridge = Bridge::new(w, opts, &paths).map_err(|e| match e {
+        BridgeError::Config(m) => Failure::BadInput(m),
+        other => Failure::Run(other.to_string()),
+    })?;
+    if verbosity != Verbosity::Quiet {
+        for line in bridge.describe() {
+            println!("{line}");
+        }
+        println!(
+            "listening on {} for ArduCopter SITL, e.g. `sim_vehicle.py -v ArduCopter -f X --model JSON --add-param-file=ardupilot/<vehicle>.parm` (docs/ardupilot.md); Ctrl-C stops",
+            bridge.local_addr()
+        );
+    }
+    let out = bridge.run().map_err(|e| Failure::Run(e.to_string()))?;
+    let r = &out.report;
+    println!(
+        "ArduPilot link: {} frames ({} physics steps), {} resent replies, {} frame_count jumps, {} restarts, {} ignored datagrams; {}",
+        r.frames, r.physics_steps, r.resent, r.jumps, r.restarts, r.rejected, r.stop
+    );
+    if let Some(l) = &r.latency {
+        println!(
+            "bridge latency (servo packet in -> reply out): p50 {:.1} us, p99 {:.1} us, max {:.1} us",
+            l.cycle_p50_us, l.cycle_p99_us, l.cycle_max_us
+        );
+    }
+    print_summary(&out.summary);
+    if let Some(d) = &dir {
+        let path = d.path.join("ardupilot.json");
+        let text = serde_json::to_string_pretty(r).map_err(|e| Failure::Run(e.to_string()))?;
+        std::fs::write(&path, text + "\n").map_err(|e| Failure::Run(format!("{}: {e}", path.display())))?;
+    }
+    finish_records(&out.summary, dir.as_ref(), rec, verbosity)
+}

@@ -217,6 +217,9 @@ pub struct VehicleSection {
     /// What the controller's flight modes do (see `world::mission`).
     #[serde(default)]
     pub mission: super::mission::MissionSection,
+    /// How an external autopilot drives the rotors (see `world::autopilot`).
+    #[serde(default)]
+    pub autopilot: super::autopilot::AutopilotSection,
 }
 
 /// Scripted events at given times (s). Each applies at the first physics step at or after `t`.

@@ -2,6 +2,7 @@
 //! (models loaded, overrides applied) and scripted events converted to step indices.
 //! Nothing here changes during a run.
 
+pub mod autopilot;
 mod error;
 pub mod file;
 pub mod mission;
@@ -55,6 +56,8 @@ pub struct VehicleSpec {
     pub rotor_speeds: Vec<f64>,
     pub sensors: SensorConfig,
     pub mission: mission::MissionConfig,
+    /// How an external autopilot's servo outputs drive the rotors (`rotorsim ardupilot`).
+    pub autopilot: autopilot::AutopilotConfig,
 }
 
 /// A scripted event at a physics step.
@@ -181,6 +184,7 @@ impl VehicleSpec {
             omega_b: Vec3::zeros(),
             sensors: SensorConfig::default(),
             mission: mission::MissionConfig::default(),
+            autopilot: autopilot::AutopilotConfig::default(),
         }
     }
 }
@@ -433,6 +437,9 @@ impl<'a> Compiler<'a> {
             }
             self.invalid(&path, message)
         })?;
+        let autopilot = v.autopilot.compile(n).map_err(|(field, message)| {
+            self.invalid(&[Key("vehicles"), Index(i), Key("autopilot"), Key(field)], message)
+        })?;
         Ok(VehicleSpec {
             name: v.name.clone(),
             model,
@@ -443,6 +450,7 @@ impl<'a> Compiler<'a> {
             rotor_speeds,
             sensors,
             mission,
+            autopilot,
         })
     }
 
