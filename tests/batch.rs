@@ -41,6 +41,11 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     assert!(median(&ilqr.over_rotation_deg) < median(&clover.over_rotation_deg));
     assert!(median(&ilqr.max_horizontal_deviation_m) < median(&clover.max_horizontal_deviation_m));
     assert!(ilqr.success_rate >= clover.success_rate);
+    // The re-plan on the identified roll effectiveness keeps a mismatched vehicle from swinging
+    // past 360° (without it: median 10°, up to 17°).
+    let max = |d: &Option<rotorsim::sitl::batch::Distribution>| d.as_ref().expect("flip figures").max;
+    assert!(max(&ilqr.over_rotation_deg) <= 10.0, "{:?}", ilqr.over_rotation_deg);
+    assert!(max(&ilqr.time_to_upright_s) <= 0.5, "{:?}", ilqr.time_to_upright_s);
 
     // The same seed gives the same batch (runs finish in any order; the report is sorted).
     let again = batch(&world, &opts, &|_, _| {});

@@ -53,9 +53,11 @@ const FLIP_MAX_ALTITUDE_LOSS_M: f64 = 0.5;
 /// Sideways drift of the plan (issue 5 asks ≤ 0.15 m in closed loop; the plan leaves room for
 /// the estimator's errors).
 const FLIP_MAX_HORIZONTAL_DEVIATION_M: f64 = 0.08;
-/// Iterations a warm-started re-solve after a one-step shift may take (the first re-solve of
-/// the plan-tracking cost takes 5, the later ones 2–4).
-const MPC_MAX_ITERATIONS: usize = 5;
+/// Iterations a warm-started re-solve after a one-step shift may take: typically 3; the first
+/// two and the one where the plan starts braking the roll (its recovery weights are stiff) up
+/// to 8.
+const MPC_MEDIAN_ITERATIONS: usize = 3;
+const MPC_MAX_ITERATIONS: usize = 8;
 
 fn vehicle(name: &str) -> VehicleModel {
     load_vehicle(&Path::new(env!("CARGO_MANIFEST_DIR")).join("models").join(name)).expect("model loads")
@@ -385,7 +387,7 @@ fn warm_started_resolve_after_a_shift_converges_in_a_few_iterations() {
     // The MPC flies the plan: its cost tracks the planned trajectory (`IlqrFlip` does the same).
     let mut cost = setup.tracking_cost(solver.states(), solver.controls(), p.model.hover_control()).unwrap();
     // Receding horizon: the vehicle moved one step along the plan, slightly disturbed.
-    let mut worst = 0;
+    let mut iterations = Vec::new();
     for step in 1..=10 {
         let mut x = solver.states()[1];
         x.v_w.y += 0.05;
@@ -394,10 +396,12 @@ fn warm_started_resolve_after_a_shift_converges_in_a_few_iterations() {
         cost.set_offset(step);
         let r = solver.solve(&x, &cost).unwrap();
         println!("re-solve {step}: {} iterations, J {:.3} (initial {:.3})", r.iterations, r.cost, r.initial_cost);
-        worst = worst.max(r.iterations);
+        iterations.push(r.iterations);
     }
-    println!("warm-started re-solves: at most {worst} iterations");
-    assert!(worst <= MPC_MAX_ITERATIONS, "{worst}");
+    iterations.sort();
+    let (median, worst) = (iterations[iterations.len() / 2], iterations[iterations.len() - 1]);
+    println!("warm-started re-solves: median {median}, at most {worst} iterations");
+    assert!(median <= MPC_MEDIAN_ITERATIONS && worst <= MPC_MAX_ITERATIONS, "{iterations:?}");
 }
 
 #[test]

@@ -14,24 +14,39 @@
 //! moderately and x, along the roll axis, loosely (there the estimator's errors are as large as the
 //! real drift, and a stiff weight makes the vehicle chase them).
 //!
+//! Re-plan on an identified model: a plan that brakes with nearly all of the vehicle's authority
+//! cannot be followed by a vehicle weaker or heavier than the model (±10 % kf and inertia turn
+//! into 10–15° of over-rotation). The plan's pre-climb starts with a small counter-roll;
+//! [`RollEffectiveness`] compares the roll rate it produced with the model's prediction, and
+//! [`REPLAN_AFTER_S`] into the pre-climb the flip is planned once more from the current state on a
+//! model whose inertia is scaled by what was found, with the roll still starting on time.
+//!
 //! The rotation is complete (the mission moves on to recovery) on feedback — the unwrapped
 //! cumulative roll within 10° of 2π — never on the clock; the executor keeps flying its plan's
 //! recovery segment until the plan ends.
 
 use super::cascade::FlightState;
+use super::effectiveness::RollEffectiveness;
 use super::flip::{adaptive_gain, FlipExecutor, FlipStep};
 use super::ilqr::problems::FlipSetup;
 use super::ilqr::{Ilqr, IlqrError, IlqrSettings, TrackingCost};
-use super::model::{Control, QuadState};
+use super::model::{Control, QuadModel, QuadState};
 use crate::model::VehicleModel;
 
 /// Roll short of 2π at which the rotation counts as complete, rad (10°).
 const COMPLETE_MARGIN_RAD: f64 = 0.1745;
+/// When the plan is redone on the identified model, s after the flip began (within the pre-climb).
+pub const REPLAN_AFTER_S: f64 = 0.3;
+/// No re-plan when less of the pre-climb than this remains, s.
+const MIN_CLIMB_LEFT_S: f64 = 0.1;
 
 pub struct IlqrFlip {
     vehicle: VehicleModel,
     gravity: f64,
+    /// The configured flip; `active` is this one at the flip's start position, its pre-climb
+    /// shortened after a re-plan.
     setup: FlipSetup,
+    active: FlipSetup,
     settings: IlqrSettings,
     solver: Option<Ilqr>,
     cost: Option<TrackingCost>,
@@ -43,6 +58,10 @@ pub struct IlqrFlip {
     rotors: Control,
     lag_alpha: Control,
     rotation_complete: bool,
+    effectiveness: RollEffectiveness,
+    /// The roll effectiveness the current plan was made with (1: the nominal model).
+    planned_effectiveness: f64,
+    replanned: bool,
     /// Monotonic clock (ns) for solve-time statistics only; results never depend on it.
     clock: Option<std::sync::Arc<dyn Fn() -> u64 + Send + Sync>>,
 }
@@ -70,6 +89,10 @@ impl IlqrFlip {
             rotors: Control::repeat(hover),
             lag_alpha,
             rotation_complete: false,
+            effectiveness: RollEffectiveness::new(QuadModel::from_vehicle(vehicle, gravity, control_dt)?),
+            planned_effectiveness: 1.0,
+            replanned: false,
+            active: setup,
             clock: None,
         })
     }
@@ -85,32 +108,67 @@ impl IlqrFlip {
     }
 }
 
-impl FlipExecutor for IlqrFlip {
-    fn begin(&mut self, s: &FlightState, t: f64) {
-        self.start = t;
-        self.ticks = 0;
-        self.rotation_complete = false;
-        let setup = FlipSetup { start_p_w: s.position_w, ..self.setup };
-        let built = setup.build(&self.vehicle, self.gravity).and_then(|p| {
+impl IlqrFlip {
+    /// The roll effectiveness (observed / predicted roll acceleration) the current plan assumes.
+    pub fn planned_effectiveness(&self) -> f64 {
+        self.planned_effectiveness
+    }
+
+    /// Plan `self.active` from `s` on `vehicle` and make its tracking cost; on failure there is
+    /// no plan and the executor hands over at once.
+    fn plan(&mut self, s: &FlightState, vehicle: &VehicleModel) {
+        let setup = self.active;
+        let built = setup.build(vehicle, self.gravity).and_then(|p| {
             let mut solver = Ilqr::new(p.model.clone(), p.horizon, self.settings)?;
             let x0 = QuadState { rotor_speed: self.rotors, ..self.state(s) };
             p.solve(&mut solver, &x0)?;
             let cost = setup.tracking_cost(solver.states(), solver.controls(), p.model.hover_control())?;
             Ok((solver, cost))
         });
-        match built {
-            Ok((solver, cost)) => {
-                self.solver = Some(solver);
-                self.cost = Some(cost);
-            }
-            Err(_) => {
-                self.solver = None;
-                self.cost = None;
-            }
+        (self.solver, self.cost) = match built {
+            Ok((solver, cost)) => (Some(solver), Some(cost)),
+            Err(_) => (None, None),
+        };
+    }
+
+    /// Once, `REPLAN_AFTER_S` into the pre-climb and with enough excitation: plan again from `s`
+    /// on the model corrected by the identified roll effectiveness; the roll starts when it
+    /// would have.
+    fn replan_if_identified(&mut self, s: &FlightState, t: f64) {
+        let elapsed = t - self.start;
+        let climb_left = self.active.climb_s - elapsed;
+        if self.replanned || elapsed < REPLAN_AFTER_S || climb_left < MIN_CLIMB_LEFT_S {
+            return;
         }
+        let Some(eff) = self.effectiveness.estimate() else {
+            return;
+        };
+        self.replanned = true;
+        let mut corrected = self.vehicle.clone();
+        corrected.inertia_b /= eff;
+        self.active = FlipSetup { climb_s: climb_left, ..self.active };
+        self.plan(s, &corrected);
+        self.planned_effectiveness = eff;
+        self.start = t;
+        self.ticks = 0;
+    }
+}
+
+impl FlipExecutor for IlqrFlip {
+    fn begin(&mut self, s: &FlightState, t: f64) {
+        self.start = t;
+        self.ticks = 0;
+        self.rotation_complete = false;
+        self.replanned = false;
+        self.planned_effectiveness = 1.0;
+        self.effectiveness.reset();
+        self.active = FlipSetup { start_p_w: s.position_w, ..self.setup };
+        let vehicle = self.vehicle.clone();
+        self.plan(s, &vehicle);
     }
 
     fn step(&mut self, s: &FlightState, t: f64, rolled: f64) -> FlipStep {
+        self.replan_if_identified(s, t);
         let x = self.state(s);
         let stage = self.ticks / self.ticks_per_stage;
         let mut solve_time_us = 0.0;
@@ -140,9 +198,9 @@ impl FlipExecutor for IlqrFlip {
         }
         let u_nominal = solver.controls()[0];
         let u_policy = solver.control_at(0, &x);
-        let in_roll = t - self.start >= self.setup.climb_s && !self.rotation_complete;
+        let in_roll = t - self.start >= self.active.climb_s && !self.rotation_complete;
         let gain = if in_roll {
-            adaptive_gain(1.0, t - self.start - self.setup.climb_s, self.setup.flip_s, rolled)
+            adaptive_gain(1.0, t - self.start - self.active.climb_s, self.active.flip_s, rolled)
         } else {
             1.0
         };
@@ -155,6 +213,7 @@ impl FlipExecutor for IlqrFlip {
             }
             u[i] = u[i].clamp(lo[i], hi[i]);
         }
+        self.effectiveness.update(&x, &u);
         for i in 0..4 {
             self.rotors[i] = u[i] + (self.rotors[i] - u[i]) * self.lag_alpha[i];
         }

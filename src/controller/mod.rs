@@ -3,6 +3,7 @@
 
 pub mod cascade;
 pub mod clover;
+pub mod effectiveness;
 pub mod flip;
 pub mod hold;
 pub mod ilqr;

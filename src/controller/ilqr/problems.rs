@@ -217,11 +217,17 @@ impl Default for FlipSetup {
         let mut roll_q_scale = ErrorState::repeat(1.0);
         roll_q_scale[7] = 10.0;
         roll_q_scale[8] = 10.0;
-        // Recovery: height ×20, attitude ×20 and rates ×20 (stop the rotation at 360°, upright).
+        // Recovery: height ×20, attitude ×300 and rates ×1000: stop the rotation at 360°, upright.
+        // Weak rate weights let the plan brake late and swing past 360° (×20 each: 7.8° of
+        // over-rotation in the plan itself); the heavy rate weight brakes early. Chosen by
+        // Monte-Carlo batches (`rotorsim batch`, 5 seeds × 20 runs).
         let mut recovery_q_scale = ErrorState::repeat(1.0);
         recovery_q_scale[2] = 20.0;
-        for i in 6..12 {
-            recovery_q_scale[i] = 20.0;
+        for i in 6..9 {
+            recovery_q_scale[i] = 300.0;
+        }
+        for i in 9..12 {
+            recovery_q_scale[i] = 1000.0;
         }
         FlipSetup {
             dt_s: 0.02,
