@@ -201,8 +201,11 @@ fn a_stalled_controller_is_reported_late_by_the_world_after_the_command_timeout(
 #[test]
 fn a_stale_instance_left_by_a_killed_run_is_cleaned_at_the_next_start() {
     let inst = TestInstance::new("ss");
+    let dir = TempDir::new("stale");
+    // A patient world: on a loaded machine the second run must not fail for a slow peer.
+    let world_file = patient_world("worlds/hover.toml", &dir);
     let mut world = rotorsim()
-        .args(["world", repo_path("worlds/hover.toml").to_str().unwrap(), "--instance", inst.id(), "--quiet"])
+        .args(["world", world_file.to_str().unwrap(), "--instance", inst.id(), "--quiet"])
         .stdout(Stdio::null())
         .stderr(Stdio::null())
         .spawn()
@@ -216,14 +219,7 @@ fn a_stale_instance_left_by_a_killed_run_is_cleaned_at_the_next_start() {
     world.wait().unwrap();
     assert!(!inst.shm_files().is_empty(), "the killed world left its segments");
     let out = rotorsim()
-        .args([
-            "sitl",
-            repo_path("worlds/hover.toml").to_str().unwrap(),
-            "--instance",
-            inst.id(),
-            "--quiet",
-            "--no-record",
-        ])
+        .args(["sitl", world_file.to_str().unwrap(), "--instance", inst.id(), "--quiet", "--no-record"])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

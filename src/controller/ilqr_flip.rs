@@ -27,7 +27,7 @@
 
 use super::cascade::FlightState;
 use super::effectiveness::RollEffectiveness;
-use super::flip::{adaptive_gain, FlipExecutor, FlipStep};
+use super::flip::{adaptive_gain, FlipExecutor, FlipStep, RollCounter};
 use super::ilqr::problems::FlipSetup;
 use super::ilqr::{Ilqr, IlqrError, IlqrSettings, TrackingCost};
 use super::model::{Control, QuadModel, QuadState};
@@ -39,6 +39,21 @@ const COMPLETE_MARGIN_RAD: f64 = 0.1745;
 pub const REPLAN_AFTER_S: f64 = 0.3;
 /// No re-plan when less of the pre-climb than this remains, s.
 const MIN_CLIMB_LEFT_S: f64 = 0.1;
+/// A solution whose cumulative roll (flown so far plus planned) passes this is turning a second
+/// time, rad (2π + 30°): a plan like that is refused, and an MPC re-solve that finds one ends
+/// the manoeuvre (the cascade levels the vehicle the short way). The tracking cost alone cannot
+/// tell 720° from 360° — attitude errors live on the sphere of rotations.
+const MAX_ROLL_RAD: f64 = 2.0 * std::f64::consts::PI + std::f64::consts::FRAC_PI_6;
+
+/// The largest cumulative roll along `states` relative to the first, rad.
+fn planned_roll(states: &[QuadState]) -> f64 {
+    let Some(first) = states.first() else {
+        return 0.0;
+    };
+    let mut counter = RollCounter::default();
+    counter.reset(&first.q_wb);
+    states.iter().skip(1).map(|x| counter.update(&x.q_wb)).fold(0.0, f64::max)
+}
 
 pub struct IlqrFlip {
     vehicle: VehicleModel,
@@ -109,6 +124,19 @@ impl IlqrFlip {
 }
 
 impl IlqrFlip {
+    /// Nothing (more) to fly: the mission moves on and the cascade takes over at once.
+    fn handover(&self) -> FlipStep {
+        FlipStep {
+            speeds: vec![self.vehicle.hover_speed(self.gravity); 4],
+            saturated: false,
+            rotation_complete: true,
+            done: true,
+            adaptive_gain: 0.0,
+            solve_time_us: 0.0,
+            iterations: 0,
+        }
+    }
+
     /// The roll effectiveness (observed / predicted roll acceleration) the current plan assumes.
     pub fn planned_effectiveness(&self) -> f64 {
         self.planned_effectiveness
@@ -122,6 +150,9 @@ impl IlqrFlip {
             let mut solver = Ilqr::new(p.model.clone(), p.horizon, self.settings)?;
             let x0 = QuadState { rotor_speed: self.rotors, ..self.state(s) };
             p.solve(&mut solver, &x0)?;
+            if planned_roll(solver.states()) > MAX_ROLL_RAD {
+                return Err(IlqrError::BadSettings("the flip plan turns more than once"));
+            }
             let cost = setup.tracking_cost(solver.states(), solver.controls(), p.model.hover_control())?;
             Ok((solver, cost))
         });
@@ -146,8 +177,14 @@ impl IlqrFlip {
         self.replanned = true;
         let mut corrected = self.vehicle.clone();
         corrected.inertia_b /= eff;
+        let previous = (self.active, self.solver.take(), self.cost.take());
         self.active = FlipSetup { climb_s: climb_left, ..self.active };
         self.plan(s, &corrected);
+        if self.solver.is_none() {
+            // No acceptable plan on the corrected model: keep flying the first one.
+            (self.active, self.solver, self.cost) = previous;
+            return;
+        }
         self.planned_effectiveness = eff;
         self.start = t;
         self.ticks = 0;
@@ -174,17 +211,8 @@ impl FlipExecutor for IlqrFlip {
         let mut solve_time_us = 0.0;
         let mut iterations = 0;
         let (Some(solver), Some(cost)) = (self.solver.as_mut(), self.cost.as_mut()) else {
-            // No plan (the problem failed to build or solve): hand over at once.
-            let speeds = vec![self.vehicle.hover_speed(self.gravity); 4];
-            return FlipStep {
-                speeds,
-                saturated: false,
-                rotation_complete: true,
-                done: true,
-                adaptive_gain: 0.0,
-                solve_time_us: 0.0,
-                iterations: 0,
-            };
+            // No plan (the problem failed to build or solve, or the MPC found a second turn).
+            return self.handover();
         };
         if self.ticks > 0 && self.ticks.is_multiple_of(self.ticks_per_stage) {
             // Receding horizon: one stage flown, slide and re-solve from the estimate.
@@ -195,6 +223,11 @@ impl FlipExecutor for IlqrFlip {
                 iterations = r.iterations as u32;
             }
             solve_time_us = (self.clock.as_ref().map_or(0, |c| c()).saturating_sub(t0)) as f64 / 1e3;
+            if rolled + planned_roll(solver.states()) > MAX_ROLL_RAD {
+                self.solver = None;
+                self.cost = None;
+                return self.handover();
+            }
         }
         let u_nominal = solver.controls()[0];
         let u_policy = solver.control_at(0, &x);
@@ -231,5 +264,32 @@ impl FlipExecutor for IlqrFlip {
             solve_time_us,
             iterations,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::math::{Quat, Vec3};
+
+    fn rolling(total_rad: f64, steps: usize) -> Vec<QuadState> {
+        (0..=steps)
+            .map(|k| {
+                let q = Quat::from_axis_angle(&Vec3::x_axis(), total_rad * k as f64 / steps as f64);
+                QuadState { q_wb: q, ..QuadState::at_rest(Vec3::zeros(), 0.0) }
+            })
+            .collect()
+    }
+
+    /// The guard against a second turn needs the unwrapped roll, which attitude (a point on the
+    /// sphere of rotations) cannot give: 720° and 0° are the same attitude.
+    #[test]
+    fn planned_roll_unwraps_a_second_turn() {
+        let one = planned_roll(&rolling(2.0 * std::f64::consts::PI, 60));
+        let two = planned_roll(&rolling(4.0 * std::f64::consts::PI, 120));
+        assert!((one - 2.0 * std::f64::consts::PI).abs() < 1e-9, "{one}");
+        assert!((two - 4.0 * std::f64::consts::PI).abs() < 1e-9, "{two}");
+        assert!(one < MAX_ROLL_RAD && two > MAX_ROLL_RAD);
+        assert_eq!(planned_roll(&[]), 0.0);
     }
 }
