@@ -50,7 +50,7 @@ fn main() {
                 Some(dir) => {
                     let dir = std::path::PathBuf::from(dir);
                     std::fs::create_dir_all(&dir).expect("--record directory");
-                    RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")) }
+                    RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")), live: None }
                 }
                 None => RecordPaths::default(),
             };

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use cli::args::{Cli, Command, Components, Pacing, Recording};
+use cli::args::{Cli, Command, Components, Live, Pacing, Recording};
 use cli::commands::{self, Failure, Verbosity, WorldArgs};
 
 /// Exit codes: 0 success, 1 the run failed, 2 bad input (file, field, argument).
@@ -31,17 +31,20 @@ fn main() -> ExitCode {
         instance: None,
         recording: Recording::default(),
         pacing: Pacing::default(),
+        live: Live::default(),
         no_pin: false,
     });
     let result = match command {
-        Command::Sitl { world, components, instance, recording, pacing, no_pin } => {
-            commands::sitl(&world, &components, instance, &recording, &pacing, no_pin, verbosity)
+        Command::Sitl { world, components, instance, recording, pacing, live, no_pin } => {
+            let a = commands::SitlArgs { instance, pacing: &pacing, live: &live, no_pin };
+            commands::sitl(&world, &components, &recording, a, verbosity)
         }
         Command::Run { world, components, recording } => commands::run(&world, &components, &recording, verbosity),
-        Command::World { world, instance, summary, log, mcap, pacing, pin_cpu } => {
+        Command::World { world, instance, summary, log, mcap, pacing, live, pin_cpu } => {
             commands::pin(pin_cpu);
-            let a =
-                WorldArgs { world: &world, instance: instance.as_deref(), summary, log, mcap, speed: pacing.speed() };
+            let speed = live.speed(&pacing);
+            let foxglove = live.foxglove;
+            let a = WorldArgs { world: &world, instance: instance.as_deref(), summary, log, mcap, speed, foxglove };
             commands::world_process(a, verbosity)
         }
         Command::Estimator { world, vehicle, estimator, instance, pin_cpu } => {
@@ -62,8 +65,16 @@ fn main() -> ExitCode {
             commands::replay(&world, &cmds, &out, vehicle.as_deref(), duration)
         }
         Command::Simulate { world } => commands::simulate(&world),
-        Command::Ardupilot { world, bind, timeout, vehicle, duration, print_params, recording } => {
-            let a = commands::ArdupilotArgs { world, bind, timeout, vehicle, duration, print_params };
+        Command::Ardupilot { world, bind, timeout, vehicle, duration, print_params, recording, live } => {
+            let a = commands::ArdupilotArgs {
+                world,
+                bind,
+                timeout,
+                vehicle,
+                duration,
+                print_params,
+                foxglove: live.foxglove,
+            };
             commands::ardupilot(a, &recording, verbosity)
         }
         Command::Messages => {

@@ -589,7 +589,7 @@ fn garbage_short_and_wrong_magic_packets_get_no_reply_and_the_bridge_keeps_servi
 fn the_bridge_stops_cleanly_when_ardupilot_goes_away_and_the_logs_are_readable() {
     let dir = std::env::temp_dir().join(format!("rotorsim-ardupilot-gone-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let paths = RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")) };
+    let paths = RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")), live: None };
     // The timeout ends this test; 3 s of silence cannot happen between lockstep exchanges.
     let b = start_with(on_ground(0.0), 3.0, paths);
     let c = Client::new(b.addr);

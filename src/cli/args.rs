@@ -47,6 +47,21 @@ pub struct Recording {
 }
 
 #[derive(Args, Clone, Debug, Default)]
+pub struct Live {
+    /// Serve a Foxglove live view (WebSocket, default 127.0.0.1:8765: Foxglove's "Open
+    /// connection"); paces the run to real time unless --speed says otherwise.
+    #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = rotorsim::record::live::DEFAULT_ADDRESS)]
+    pub foxglove: Option<SocketAddr>,
+}
+
+impl Live {
+    /// The pacing to run at: as asked, else real time when a viewer is served.
+    pub fn speed(&self, pacing: &Pacing) -> Option<f64> {
+        pacing.speed().or(self.foxglove.map(|_| 1.0))
+    }
+}
+
+#[derive(Args, Clone, Debug, Default)]
 pub struct Pacing {
     /// Pace to wall clock, like Gazebo.
     #[arg(long, conflicts_with = "speed")]
@@ -95,6 +110,8 @@ pub enum Command {
         recording: Recording,
         #[command(flatten)]
         pacing: Pacing,
+        #[command(flatten)]
+        live: Live,
         /// Do not pin the processes to one CPU.
         #[arg(long)]
         no_pin: bool,
@@ -121,6 +138,8 @@ pub enum Command {
         mcap: Option<PathBuf>,
         #[command(flatten)]
         pacing: Pacing,
+        #[command(flatten)]
+        live: Live,
         #[arg(long)]
         pin_cpu: Option<usize>,
     },
@@ -231,5 +250,7 @@ pub enum Command {
         print_params: bool,
         #[command(flatten)]
         recording: Recording,
+        #[command(flatten)]
+        live: Live,
     },
 }

@@ -15,7 +15,7 @@ use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
 use rotorsim::world::WorldModel;
 
-use super::args::{Components, Pacing, Recording};
+use super::args::{Components, Live, Pacing, Recording};
 
 /// Why a command failed: bad input (exit 2) or a failed run (exit 1).
 pub enum Failure {
@@ -144,10 +144,11 @@ pub fn print_summary(s: &RunSummary) {
 /// The run directory (if recording) and the record paths for it.
 fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
     if rec.no_record {
-        return Ok((None, RecordPaths { log: rec.log.clone(), mcap: None }, rec.summary.clone()));
+        return Ok((None, RecordPaths { log: rec.log.clone(), ..Default::default() }, rec.summary.clone()));
     }
     let dir = RunDir::create(rec.run_dir.as_deref(), scenario).map_err(Failure::Run)?;
-    let paths = RecordPaths { log: Some(rec.log.clone().unwrap_or_else(|| dir.log())), mcap: Some(dir.mcap()) };
+    let paths =
+        RecordPaths { log: Some(rec.log.clone().unwrap_or_else(|| dir.log())), mcap: Some(dir.mcap()), live: None };
     let summary = Some(dir.summary());
     Ok((Some(dir), paths, summary))
 }
@@ -184,15 +185,16 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
     finish_records(&s, dir.as_ref(), rec, verbosity)
 }
 
-pub fn sitl(
-    world: &Path,
-    c: &Components,
-    instance: Option<String>,
-    rec: &Recording,
-    pacing: &Pacing,
-    no_pin: bool,
-    verbosity: Verbosity,
-) -> Outcome {
+/// How `sitl` runs its processes.
+pub struct SitlArgs<'a> {
+    pub instance: Option<String>,
+    pub pacing: &'a Pacing,
+    pub live: &'a Live,
+    pub no_pin: bool,
+}
+
+pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosity: Verbosity) -> Outcome {
+    let SitlArgs { instance, pacing, live, no_pin } = a;
     let w = load_world(world)?;
     let (dir, paths, summary) = recording_paths(rec, &w.name)?;
     let opts = SitlOptions {
@@ -203,10 +205,17 @@ pub fn sitl(
         log: paths.log.clone(),
         mcap: paths.mcap.clone(),
         summary: summary.or_else(|| rec.summary.clone()),
-        speed: pacing.speed(),
+        speed: live.speed(pacing),
+        foxglove: live.foxglove,
         pin: !no_pin,
         forward_output: verbosity == Verbosity::Verbose,
     };
+    if let (Some(a), true) = (live.foxglove, verbosity != Verbosity::Quiet) {
+        println!(
+            "Foxglove live view: ws://{a} (Foxglove: Open connection), paced at {}x real time",
+            opts.speed.unwrap_or(1.0)
+        );
+    }
     let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match e {
         SitlError::Spawn(m) => Failure::BadInput(m),
         other => Failure::Run(other.to_string()),
@@ -232,12 +241,14 @@ pub struct WorldArgs<'a> {
     pub log: Option<PathBuf>,
     pub mcap: Option<PathBuf>,
     pub speed: Option<f64>,
+    pub foxglove: Option<std::net::SocketAddr>,
 }
 
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
     let i = instance(a.instance)?;
-    let opts = processes::WorldOptions { log: a.log, mcap: a.mcap, summary: a.summary, speed: a.speed };
+    let opts =
+        processes::WorldOptions { log: a.log, mcap: a.mcap, summary: a.summary, speed: a.speed, foxglove: a.foxglove };
     let s = processes::world_process(w, &i, &opts).map_err(|e| Failure::Run(format!("world: {e}")))?;
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
@@ -342,6 +353,7 @@ pub struct ArdupilotArgs {
     pub vehicle: Option<String>,
     pub duration: Option<f64>,
     pub print_params: bool,
+    pub foxglove: Option<std::net::SocketAddr>,
 }
 
 pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Outcome {
@@ -364,7 +376,8 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
     let stop = std::sync::Arc::new(AtomicBool::new(false));
     let flag = stop.clone();
     let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
-    let (dir, paths, _) = recording_paths(rec, &w.name)?;
+    let (dir, mut paths, _) = recording_paths(rec, &w.name)?;
+    paths.live = a.foxglove;
     let opts = BridgeOptions {
         bind: a.bind,
         vehicle: a.vehicle.clone(),

@@ -202,6 +202,8 @@ pub struct WorldOptions {
     pub summary: Option<std::path::PathBuf>,
     /// Pace to N × wall clock (None: as fast as possible).
     pub speed: Option<f64>,
+    /// Serve a Foxglove live view here.
+    pub foxglove: Option<std::net::SocketAddr>,
 }
 
 /// `rotorsim world`: runs the world, publishes sensors, takes motor commands, in lockstep.
@@ -222,7 +224,8 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         pubs.push(SensorPubs::new(&bus, &v.name)?);
         wake_estimator.push(bus.notifier(&v.name, Wake::Estimator).map_err(t)?);
     }
-    let mut recorder = Recorder::new(&world, &RecordPaths { log: opts.log.clone(), mcap: opts.mcap.clone() })?;
+    let mut recorder =
+        Recorder::new(&world, &RecordPaths { log: opts.log.clone(), mcap: opts.mcap.clone(), live: opts.foxglove })?;
     let mut runner = WorldRunner::new(world)?;
 
     for (i, name) in names.iter().enumerate() {

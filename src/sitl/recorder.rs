@@ -8,6 +8,7 @@ use super::{RunError, WorldRunner};
 use crate::controller::ControlOutput;
 use crate::estimator::evaluate::Evaluator;
 use crate::record::flip::FlipTracker;
+use crate::record::live::LiveView;
 use crate::record::mcap::McapRecorder;
 use crate::record::summary::VehicleTracker;
 use crate::record::{LockstepStats, RunLog, RunSummary};
@@ -19,11 +20,14 @@ use crate::world::WorldModel;
 pub struct RecordPaths {
     pub log: Option<std::path::PathBuf>,
     pub mcap: Option<std::path::PathBuf>,
+    /// Serve a Foxglove live view here (`record::live`).
+    pub live: Option<std::net::SocketAddr>,
 }
 
 pub struct Recorder {
     log: Option<RunLog>,
     mcap: Option<McapRecorder>,
+    live: Option<LiveView>,
     trackers: Vec<VehicleTracker>,
     evaluators: Vec<Option<Evaluator>>,
     flips: Vec<FlipTracker>,
@@ -55,9 +59,14 @@ impl Recorder {
             Some(p) => Some(McapRecorder::create(p).map_err(RunError::Io)?),
             None => None,
         };
+        let live = match paths.live {
+            Some(a) => Some(LiveView::start(a, world).map_err(RunError::Io)?),
+            None => None,
+        };
         Ok(Recorder {
             log,
             mcap,
+            live,
             trackers: world.vehicles.iter().map(|v| VehicleTracker::new(&v.name, v.pose.translation.into())).collect(),
             evaluators: vec![None; names.len()],
             flips: names.iter().map(|n| FlipTracker::new(n)).collect(),
@@ -93,6 +102,10 @@ impl Recorder {
         }
         if let Some(m) = self.mcap.as_mut() {
             record_mcap(m, &self.names[vehicle], frame, est, out, runner.contacts()).map_err(RunError::Io)?;
+        }
+        if let Some(l) = self.live.as_mut() {
+            let o = &frame.odometry;
+            l.pose(vehicle, o.stamp.time_ns, &o.position_m, &o.q_wxyz);
         }
         Ok(())
     }

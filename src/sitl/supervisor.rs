@@ -41,6 +41,8 @@ pub struct SitlOptions {
     pub mcap: Option<PathBuf>,
     pub summary: Option<PathBuf>,
     pub speed: Option<f64>,
+    /// The world process serves a Foxglove live view here.
+    pub foxglove: Option<std::net::SocketAddr>,
     /// Pin all processes to the CPU the supervisor starts on.
     pub pin: bool,
     /// Print the processes' output (prefixed).
@@ -178,6 +180,9 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     }
     if let Some(s) = opts.speed {
         world_args.extend(["--speed".to_string(), s.to_string()]);
+    }
+    if let Some(a) = opts.foxglove {
+        world_args.extend(["--foxglove".to_string(), a.to_string()]);
     }
     let mut procs = Vec::new();
     let interrupted = interrupted_flag();

@@ -1,0 +1,129 @@
+//! The Foxglove live view speaks the Foxglove WebSocket protocol: a client written from the
+//! protocol (subprotocol `foxglove.sdk.v1`, JSON control messages, binary message frames) sees
+//! the `/tf` and `/scene` channels advertised, subscribes, and receives the vehicle's pose and
+//! the world's obstacles. And a SITL run with `--foxglove` still runs to the end.
+
+mod common;
+#[path = "common/procs.rs"]
+mod procs;
+
+use std::net::TcpStream;
+use std::process::Command;
+use std::time::{Duration, Instant};
+
+use common::repo_path;
+use rotorsim::record::live::{scene_entity_ids, LiveView, POSE_PERIOD};
+use rotorsim::world::WorldModel;
+use serde_json::{json, Value};
+use tungstenite::client::IntoClientRequest;
+use tungstenite::stream::MaybeTlsStream;
+use tungstenite::{Message, WebSocket};
+
+type Client = WebSocket<MaybeTlsStream<TcpStream>>;
+
+fn connect(addr: std::net::SocketAddr) -> Client {
+    let mut request = format!("ws://{addr}").into_client_request().unwrap();
+    request.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    let (mut ws, response) = tungstenite::connect(request).expect("the live view accepts a Foxglove client");
+    assert_eq!(response.headers().get("sec-websocket-protocol").unwrap(), "foxglove.sdk.v1");
+    if let MaybeTlsStream::Plain(s) = ws.get_mut() {
+        s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
+    }
+    ws
+}
+
+/// Text messages until one with `op`; returns it.
+fn until_op(ws: &mut Client, op: &str) -> Value {
+    loop {
+        if let Message::Text(t) = ws.read().expect("a message before the timeout") {
+            let v: Value = serde_json::from_str(&t).unwrap();
+            if v["op"] == op {
+                return v;
+            }
+        }
+    }
+}
+
+/// The next binary message-data frame: (subscription id, payload).
+fn next_data(ws: &mut Client) -> (u32, Vec<u8>) {
+    loop {
+        if let Message::Binary(b) = ws.read().expect("a message before the timeout") {
+            // Opcode 1 (message data), u32 subscription id, u64 log time, payload.
+            if b[0] == 1 {
+                return (u32::from_le_bytes(b[1..5].try_into().unwrap()), b[13..].to_vec());
+            }
+        }
+    }
+}
+
+fn contains(haystack: &[u8], needle: &str) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle.as_bytes())
+}
+
+fn rotorsim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+}
+
+#[test]
+fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
+    let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
+    let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
+    let mut ws = connect(view.address());
+    let advertised = until_op(&mut ws, "advertise");
+    let channel = |topic: &str| {
+        let c = advertised["channels"].as_array().unwrap().iter().find(|c| c["topic"] == topic);
+        c.unwrap_or_else(|| panic!("{topic} advertised: {advertised}")).clone()
+    };
+    let (tf, scene) = (channel("/tf"), channel("/scene"));
+    assert_eq!(tf["schemaName"], "foxglove.FrameTransforms");
+    assert_eq!(scene["schemaName"], "foxglove.SceneUpdate");
+    let subscribe = json!({"op": "subscribe", "subscriptions": [
+        {"id": 1, "channelId": tf["id"]}, {"id": 2, "channelId": scene["id"]}]});
+    ws.send(Message::Text(subscribe.to_string().into())).unwrap();
+    let start = Instant::now();
+    while view.clients() == 0 {
+        assert!(start.elapsed() < Duration::from_secs(10), "the client never registered");
+        std::thread::sleep(Duration::from_millis(5));
+    }
+    std::thread::sleep(Duration::from_millis(100)); // let the subscription land
+    let vehicle = &world.vehicles[0].name;
+    let (mut got_pose, mut got_scene) = (false, false);
+    for k in 0..20 {
+        view.pose(0, k * 4_000_000, &[1.0, 2.0, 3.0], &[1.0, 0.0, 0.0, 0.0]);
+        std::thread::sleep(POSE_PERIOD + Duration::from_millis(5));
+        let (sub, payload) = next_data(&mut ws);
+        match sub {
+            1 => got_pose |= contains(&payload, &format!("{vehicle}/base_link")),
+            2 => {
+                for id in scene_entity_ids(&world) {
+                    assert!(contains(&payload, &id), "scene entity {id} missing");
+                }
+                got_scene = true;
+            }
+            other => panic!("unknown subscription {other}"),
+        }
+        if got_pose && got_scene {
+            break;
+        }
+    }
+    assert!(got_pose && got_scene, "pose {got_pose}, scene {got_scene}");
+    // Ground, every obstacle, every vehicle.
+    let ids = scene_entity_ids(&world);
+    assert_eq!(ids.len(), 1 + world.obstacles.len() + world.vehicles.len(), "{ids:?}");
+}
+
+#[test]
+fn a_sitl_run_with_a_live_view_runs_to_the_end() {
+    let inst = procs::TestInstance::new("fx");
+    let dir = procs::TempDir::new("fx");
+    let world = procs::patient_world("worlds/hover.toml", &dir);
+    let out = rotorsim()
+        .args(["sitl", world.to_str().unwrap(), "--instance", inst.id(), "--no-record"])
+        .args(["--foxglove", "127.0.0.1:0", "--speed", "100", "--estimator", "ground-truth"])
+        .output()
+        .unwrap();
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
+    assert!(stdout.contains("Foxglove live view"), "{stdout}");
+    assert!(stdout.contains("2501 ticks"), "{stdout}");
+}
