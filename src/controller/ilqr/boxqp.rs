@@ -11,7 +11,7 @@
 // Index loops read as the textbook formulas here.
 #![allow(clippy::needless_range_loop)]
 
-use nalgebra::{Matrix4, SMatrix, Vector4};
+use nalgebra::{Matrix4, Vector4};
 
 const MAX_ITERATIONS: usize = 100;
 const MIN_GRADIENT: f64 = 1e-8;
@@ -91,16 +91,41 @@ impl Chol4 {
 pub(crate) struct NotPositiveDefinite;
 
 impl BoxQp {
-    /// H_ff⁻¹ r_f on the free rows of each column of `r`, 0 on the clamped rows (in place).
-    pub fn solve_free<const C: usize>(&self, r: &mut SMatrix<f64, 4, C>) {
-        for col in r.data.0.iter_mut() {
-            for (x, free) in col.iter_mut().zip(self.free) {
-                if !free {
-                    *x = 0.0;
-                }
+    /// H_ff⁻¹ R_f on the free rows of each column of the 4×C matrix R, 0 on the clamped rows
+    /// (in place). R is given by its four rows, so the substitutions run over all C columns at
+    /// once as row axpys (every entry sees the same operations as a column-by-column solve).
+    // Inlined so that it is compiled with the caller's target features (the AVX2 backward pass).
+    #[inline(always)]
+    pub fn solve_free_rows<const C: usize>(&self, rows: &mut [[f64; C]; 4]) {
+        for (row, free) in rows.iter_mut().zip(self.free) {
+            if !free {
+                *row = [0.0; C];
             }
-            self.chol.solve(col);
         }
+        let l = &self.chol.l;
+        let d = &self.chol.inv_diag;
+        for i in 0..4 {
+            let mut s = rows[i];
+            for k in 0..i {
+                sub_scaled(&mut s, l[i][k], &rows[k]);
+            }
+            rows[i] = s.map(|x| x * d[i]);
+        }
+        for i in (0..4).rev() {
+            let mut s = rows[i];
+            for k in i + 1..4 {
+                sub_scaled(&mut s, l[k][i], &rows[k]);
+            }
+            rows[i] = s.map(|x| x * d[i]);
+        }
+    }
+}
+
+/// y −= a x, entry by entry.
+#[inline(always)]
+fn sub_scaled<const C: usize>(y: &mut [f64; C], a: f64, x: &[f64; C]) {
+    for (y, x) in y.iter_mut().zip(x) {
+        *y -= a * x;
     }
 }
 
@@ -229,9 +254,11 @@ mod tests {
         // KKT on the free dims: (g + H x)_1 = 0.5·1 + 2 x₁ = 0.
         assert!((r.x[1] + 0.25).abs() < 1e-9, "{}", r.x);
         assert!(!r.free[0] && r.free[1]);
-        let mut m = SMatrix::<f64, 4, 2>::repeat(1.0);
-        r.solve_free(&mut m);
-        assert_eq!(m.row(0).iter().copied().collect::<Vec<_>>(), vec![0.0, 0.0]);
+        let mut rows = [[1.0; 2]; 4];
+        r.solve_free_rows(&mut rows);
+        assert_eq!(rows[0], [0.0, 0.0]);
+        // The free rows solve H_ff y = 1 (clamped row 0 dropped): y = 1/2.
+        assert!(rows[1..].iter().flatten().all(|y| (y - 0.5).abs() < 1e-12), "{rows:?}");
     }
 
     #[test]

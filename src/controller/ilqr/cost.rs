@@ -49,6 +49,13 @@ impl Default for TerminalDerivatives {
 /// A trajectory cost. `k` is the stage index within the horizon (0 ≤ k < N); the terminal cost
 /// is given N. Derivative methods overwrite every field and return the value.
 pub trait Cost {
+    /// True when every stage and terminal value is ≥ 0 (or NaN) whatever the state and control.
+    /// The line search then abandons a trial rollout as soon as its partial sum can no longer be
+    /// accepted (the remaining terms can only raise it), which changes no iterate. The default
+    /// (false) always rolls out the whole horizon.
+    fn is_nonnegative(&self) -> bool {
+        false
+    }
     fn stage(&self, k: usize, x: &QuadState, u: &Control) -> f64;
     fn stage_derivatives(&self, k: usize, x: &QuadState, u: &Control, d: &mut StageDerivatives) -> f64;
     fn terminal(&self, n: usize, x: &QuadState) -> f64;
@@ -228,6 +235,11 @@ impl TrackingCost {
 }
 
 impl Cost for TrackingCost {
+    /// Sums of squares with weights checked ≥ 0.
+    fn is_nonnegative(&self) -> bool {
+        true
+    }
+
     fn stage(&self, k: usize, x: &QuadState, u: &Control) -> f64 {
         self.state_term(x, self.reference_state(k), &self.stage_q(k), None)
             + control_term(u, self.reference_control(k), &self.weights.r, None)
@@ -337,6 +349,11 @@ impl RawQuaternionCost {
 }
 
 impl Cost for RawQuaternionCost {
+    /// Sums of squares with weights checked ≥ 0.
+    fn is_nonnegative(&self) -> bool {
+        true
+    }
+
     fn stage(&self, k: usize, x: &QuadState, u: &Control) -> f64 {
         Self::state_term(x, at(&self.states, k), &self.weights.q, None)
             + control_term(u, at(&self.controls, k), &self.weights.r, None)

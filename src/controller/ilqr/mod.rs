@@ -21,7 +21,9 @@
 //!    A non-positive-definite free block fails the pass: μ is increased and the pass repeated.
 //! 4. Forward pass: x̂₀ = x₀, û_k = clamp(u_k + α k_k + K_k (x̂_k ⊖ x_k)), x̂_{k+1} = f(x̂_k, û_k),
 //!    backtracking α = 1, ½, ¼, … until the actual reduction is at least `accept_ratio` × the
-//!    expected one.
+//!    expected one. For a non-negative cost ([`Cost::is_nonnegative`]) a trial is abandoned as
+//!    soon as its partial sum fails that test (the rest can only add to it): same iterates,
+//!    fewer model steps.
 //! 5. Levenberg–Marquardt schedule (Tassa 2012): on success μ shrinks (factor Δ, Δ ← min(Δ/Δ₀,
 //!    1/Δ₀)), on failure it grows (Δ ← max(Δ Δ₀, Δ₀)); μ never drops below `mu_min`.
 //! 6. Stop when the relative cost change of an accepted step is below `cost_tolerance`, when the
@@ -81,6 +83,16 @@ pub use cost::{
 /// The gradient test only counts when μ is this small (Tassa's iLQG: a heavily regularised step
 /// is small because of μ, not because the solution is stationary).
 const GRADIENT_TEST_MAX_MU: f64 = 1e-5;
+
+/// The line search's acceptance test of a trial cost `j_new` against the current `j_old`: a
+/// finite, actual reduction of at least `accept_ratio` × the `expected` one (or any reduction
+/// when none is expected).
+#[inline]
+fn line_search_accepts(j_old: f64, j_new: f64, expected: f64, accept_ratio: f64) -> bool {
+    let actual = j_old - j_new;
+    let z = if expected > 0.0 { actual / expected } else { actual.signum() };
+    j_new.is_finite() && actual > 0.0 && z > accept_ratio
+}
 
 /// Feedback gain K_k: δu = K δx, 4×16, (rad/s) per error-state unit.
 pub type Gain = SMatrix<f64, 4, NX>;
@@ -553,11 +565,14 @@ impl Ilqr {
             let upper = self.u_max - self.us[k];
             let qp = boxqp::solve(&quu_reg, &e.qu, &lower, &upper, &self.kff[k]).ok()?;
             let kf = qp.x;
-            let mut gain = -e.qux;
-            qp.solve_free(&mut gain);
+            // K = −H̃⁻¹ Q_ux on the free rows, computed on Kᵀ (whose columns, the rows of K,
+            // are contiguous) so the solve runs 16 columns wide.
+            let mut kt = -e.quxt;
+            qp.solve_free_rows(&mut kt.data.0);
+            let gain = kt.transpose();
             dv1 += kf.dot(&e.qu);
             dv2 += 0.5 * kf.dot(&(e.quu * kf));
-            riccati::value_update(&e, &kf, &gain, &mut vxx, &mut vx);
+            riccati::value_update(&e, &kf, &gain, &kt, &mut vxx, &mut vx);
             self.kff[k] = kf;
             self.gains[k] = gain;
             self.free[k] = qp.free;
@@ -566,7 +581,10 @@ impl Ilqr {
     }
 
     /// Forward pass at step size α into (xs_new, us_new); returns J (∞ if the rollout diverged).
-    fn forward<C: Cost + ?Sized>(&mut self, cost: &C, alpha: f64) -> f64 {
+    /// With `reject`, a test of the partial sum that J can no longer pass (valid for a
+    /// non-negative cost, whose partial sums only grow), the pass stops as soon as the partial
+    /// sum fails it and returns that partial sum (xs_new, us_new are then incomplete).
+    fn forward<C: Cost + ?Sized>(&mut self, cost: &C, alpha: f64, reject: Option<&dyn Fn(f64) -> bool>) -> f64 {
         self.xs_new[0] = self.xs[0];
         let mut j = 0.0;
         for k in 0..self.n {
@@ -574,10 +592,13 @@ impl Ilqr {
             let u = self.clamp(&(self.us[k] + self.kff[k] * alpha + self.gains[k] * dx));
             self.us_new[k] = u;
             j += cost.stage(k, &self.xs_new[k], &u);
-            self.xs_new[k + 1] = self.model.step(&self.xs_new[k], &u);
             if !j.is_finite() {
                 return f64::INFINITY;
             }
+            if reject.is_some_and(|r| r(j)) {
+                return j;
+            }
+            self.xs_new[k + 1] = self.model.step(&self.xs_new[k], &u);
         }
         let j = j + cost.terminal(self.n, &self.xs_new[self.n]);
         if j.is_finite() && self.xs_new[self.n].is_finite() {
@@ -676,15 +697,19 @@ impl Ilqr {
             let mut accepted = None;
             let mut trials = 0;
             let t = self.now();
+            let j_old = self.cost;
             for alpha in alphas.clone() {
                 trials += 1;
-                let j_new = self.forward(cost, alpha);
-                stats.forward_rollouts += 1;
                 let expected = -alpha * (dv.0 + alpha * dv.1);
-                let actual = self.cost - j_new;
-                let z = if expected > 0.0 { actual / expected } else { actual.signum() };
-                if j_new.is_finite() && actual > 0.0 && z > s.accept_ratio {
-                    accepted = Some((alpha, j_new, expected, actual));
+                let accepts = |j_new: f64| line_search_accepts(j_old, j_new, expected, s.accept_ratio);
+                // Every operation in the test is monotone in J, so a partial sum of a
+                // non-negative cost that fails it means the whole rollout fails it.
+                let reject = |j_partial: f64| !accepts(j_partial);
+                let reject: Option<&dyn Fn(f64) -> bool> = if cost.is_nonnegative() { Some(&reject) } else { None };
+                let j_new = self.forward(cost, alpha, reject);
+                stats.forward_rollouts += 1;
+                if accepts(j_new) {
+                    accepted = Some((alpha, j_new, expected, j_old - j_new));
                     break;
                 }
             }

@@ -185,17 +185,17 @@ pub(crate) fn expand(
 }
 
 /// V_xx' = Q_xx + Kᵀ M + Q_uxᵀ K with M = Q_uu K + Q_ux (lower blocks, mirrored), and
-/// V_x' = Q_x + Kᵀ (Q_uu k + Q_u) + Q_uxᵀ k.
+/// V_x' = Q_x + Kᵀ (Q_uu k + Q_u) + Q_uxᵀ k. `kt` is Kᵀ (= `gain` transposed).
 #[inline(always)]
 pub(crate) fn value_update(
     e: &QExpansion,
     k: &Vector4<f64>,
     gain: &SMatrix<f64, 4, NX>,
+    kt: &SMatrix<f64, NX, 4>,
     vxx: &mut StateJacobian,
     vx: &mut ErrorState,
 ) {
     let m = e.quu * gain + e.qux;
-    let kt = gain.transpose();
     let kt_c: &[[f64; NX]; 4] = &kt.data.0;
     let qt_c: &[[f64; NX]; 4] = &e.quxt.data.0;
     *vxx = e.qxx;
