@@ -21,7 +21,8 @@ fn once(args: &[&str]) -> RunSummary {
     let out = Command::new(rotorsim_exe())
         .args(args)
         .arg(world)
-        .args(["--summary", summary.to_str().unwrap()])
+        // The transport and lockstep cost, not the EKF's or the recorder's.
+        .args(["--estimator", "ground-truth", "--no-record", "--summary", summary.to_str().unwrap()])
         .output()
         .expect("rotorsim runs (build it first: cargo build --release)");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
