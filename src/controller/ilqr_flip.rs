@@ -74,8 +74,6 @@ pub struct IlqrFlip {
     lag_alpha: Control,
     rotation_complete: bool,
     effectiveness: RollEffectiveness,
-    /// The roll effectiveness the current plan was made with (1: the nominal model).
-    planned_effectiveness: f64,
     replanned: bool,
     /// Monotonic clock (ns) for solve-time statistics only; results never depend on it.
     clock: Option<std::sync::Arc<dyn Fn() -> u64 + Send + Sync>>,
@@ -105,7 +103,6 @@ impl IlqrFlip {
             lag_alpha,
             rotation_complete: false,
             effectiveness: RollEffectiveness::new(QuadModel::from_vehicle(vehicle, gravity, control_dt)?),
-            planned_effectiveness: 1.0,
             replanned: false,
             active: setup,
             clock: None,
@@ -121,9 +118,7 @@ impl IlqrFlip {
     fn state(&self, s: &FlightState) -> QuadState {
         QuadState { p_w: s.position_w, v_w: s.velocity_w, q_wb: s.q_wb, omega_b: s.omega_b, rotor_speed: self.rotors }
     }
-}
 
-impl IlqrFlip {
     /// Nothing (more) to fly: the mission moves on and the cascade takes over at once.
     fn handover(&self) -> FlipStep {
         FlipStep {
@@ -135,11 +130,6 @@ impl IlqrFlip {
             solve_time_us: 0.0,
             iterations: 0,
         }
-    }
-
-    /// The roll effectiveness (observed / predicted roll acceleration) the current plan assumes.
-    pub fn planned_effectiveness(&self) -> f64 {
-        self.planned_effectiveness
     }
 
     /// Plan `self.active` from `s` on `vehicle` and make its tracking cost; on failure there is
@@ -185,7 +175,6 @@ impl IlqrFlip {
             (self.active, self.solver, self.cost) = previous;
             return;
         }
-        self.planned_effectiveness = eff;
         self.start = t;
         self.ticks = 0;
     }
@@ -197,7 +186,6 @@ impl FlipExecutor for IlqrFlip {
         self.ticks = 0;
         self.rotation_complete = false;
         self.replanned = false;
-        self.planned_effectiveness = 1.0;
         self.effectiveness.reset();
         self.active = FlipSetup { start_p_w: s.position_w, ..self.setup };
         let vehicle = self.vehicle.clone();
