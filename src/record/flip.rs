@@ -55,6 +55,8 @@ pub struct FlipTracker {
     max_roll: f64,
     t360: Option<f64>,
     upright: Option<f64>,
+    /// The flip was handed over before it turned 360° (plan refused or aborted): tracking stopped.
+    abandoned: bool,
     min_z: f64,
     max_xy: f64,
     peak_rate: f64,
@@ -86,6 +88,7 @@ impl FlipTracker {
             max_roll: 0.0,
             t360: None,
             upright: None,
+            abandoned: false,
             min_z: f64::INFINITY,
             max_xy: 0.0,
             peak_rate: 0.0,
@@ -108,7 +111,12 @@ impl FlipTracker {
             self.last_q = Some(q);
             self.min_z = p.z;
         }
-        if self.upright.is_some() {
+        // A flip that left its phases without turning 360° (its plan refused, or aborted): stop at
+        // the hand-over, so what the mission flies next (a landing) is not counted as the flip's.
+        if self.t360.is_none() && !matches!(phase.phase, phase_ids::FLIP | phase_ids::RECOVERY) {
+            self.abandoned = true;
+        }
+        if self.upright.is_some() || self.abandoned {
             return;
         }
         let (_, p0) = self.start.expect("started");
@@ -167,5 +175,39 @@ impl FlipTracker {
                 solve_time_max_us: us_max,
             },
         })
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transport::messages::Stamp;
+
+    fn at(t_s: f64, z: f64) -> VehicleOdometry {
+        VehicleOdometry {
+            stamp: Stamp { time_ns: (t_s * 1e9) as u64, ..Default::default() },
+            position_m: [0.0, 0.0, z],
+            q_wxyz: [1.0, 0.0, 0.0, 0.0],
+            ..Default::default()
+        }
+    }
+
+    fn phase(id: u32) -> FlightPhase {
+        FlightPhase { phase: id, ..Default::default() }
+    }
+
+    /// A flip handed over without turning (e.g. its plan refused) and followed by a landing: the
+    /// report says not completed, and the landing is not counted as altitude lost in the flip.
+    #[test]
+    fn a_flip_handed_over_without_turning_stops_tracking_at_the_hand_over() {
+        let mut f = FlipTracker::new("quad");
+        f.observe(&at(1.0, 6.0), &phase(phase_ids::FLIP));
+        f.observe(&at(1.1, 5.98), &phase(phase_ids::RECOVERY));
+        for k in 0..100 {
+            f.observe(&at(1.2 + 0.05 * k as f64, 5.9 - 0.057 * k as f64), &phase(phase_ids::LAND));
+        }
+        let r = f.report().expect("a flip started");
+        assert!(!r.completed);
+        assert!((r.altitude_loss_m - 0.02).abs() < 1e-9, "{}", r.altitude_loss_m);
     }
 }
