@@ -6,6 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
+use crate::controller::flip::RollCounter;
 use crate::math::{Quat, Vec3};
 use crate::transport::messages::{phase_ids, FlightPhase, VehicleOdometry};
 
@@ -50,8 +51,8 @@ pub struct FlipReport {
 pub struct FlipTracker {
     vehicle: String,
     start: Option<(f64, Vec3)>,
-    last_q: Option<Quat>,
-    roll: f64,
+    /// Unwrapped roll since the flip began (the same counter the mission flies on).
+    roll: RollCounter,
     max_roll: f64,
     t360: Option<f64>,
     upright: Option<f64>,
@@ -83,8 +84,7 @@ impl FlipTracker {
         FlipTracker {
             vehicle: vehicle.into(),
             start: None,
-            last_q: None,
-            roll: 0.0,
+            roll: RollCounter::default(),
             max_roll: 0.0,
             t360: None,
             upright: None,
@@ -108,7 +108,7 @@ impl FlipTracker {
                 return;
             }
             self.start = Some((t, p));
-            self.last_q = Some(q);
+            self.roll.reset(&q);
             self.min_z = p.z;
         }
         // A flip that left its phases without turning 360° (its plan refused, or aborted): stop at
@@ -120,11 +120,8 @@ impl FlipTracker {
             return;
         }
         let (_, p0) = self.start.expect("started");
-        if let Some(prev) = self.last_q {
-            self.roll += (prev.inverse() * q).scaled_axis().x;
-        }
-        self.last_q = Some(q);
-        self.max_roll = self.max_roll.max(self.roll);
+        let roll = self.roll.update(&q);
+        self.max_roll = self.max_roll.max(roll);
         self.min_z = self.min_z.min(p.z);
         self.max_xy = self.max_xy.max((p - p0).xy().norm());
         let rate = Vec3::from(truth.angular_velocity_rad_s).norm();
@@ -137,7 +134,7 @@ impl FlipTracker {
                 self.solve_us.push(phase.solve_time_us);
             }
         }
-        if self.t360.is_none() && self.roll >= 2.0 * std::f64::consts::PI {
+        if self.t360.is_none() && roll >= 2.0 * std::f64::consts::PI {
             self.t360 = Some(t);
         }
         let tilt = (q * Vec3::z()).angle(&Vec3::z()).to_degrees();
@@ -166,7 +163,7 @@ impl FlipTracker {
             saturated_fraction: if self.ticks > 0 { self.saturated as f64 / self.ticks as f64 } else { 0.0 },
             start_s: t0,
             duration_s: end - t0,
-            total_roll_deg: self.roll.to_degrees(),
+            total_roll_deg: self.roll.total.to_degrees(),
             timing: FlipTiming {
                 mpc_solves: self.solve_us.len() as u64,
                 iterations_median: it_med,
