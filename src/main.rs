@@ -56,8 +56,9 @@ fn main() -> ExitCode {
             commands::controller(&world, vehicle.as_deref(), controller, instance.as_deref())
         }
         Command::Plot { run_dir } => commands::plot(&run_dir),
-        Command::Batch { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir } => {
-            let a = commands::BatchArgs { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir };
+        Command::Batch { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir, logs } => {
+            let a =
+                commands::BatchArgs { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir, logs };
             commands::batch(a, verbosity)
         }
         Command::Check { file } => commands::check(&file),

@@ -19,6 +19,7 @@ fn options(runs: usize) -> BatchOptions {
         mismatch: 0.1,
         gust_m_s: 2.0,
         jobs: 2,
+        log_dir: None,
     }
 }
 
@@ -75,4 +76,25 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
     }
     let masses: Vec<f64> = vars.iter().map(|v| v.mass_scale).collect();
     assert!(masses.iter().any(|m| *m > 1.02) && masses.iter().any(|m| *m < 0.98), "mass really varies: {masses:?}");
+}
+
+#[test]
+fn with_a_log_dir_every_run_leaves_its_log() {
+    let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
+    let dir = std::env::temp_dir().join(format!("rotorsim-batch-logs-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let opts = BatchOptions { controllers: vec![ControllerKind::Mission], log_dir: Some(dir.clone()), ..options(2) };
+    let report = batch(&world, &opts, &|_, _| {});
+    let logs: Vec<String> = (0..2)
+        .map(|i| std::fs::read_to_string(dir.join(format!("mission-{i}.csv"))))
+        .collect::<Result<_, _>>()
+        .unwrap_or_default();
+    std::fs::remove_dir_all(&dir).ok();
+    assert_eq!(logs.len(), 2, "one log per run");
+    for (r, log) in report.runs.iter().zip(&logs) {
+        let mut lines = log.lines();
+        assert!(lines.next().unwrap().starts_with("tick,t,vehicle,px"), "header");
+        // 20 s at 250 Hz: one row per control tick.
+        assert!(lines.count() >= 4900, "rows of run {}", r.variation);
+    }
 }

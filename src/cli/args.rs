@@ -195,6 +195,9 @@ pub enum Command {
         /// Where to write batch.json (default: runs/<scenario>-batch-<UTC time>).
         #[arg(long)]
         run_dir: Option<PathBuf>,
+        /// Also write every run's log (log.csv columns) to <run dir>/runs/<controller>-<run>.csv.
+        #[arg(long)]
+        logs: bool,
     },
     /// Render the PNG plots of a run directory.
     Plot { run_dir: PathBuf },

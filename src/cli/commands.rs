@@ -301,6 +301,7 @@ pub struct BatchArgs {
     pub gust: f64,
     pub jobs: Option<usize>,
     pub run_dir: Option<PathBuf>,
+    pub logs: bool,
 }
 
 pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
@@ -313,6 +314,14 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
         return Err(Failure::BadInput("--mismatch must lie in [0, 0.5) and --gust be a non-negative speed".into()));
     }
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let dir = RunDir::create(a.run_dir.as_deref(), &format!("{}-batch", w.name)).map_err(Failure::Run)?;
+    let log_dir = if a.logs {
+        let d = dir.path.join("runs");
+        std::fs::create_dir_all(&d).map_err(|e| Failure::Run(format!("{}: {e}", d.display())))?;
+        Some(d)
+    } else {
+        None
+    };
     let opts = BatchOptions {
         runs: a.runs,
         seed: a.seed,
@@ -321,6 +330,7 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
         mismatch: a.mismatch,
         gust_m_s: a.gust,
         jobs,
+        log_dir,
     };
     let total = (opts.runs * opts.controllers.len()) as u64;
     let bar = if verbosity == Verbosity::Quiet {
@@ -338,7 +348,6 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     for r in report.runs.iter().filter(|r| r.error.is_some()) {
         println!("run {} ({}): {}", r.variation, r.controller, r.error.as_deref().unwrap_or(""));
     }
-    let dir = RunDir::create(a.run_dir.as_deref(), &format!("{}-batch", w.name)).map_err(Failure::Run)?;
     let path = dir.path.join("batch.json");
     let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.to_string()))?;
     std::fs::write(&path, text + "\n").map_err(|e| Failure::Run(format!("{}: {e}", path.display())))?;

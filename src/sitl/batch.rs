@@ -36,6 +36,8 @@ pub struct BatchOptions {
     /// Peak gust speed, m/s.
     pub gust_m_s: f64,
     pub jobs: usize,
+    /// Write each run's log (`log.csv` columns) here as `<controller>-<variation>.csv`.
+    pub log_dir: Option<std::path::PathBuf>,
 }
 
 /// The variation of one run (the same for every controller).
@@ -189,8 +191,12 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
                 let Some(&(i, controller)) = jobs.get(k) else { break };
-                let outcome = varied_world(world, &vars[i])
-                    .and_then(|w| run_in_process(w, opts.estimator, controller, &RecordPaths::default()));
+                let paths = RecordPaths {
+                    log: opts.log_dir.as_ref().map(|d| d.join(format!("{}-{i}.csv", controller_name(controller)))),
+                    ..Default::default()
+                };
+                let outcome =
+                    varied_world(world, &vars[i]).and_then(|w| run_in_process(w, opts.estimator, controller, &paths));
                 let run = match outcome {
                     Ok(summary) => {
                         let flip = summary.flip.into_iter().next();
