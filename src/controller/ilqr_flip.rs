@@ -10,9 +10,17 @@
 //! reference: the plan's shape (counter-roll, coast with the rotors nearly stopped, braking
 //! about upright) comes from a stiff lateral weight that would also make every re-solve's
 //! feedback chase estimator noise and could move a re-solve into another local optimum; the
-//! tracking weights (`FlipSetup::tracking_cost`) hold y (the roll's plane) and its velocity firmly, the height
-//! moderately and x, along the roll axis, loosely (there the estimator's errors are as large as the
-//! real drift, and a stiff weight makes the vehicle chase them).
+//! tracking weights (`FlipSetup::tracking_cost`) hold y (the roll's plane) firmly, x (along the
+//! roll axis) and the height moderately, and the x velocity firmly (else a gust along the roll
+//! axis drifts on through the saturated roll).
+//!
+//! The flip is flown in an odometry frame: its position is the estimate at the start plus the
+//! integral of the estimated velocity, not the estimated position. Each GPS fusion moves the
+//! estimated position toward the fixes (the EKF can start a flip 10 cm off and correct most of
+//! that within the 1.8 s), and a controller tracking the estimated position would fly that
+//! correction — real motion, measured as deviation. Integrated velocity is continuous; its error
+//! is the velocity error's integral (a few cm over a flip). The mission's hold after the flip
+//! takes the estimated position again (REP 105's odom vs map).
 //!
 //! Re-plan on an identified model: a plan that brakes with nearly all of the vehicle's authority
 //! cannot be followed by a vehicle weaker or heavier than the model (±10 % kf and inertia turn
@@ -31,6 +39,7 @@ use super::flip::{adaptive_gain, FlipExecutor, FlipStep, RollCounter};
 use super::ilqr::problems::FlipSetup;
 use super::ilqr::{Ilqr, IlqrError, IlqrSettings, TrackingCost};
 use super::model::{Control, QuadModel, QuadState};
+use crate::math::Vec3;
 use crate::model::VehicleModel;
 
 /// Roll short of 2π at which the rotation counts as complete, rad (10°).
@@ -73,6 +82,11 @@ pub struct IlqrFlip {
     rotors: Control,
     lag_alpha: Control,
     rotation_complete: bool,
+    /// Position the flip is flown in: the estimate at the start plus the integral of the
+    /// estimated velocity since (module docs: GPS position corrections stay out of the flip).
+    odometry_p_w: Vec3,
+    last_velocity_w: Vec3,
+    control_dt: f64,
     effectiveness: RollEffectiveness,
     replanned: bool,
     /// Monotonic clock (ns) for solve-time statistics only; results never depend on it.
@@ -102,6 +116,9 @@ impl IlqrFlip {
             rotors: Control::repeat(hover),
             lag_alpha,
             rotation_complete: false,
+            odometry_p_w: Vec3::zeros(),
+            last_velocity_w: Vec3::zeros(),
+            control_dt,
             effectiveness: RollEffectiveness::new(QuadModel::from_vehicle(vehicle, gravity, control_dt)?),
             replanned: false,
             active: setup,
@@ -116,7 +133,13 @@ impl IlqrFlip {
     }
 
     fn state(&self, s: &FlightState) -> QuadState {
-        QuadState { p_w: s.position_w, v_w: s.velocity_w, q_wb: s.q_wb, omega_b: s.omega_b, rotor_speed: self.rotors }
+        QuadState {
+            p_w: self.odometry_p_w,
+            v_w: s.velocity_w,
+            q_wb: s.q_wb,
+            omega_b: s.omega_b,
+            rotor_speed: self.rotors,
+        }
     }
 
     /// Nothing (more) to fly: the mission moves on and the cascade takes over at once.
@@ -187,12 +210,16 @@ impl FlipExecutor for IlqrFlip {
         self.rotation_complete = false;
         self.replanned = false;
         self.effectiveness.reset();
+        self.odometry_p_w = s.position_w;
+        self.last_velocity_w = s.velocity_w;
         self.active = FlipSetup { start_p_w: s.position_w, ..self.setup };
         let vehicle = self.vehicle.clone();
         self.plan(s, &vehicle);
     }
 
     fn step(&mut self, s: &FlightState, t: f64, rolled: f64) -> FlipStep {
+        self.odometry_p_w += (self.last_velocity_w + s.velocity_w) * (0.5 * self.control_dt);
+        self.last_velocity_w = s.velocity_w;
         self.replan_if_identified(s, t);
         let x = self.state(s);
         let stage = self.ticks / self.ticks_per_stage;
@@ -258,7 +285,7 @@ impl FlipExecutor for IlqrFlip {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{Quat, Vec3};
+    use crate::math::Quat;
 
     fn rolling(total_rad: f64, steps: usize) -> Vec<QuadState> {
         (0..=steps)
@@ -279,5 +306,44 @@ mod tests {
         assert!((two - 4.0 * std::f64::consts::PI).abs() < 1e-9, "{two}");
         assert!(one < MAX_ROLL_RAD && two > MAX_ROLL_RAD);
         assert_eq!(planned_roll(&[]), 0.0);
+    }
+
+    /// Flies the first 0.3 s of a flip on the controller's own model as the vehicle; from 0.1 s
+    /// on the reported position is `shift` off (what a GPS fusion does to the estimate).
+    fn commands_with_position_shift(shift: Vec3) -> Vec<Vec<f64>> {
+        let vehicle =
+            crate::model::load_vehicle(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/x_quad.urdf"))
+                .expect("bundled model");
+        let dt = 0.004;
+        let truth = QuadModel::from_vehicle(&vehicle, 9.80665, dt).unwrap();
+        let mut flip = IlqrFlip::new(&vehicle, 9.80665, dt, 1.1).unwrap();
+        let mut x = truth.hover_state(Vec3::new(0.0, 0.0, 6.0));
+        let reported = |x: &QuadState, k: usize| FlightState {
+            position_w: x.p_w + if k >= 25 { shift } else { Vec3::zeros() },
+            velocity_w: x.v_w,
+            q_wb: x.q_wb,
+            omega_b: x.omega_b,
+        };
+        flip.begin(&reported(&x, 0), 0.0);
+        let mut counter = RollCounter::default();
+        counter.reset(&x.q_wb);
+        (0..75)
+            .map(|k| {
+                let step = flip.step(&reported(&x, k), k as f64 * dt, counter.update(&x.q_wb));
+                x = truth.step(&x, &Control::from_column_slice(&step.speeds));
+                step.speeds
+            })
+            .collect()
+    }
+
+    /// A jump of the estimated position (GPS fusion) changes nothing the flip commands: it is
+    /// flown on integrated velocity. Tracking the estimated position, the 10 cm jump would be
+    /// chased with the firm lateral weight.
+    #[test]
+    fn a_jump_of_the_estimated_position_does_not_move_the_flip() {
+        let steady = commands_with_position_shift(Vec3::zeros());
+        let jumped = commands_with_position_shift(Vec3::new(0.1, -0.1, 0.0));
+        assert!(steady.iter().flatten().any(|w| (w - steady[0][0]).abs() > 100.0), "the flip is under way");
+        assert_eq!(steady, jumped);
     }
 }

@@ -421,10 +421,13 @@ impl FlipSetup {
 impl FlipSetup {
     /// The MPC's cost for flying a plan (`states` x₀ … x_N, `controls` u₀ … u_{N−1}): track the
     /// plan itself, and past its end hover (`hover`) at rest, upright, where it ended. Weights per 20 ms
-    /// ([`MPC_Q`], [`MPC_Q_TERMINAL`]): y (the roll's plane) and its velocity firmly, the height
-    /// moderately, x (along the roll axis) loosely — there the estimator's errors are as large as
-    /// the real drift and a stiff weight makes the vehicle chase them. The plan's own stiff
-    /// lateral weight would do the same, and could move a re-solve to another local optimum.
+    /// ([`MPC_Q`], [`MPC_Q_TERMINAL`]): y (the roll's plane) firmly, x (along the roll axis) and
+    /// the height moderately, and the x velocity firmly — a gust along the roll axis, or a start
+    /// velocity the estimator got wrong, otherwise drifts on through the saturated roll (weights
+    /// chosen on 5 × 100 Monte-Carlo runs: x / vx 10 / 3 → 50 / 100 took 94.4 % to 96.8 %). The
+    /// executor flies the flip in an odometry frame (`ilqr_flip`), so GPS position corrections
+    /// are not chased. The plan's own stiff lateral weight would still make the vehicle chase
+    /// velocity noise, and could move a re-solve to another local optimum.
     pub fn tracking_cost(
         &self,
         states: &[QuadState],
@@ -455,7 +458,7 @@ impl FlipSetup {
 }
 
 /// MPC stage weights on the deviation from the plan per 20 ms step, [δp, δv, δθ, δω, δw].
-pub const MPC_Q: [f64; 16] = [10.0, 300.0, 30.0, 3.0, 30.0, 1.0, 20.0, 20.0, 20.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0, 0.0];
+pub const MPC_Q: [f64; 16] = [50.0, 300.0, 30.0, 100.0, 30.0, 1.0, 20.0, 20.0, 20.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0, 0.0];
 /// MPC terminal weights (the window's last stage), [δp, δv, δθ, δω, δw].
 pub const MPC_Q_TERMINAL: [f64; 16] =
     [50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 200.0, 200.0, 200.0, 20.0, 20.0, 20.0, 0.0, 0.0, 0.0, 0.0];
