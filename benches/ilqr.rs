@@ -1,6 +1,6 @@
 //! iLQR benchmarks (issue 5): time per iteration and per full flip solve at N = 50 and N = 100,
 //! plus the model step and its Jacobians. The flip is `FlipSetup::default()` (pre-climb, 360°
-//! roll in 1.1 s, recovery: 2 s) at dt = 40 ms (N = 50) and 20 ms (N = 100), solved from its
+//! roll in 1.1 s, recovery: 2.3 s) at dt = 46 ms (N = 50) and 23 ms (N = 100), solved from its
 //! inverse-dynamics warm start; the thesis reproduction problem (N = 50) for comparison.
 //! Targets: ≤ 0.05 ms per iteration at N = 50, full solve ≤ 1 ms.
 //!
@@ -18,6 +18,12 @@ use rotorsim::controller::ilqr::{Ilqr, IlqrSettings};
 use rotorsim::controller::model::{Control, InputJacobian, QuadState, StateJacobian};
 use rotorsim::math::{Quat, Vec3, STANDARD_GRAVITY};
 use rotorsim::model::load_vehicle;
+
+/// Step length that gives the default flip (2.3 s) exactly `n` stages.
+fn dt_for(n: usize) -> f64 {
+    let f = FlipSetup::default();
+    (f.climb_s + f.flip_s + f.recovery_s) / n as f64
+}
 
 fn flip(dt_s: f64) -> FlipProblem {
     let v = load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad loads");
@@ -47,9 +53,9 @@ fn bench(c: &mut Criterion) {
         b.iter(|| p.model.step_with_jacobians(black_box(&x), black_box(&u), &mut a, &mut bm))
     });
 
-    for dt in [0.04, 0.02] {
-        let p = flip(dt);
-        let n = p.horizon;
+    for n in [50, 100] {
+        let p = flip(dt_for(n));
+        assert_eq!(p.horizon, n);
         let mut one = Ilqr::new(p.model.clone(), n, IlqrSettings { max_iterations: 1, ..settings() }).expect("solver");
         g.bench_function(BenchmarkId::new("flip_one_iteration", n), |b| {
             b.iter(|| {
@@ -113,8 +119,8 @@ fn bench(c: &mut Criterion) {
     g.finish();
 
     // Iterations and the split of the work, measured with a clock handed to the solver.
-    for dt in [0.04, 0.02] {
-        let p = flip(dt);
+    for n in [50, 100] {
+        let p = flip(dt_for(n));
         let mut s = Ilqr::new(p.model.clone(), p.horizon, settings()).expect("solver");
         let t0 = Instant::now();
         s.set_clock(Box::new(move || t0.elapsed().as_nanos() as u64));
