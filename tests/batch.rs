@@ -74,6 +74,10 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
         assert_eq!(nominal, &world.vehicles[0].nominal, "the controller keeps the nominal model");
         assert_eq!(w.events.len(), world.events.len() + 1, "one gust added");
     }
+    let other_seed = variations(&world, &BatchOptions { seed: 2, ..options(10) });
+    for (a, b) in vars.iter().zip(&other_seed) {
+        assert_ne!(a.world_seed, b.world_seed, "another batch seed reseeds the sensor noise of run {}", a.index);
+    }
     let masses: Vec<f64> = vars.iter().map(|v| v.mass_scale).collect();
     assert!(masses.iter().any(|m| *m > 1.02) && masses.iter().any(|m| *m < 0.98), "mass really varies: {masses:?}");
 }

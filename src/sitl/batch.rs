@@ -131,7 +131,9 @@ pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
             let heading: f64 = rng.random_range(0.0..std::f64::consts::TAU);
             Variation {
                 index,
-                world_seed: world.seed.wrapping_add(1 + index as u64),
+                // Sensor noise differs per run and per batch seed (seed 1 keeps the world seed
+                // + 1 + index it always had; every other seed gets its own 2³² block).
+                world_seed: world.seed.wrapping_add(1 + index as u64).wrapping_add(opts.seed.wrapping_sub(1) << 32),
                 mass_scale: scale(&mut rng),
                 inertia_scale: scale(&mut rng),
                 motor_constant_scale: scale(&mut rng),

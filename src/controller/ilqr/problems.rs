@@ -424,7 +424,8 @@ impl FlipSetup {
     /// ([`MPC_Q`], [`MPC_Q_TERMINAL`]): y (the roll's plane) firmly, x (along the roll axis) and
     /// the height moderately, and the x velocity firmly — a gust along the roll axis, or a start
     /// velocity the estimator got wrong, otherwise drifts on through the saturated roll (weights
-    /// chosen on 5 × 100 Monte-Carlo runs: x / vx 10 / 3 → 50 / 100 took 94.4 % to 96.8 %). The
+    /// chosen on 5 × 100 Monte-Carlo runs: with the odometry frame, x / vx 10 / 3 → 50 / 100 took
+    /// 94.4 % to 96.8 %). The
     /// executor flies the flip in an odometry frame (`ilqr_flip`), so GPS position corrections
     /// are not chased. The plan's own stiff lateral weight would still make the vehicle chase
     /// velocity noise, and could move a re-solve to another local optimum.
