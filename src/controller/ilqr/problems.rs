@@ -425,10 +425,9 @@ impl FlipSetup {
     /// the height moderately, and the x velocity firmly — a gust along the roll axis, or a start
     /// velocity the estimator got wrong, otherwise drifts on through the saturated roll (weights
     /// chosen on 5 × 100 Monte-Carlo runs: with the odometry frame, x / vx 10 / 3 → 50 / 100 took
-    /// 94.4 % to 96.8 %). The
-    /// executor flies the flip in an odometry frame (`ilqr_flip`), so GPS position corrections
-    /// are not chased. The plan's own stiff lateral weight would still make the vehicle chase
-    /// velocity noise, and could move a re-solve to another local optimum.
+    /// 94.4 % to 96.8 %). The executor flies the flip in an odometry frame (`ilqr_flip`), so GPS
+    /// position corrections are not chased. The plan's own stiff lateral weight would still make
+    /// the vehicle chase velocity noise, and could move a re-solve to another local optimum.
     pub fn tracking_cost(
         &self,
         states: &[QuadState],
