@@ -144,6 +144,28 @@ fn take_tick<T: crate::transport::ipc::Message>(
     Ok(out)
 }
 
+/// [`take_tick`], waiting up to `timeout` for the message to arrive. A publisher delivers to its
+/// subscribers one after another, so a message another process has already acted on (the
+/// controller answered the estimate) can still be on its way to this subscriber when the
+/// publishing process is preempted between the two deliveries.
+fn take_tick_within<T: crate::transport::ipc::Message>(
+    sub: &Sub<T>,
+    tick: u64,
+    stamp: impl Fn(&T) -> u64,
+    timeout: Duration,
+) -> Result<Option<T>, RunError> {
+    let deadline = Instant::now() + timeout;
+    loop {
+        if let Some(m) = take_tick(sub, tick, &stamp)? {
+            return Ok(Some(m));
+        }
+        if Instant::now() >= deadline {
+            return Ok(None);
+        }
+        std::thread::yield_now();
+    }
+}
+
 impl SensorSubs {
     fn new(bus: &Bus, v: &str) -> Result<Self, RunError> {
         Ok(SensorSubs {
@@ -253,10 +275,11 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         let commands = collect_commands(&bus, &waiter, &motors, &names, tick, timeout)?;
         cycles_ns.push(cycle_start.elapsed().as_nanos() as u64);
         for (i, cmd) in commands.iter().enumerate() {
-            let est = take_tick(&estimates[i], tick, |m| m.stamp.tick)?.ok_or_else(|| {
+            let est = take_tick_within(&estimates[i], tick, |m| m.stamp.tick, timeout)?.ok_or_else(|| {
                 RunError::Transport(format!(
-                    "tick {tick}: no estimate for {} although its controller answered",
-                    names[i]
+                    "tick {tick}: no estimate for {} within {:.1} s although its controller answered",
+                    names[i],
+                    timeout.as_secs_f64()
                 ))
             })?;
             let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?
@@ -414,11 +437,16 @@ pub fn serve_controller(
     let motors = bus.publisher::<ActuatorMotors>(name, Topic::Motors).map_err(t)?;
     let phase = bus.publisher::<FlightPhase>(name, Topic::Phase).map_err(t)?;
     let wake_world = bus.notifier(WORLD_SCOPE, Wake::World).map_err(t)?;
+    // The world's clock of a tick reaches the estimator and this process one after the other:
+    // the estimate can be here before the clock is.
+    let clock_wait = Duration::from_secs_f64(world.sitl.command_timeout_s);
     let mut ticks = 0;
     loop {
         let est = next(&bus, &waiter, &estimates)?;
         let k = est.stamp.tick;
-        let end = take_tick(&clock, k, |c| c.stamp.tick)?.map(|c| c.flags & clock_flags::END != 0).unwrap_or(false);
+        let end = take_tick_within(&clock, k, |c| c.stamp.tick, clock_wait)?
+            .map(|c| c.flags & clock_flags::END != 0)
+            .unwrap_or(false);
         let out = controller.update(&est);
         phase.send(&out.phase).map_err(t)?;
         motors.send(&out.motors).map_err(t)?;
@@ -433,4 +461,45 @@ pub fn serve_controller(
 /// Where a process's world file is, for messages.
 pub fn describe(path: &Path) -> String {
     path.display().to_string()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::transport::ipc::remove_instance;
+
+    /// Removes the test's instance even when the test fails.
+    struct Scoped(Instance);
+    impl Drop for Scoped {
+        fn drop(&mut self) {
+            remove_instance(&self.0);
+        }
+    }
+
+    /// A message that arrives late (its publisher was preempted between two deliveries) is still
+    /// taken; one that never comes is reported as missing once the wait is over.
+    #[test]
+    fn a_late_message_is_waited_for_and_a_missing_one_times_out() {
+        let inst = Scoped(Instance::new(&format!("tlate{}", std::process::id())).unwrap());
+        let bus = Bus::open(&inst.0, "world", false).unwrap();
+        let sub = bus.subscriber::<VehicleStateEstimate>("quad", Topic::Estimate).unwrap();
+        let stamp =
+            |tick| VehicleStateEstimate { stamp: Stamp { tick, time_ns: tick * 4_000_000 }, ..Default::default() };
+        let short = Duration::from_millis(5);
+        assert!(take_tick_within(&sub, 7, |m| m.stamp.tick, short).unwrap().is_none());
+        std::thread::scope(|s| {
+            let id = &inst.0;
+            s.spawn(move || {
+                // The estimator's side, in its own thread: publishes ticks 7 and 8 after a while.
+                let other = Bus::open(id, "estimator", false).unwrap();
+                let publisher = other.publisher::<VehicleStateEstimate>("quad", Topic::Estimate).unwrap();
+                std::thread::sleep(Duration::from_millis(30));
+                publisher.send(&stamp(7)).unwrap();
+                publisher.send(&stamp(8)).unwrap();
+            });
+            let got = take_tick_within(&sub, 7, |m| m.stamp.tick, Duration::from_secs(10)).unwrap();
+            assert_eq!(got.map(|m| m.stamp.tick), Some(7));
+        });
+        assert!(take_tick_within(&sub, 9, |m| m.stamp.tick, short).unwrap().is_none(), "another tick is not this one");
+    }
 }
