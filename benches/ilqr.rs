@@ -2,7 +2,8 @@
 //! plus the model step and its Jacobians. The flip is `FlipSetup::default()` (pre-climb, 360°
 //! roll in 1.1 s, recovery: 2.3 s) at dt = 46 ms (N = 50) and 23 ms (N = 100), solved from its
 //! inverse-dynamics warm start; the thesis reproduction problem (N = 50) for comparison.
-//! Targets: ≤ 0.05 ms per iteration at N = 50, full solve ≤ 1 ms.
+//! Targets: ≤ 0.05 ms per iteration at N = 50, full solve ≤ 1 ms. Also: a plan as the flip
+//! executor makes it in flight, warm-started by the nominal plan's feedback policy.
 //!
 //! Run: `cargo bench --bench ilqr` (add `-- --quick` for a short run). After the criterion
 //! figures it prints each solve's iterations and the split of one iteration into derivatives,
@@ -70,6 +71,39 @@ fn bench(c: &mut Criterion) {
                 full.solve(&p.x0, &p.cost).expect("solve")
             })
         });
+    }
+    // A plan in flight, as `IlqrFlip` makes it: from a state off the nominal start (elsewhere,
+    // moving), warm-started by the nominal plan's feedback policy, solved to convergence.
+    for n in [50, 100] {
+        let p = flip(dt_for(n));
+        let mut nominal = Ilqr::new(p.model.clone(), n, settings()).expect("solver");
+        p.solve(&mut nominal, &p.x0).expect("nominal");
+        let start = Vec3::new(2.0, -1.0, 7.0);
+        let offset = start - p.x0.p_w;
+        let x0 = QuadState { p_w: start, v_w: Vec3::new(0.03, -0.05, 0.02), ..p.x0 };
+        let here = FlipSetup { dt_s: dt_for(n), start_p_w: start, ..FlipSetup::default() }
+            .build(
+                &load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad"),
+                STANDARD_GRAVITY,
+            )
+            .expect("flip problem");
+        let mut s = Ilqr::new(p.model.clone(), n, settings()).expect("solver");
+        g.bench_function(BenchmarkId::new("flip_plan_from_nominal_policy", n), |b| {
+            b.iter(|| {
+                let warm = nominal.policy_rollout(&here.model, &x0, &offset, 0, n);
+                s.set_controls(&warm).expect("warm start");
+                s.solve(&x0, &here.cost).expect("solve")
+            })
+        });
+        let mut fresh = Ilqr::new(p.model.clone(), n, settings()).expect("solver");
+        fresh.set_controls(&nominal.policy_rollout(&here.model, &x0, &offset, 0, n)).expect("warm start");
+        let r = fresh.solve(&x0, &here.cost).expect("solve");
+        println!(
+            "flip plan from the nominal policy, N={n}: {} iterations, J {:.1} (nominal {:.1})",
+            r.iterations,
+            r.cost,
+            nominal.cost()
+        );
     }
     // Receding horizon, as an MPC loop runs it: a 1 s window (N = 50, 20 ms) sliding along the
     // 2 s flip plan, entered at the start of the roll; each re-solve follows one step of shift

@@ -22,6 +22,12 @@
 //! is the velocity error's integral (a few cm over a flip). The mission's hold after the flip
 //! takes the estimated position again (REP 105's odom vs map).
 //!
+//! Plans are warm-started: the flip is planned once from hover when the executor is made (the
+//! full solve with its continuation, ~100 iterations); each plan in flight starts from that
+//! nominal plan's feedback policy flown on the model from the current state (and, for the
+//! re-plan, from the stage reached), and converges in a few iterations (3 and 6 in the default
+//! flight) instead of a cold solve inside one control tick. The cold solve is the fallback.
+//!
 //! Re-plan on an identified model: a plan that brakes with nearly all of the vehicle's authority
 //! cannot be followed by a vehicle weaker or heavier than the model (±10 % kf and inertia turn
 //! into 10–15° of over-rotation). The plan's pre-climb starts with a small counter-roll;
@@ -88,6 +94,8 @@ pub struct IlqrFlip {
     last_velocity_w: Vec3,
     control_dt: f64,
     effectiveness: RollEffectiveness,
+    /// The flip planned once from hover (translation does not matter), as every plan's warm start.
+    nominal: Ilqr,
     replanned: bool,
     /// Monotonic clock (ns) for solve-time statistics only; results never depend on it.
     clock: Option<std::sync::Arc<dyn Fn() -> u64 + Send + Sync>>,
@@ -101,8 +109,12 @@ impl IlqrFlip {
         let hover = vehicle.hover_speed(gravity);
         let tau: Vec<f64> = vehicle.rotors.iter().map(|r| r.time_constant_up_s).collect();
         let lag_alpha = Control::from_iterator(tau.iter().map(|t| (-control_dt / t).exp()));
-        // Validate once that the problem builds for this vehicle.
-        setup.build(vehicle, gravity)?;
+        // Plan once from hover: validates that the problem builds and solves for this vehicle, and
+        // is the warm start of the plans made in flight.
+        let p = setup.build(vehicle, gravity)?;
+        let mut solver = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default())?;
+        p.solve(&mut solver, &p.x0)?;
+        let nominal = solver;
         Ok(IlqrFlip {
             vehicle: vehicle.clone(),
             gravity,
@@ -120,6 +132,7 @@ impl IlqrFlip {
             last_velocity_w: Vec3::zeros(),
             control_dt,
             effectiveness: RollEffectiveness::new(QuadModel::from_vehicle(vehicle, gravity, control_dt)?),
+            nominal,
             replanned: false,
             active: setup,
             clock: None,
@@ -155,6 +168,15 @@ impl IlqrFlip {
         }
     }
 
+    /// Controls for `n` stages from `x0`: the nominal plan's feedback policy (its last `n` stages)
+    /// flown on `model`, with the plan's start `start_p_w` in place of the nominal's.
+    fn warm_start(&self, model: &QuadModel, x0: &QuadState, start_p_w: Vec3, n: usize) -> Vec<Control> {
+        let Some(first) = self.nominal.horizon().checked_sub(n) else {
+            return Vec::new();
+        };
+        self.nominal.policy_rollout(model, x0, &(start_p_w - self.setup.start_p_w), first, n)
+    }
+
     /// Plan `self.active` from `s` on `vehicle` and make its tracking cost; on failure there is
     /// no plan and the executor hands over at once.
     fn plan(&mut self, s: &FlightState, vehicle: &VehicleModel) {
@@ -162,7 +184,16 @@ impl IlqrFlip {
         let built = setup.build(vehicle, self.gravity).and_then(|p| {
             let mut solver = Ilqr::new(p.model.clone(), p.horizon, self.settings)?;
             let x0 = QuadState { rotor_speed: self.rotors, ..self.state(s) };
-            p.solve(&mut solver, &x0)?;
+            // The nominal flip's policy flown from here (the stages already flown dropped) starts
+            // the solve in the basin of a plain roll; the full continuation solve is the fallback.
+            let warm = self.warm_start(&p.model, &x0, setup.start_p_w, p.horizon);
+            let warm_ok = warm.len() == p.horizon
+                && solver.set_controls(&warm).is_ok()
+                && solver.solve(&x0, &p.cost).is_ok()
+                && planned_roll(solver.states()) <= MAX_ROLL_RAD;
+            if !warm_ok {
+                p.solve(&mut solver, &x0)?;
+            }
             if planned_roll(solver.states()) > MAX_ROLL_RAD {
                 return Err(IlqrError::BadSettings("the flip plan turns more than once"));
             }
@@ -345,5 +376,37 @@ mod tests {
         let jumped = commands_with_position_shift(Vec3::new(0.1, -0.1, 0.0));
         assert!(steady.iter().flatten().any(|w| (w - steady[0][0]).abs() > 100.0), "the flip is under way");
         assert_eq!(steady, jumped);
+    }
+
+    /// The nominal policy flown from another start (elsewhere, moving, the climb partly flown)
+    /// warm-starts a solve that converges in a quarter of the iterations (or fewer) of the solve
+    /// from the tracking-law warm start with its continuation, to about the nominal cost.
+    #[test]
+    fn the_nominal_policy_warm_starts_a_plan_from_another_state_in_a_quarter_of_the_iterations() {
+        let vehicle =
+            crate::model::load_vehicle(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/x_quad.urdf"))
+                .expect("bundled model");
+        let flip = IlqrFlip::new(&vehicle, 9.80665, 0.004, 1.1).unwrap();
+        for (start, dv, climb_flown) in
+            [(Vec3::new(3.0, -2.0, 8.0), Vec3::new(0.05, -0.1, 0.0), 0.0), (Vec3::zeros(), Vec3::zeros(), 0.3)]
+        {
+            let setup = FlipSetup { start_p_w: start, climb_s: flip.setup.climb_s - climb_flown, ..flip.setup };
+            let p = setup.build(&vehicle, 9.80665).unwrap();
+            // Where the vehicle is when this plan is made: at rest, or having flown the nominal's
+            // first stages.
+            let skip = flip.nominal.horizon() - p.horizon;
+            let flown = flip.nominal.states()[skip];
+            let x0 = QuadState { p_w: flown.p_w - flip.setup.start_p_w + start, v_w: flown.v_w + dv, ..flown };
+            let warm = flip.warm_start(&p.model, &x0, start, p.horizon);
+            assert_eq!(warm.len(), p.horizon);
+            let mut solver = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
+            solver.set_controls(&warm).unwrap();
+            let r = solver.solve(&x0, &p.cost).unwrap();
+            let mut cold = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
+            let c = p.solve(&mut cold, &x0).unwrap();
+            assert!(4 * r.iterations <= c.iterations, "{} iterations warm, {} cold", r.iterations, c.iterations);
+            assert!(r.cost < 1.1 * flip.nominal.cost(), "J {} vs nominal {}", r.cost, flip.nominal.cost());
+            assert!((planned_roll(solver.states()) - 2.0 * std::f64::consts::PI).abs() < 0.2);
+        }
     }
 }

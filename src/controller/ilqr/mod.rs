@@ -70,6 +70,7 @@ pub mod cost;
 pub mod problems;
 mod riccati;
 
+use crate::math::Vec3;
 use nalgebra::{Matrix4, SMatrix};
 
 use crate::controller::model::{
@@ -487,6 +488,29 @@ impl Ilqr {
         let k = k.min(self.n - 1);
         let dx = self.xs[k].local(x);
         self.clamp(&(self.us[k] + self.gains[k] * dx))
+    }
+
+    /// The controls of this solution's feedback policy (stages `first`.. `first + n`) flown on
+    /// `model` from `x0`, with `offset_w` added to the solution's positions (the same plan
+    /// elsewhere): a warm start for a nearby problem whose rollout follows this solution, where
+    /// its open-loop controls from another state would drift away from it. Stops at the horizon.
+    pub fn policy_rollout(
+        &self,
+        model: &QuadModel,
+        x0: &QuadState,
+        offset_w: &Vec3,
+        first: usize,
+        n: usize,
+    ) -> Vec<Control> {
+        let mut x = *x0;
+        (first..(first + n).min(self.n))
+            .map(|k| {
+                let relative = QuadState { p_w: x.p_w - offset_w, ..x };
+                let u = self.control_at(k, &relative);
+                x = model.step(&x, &u);
+                u
+            })
+            .collect()
     }
 
     /// An owned copy of the current solution.
