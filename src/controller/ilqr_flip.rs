@@ -318,6 +318,11 @@ mod tests {
     use super::*;
     use crate::math::Quat;
 
+    fn vehicle() -> VehicleModel {
+        crate::model::load_vehicle(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/x_quad.urdf"))
+            .expect("bundled model")
+    }
+
     fn rolling(total_rad: f64, steps: usize) -> Vec<QuadState> {
         (0..=steps)
             .map(|k| {
@@ -342,9 +347,7 @@ mod tests {
     /// Flies the first 0.3 s of a flip on the controller's own model as the vehicle; from 0.1 s
     /// on the reported position is `shift` off (what a GPS fusion does to the estimate).
     fn commands_with_position_shift(shift: Vec3) -> Vec<Vec<f64>> {
-        let vehicle =
-            crate::model::load_vehicle(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/x_quad.urdf"))
-                .expect("bundled model");
+        let vehicle = vehicle();
         let dt = 0.004;
         let truth = QuadModel::from_vehicle(&vehicle, 9.80665, dt).unwrap();
         let mut flip = IlqrFlip::new(&vehicle, 9.80665, dt, 1.1).unwrap();
@@ -383,9 +386,7 @@ mod tests {
     /// from the tracking-law warm start with its continuation, to about the nominal cost.
     #[test]
     fn the_nominal_policy_warm_starts_a_plan_from_another_state_in_a_quarter_of_the_iterations() {
-        let vehicle =
-            crate::model::load_vehicle(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/x_quad.urdf"))
-                .expect("bundled model");
+        let vehicle = vehicle();
         let flip = IlqrFlip::new(&vehicle, 9.80665, 0.004, 1.1).unwrap();
         for (start, dv, climb_flown) in
             [(Vec3::new(3.0, -2.0, 8.0), Vec3::new(0.05, -0.1, 0.0), 0.0), (Vec3::zeros(), Vec3::zeros(), 0.3)]
