@@ -257,26 +257,37 @@ impl Waiter {
         if woke {
             return Ok(Woke::Notified);
         }
-        let guard =
-            self.waitset.attach_notification(&self.listener).map_err(|e| err("waitset attach", format!("{e:?}")))?;
-        let result = self
-            .waitset
-            .wait_and_process_once_with_timeout(
-                |id| {
-                    if id.has_event_from(&guard) {
-                        let _ = self.listener.try_wait(|_| woke = true);
-                    }
-                    CallbackProgression::Continue
-                },
-                timeout,
-            )
-            .map_err(|e| err("waitset wait", format!("{e:?}")))?;
-        drop(guard);
-        Ok(match result {
-            WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => Woke::Interrupted,
-            _ if woke => Woke::Notified,
-            _ => Woke::TimedOut,
-        })
+        // The wait set can also return early with nothing pending (a wake-up whose notification
+        // was already taken above, or a spurious one): that is neither a notification nor the
+        // timeout, so wait out the rest (reporting it as a timeout once made the world give up
+        // on a controller 60 s too early).
+        let deadline = std::time::Instant::now() + timeout;
+        loop {
+            let guard = self
+                .waitset
+                .attach_notification(&self.listener)
+                .map_err(|e| err("waitset attach", format!("{e:?}")))?;
+            let remaining = deadline.saturating_duration_since(std::time::Instant::now());
+            let result = self
+                .waitset
+                .wait_and_process_once_with_timeout(
+                    |id| {
+                        if id.has_event_from(&guard) {
+                            let _ = self.listener.try_wait(|_| woke = true);
+                        }
+                        CallbackProgression::Continue
+                    },
+                    remaining,
+                )
+                .map_err(|e| err("waitset wait", format!("{e:?}")))?;
+            drop(guard);
+            match result {
+                WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => return Ok(Woke::Interrupted),
+                _ if woke => return Ok(Woke::Notified),
+                _ if std::time::Instant::now() >= deadline => return Ok(Woke::TimedOut),
+                _ => {}
+            }
+        }
     }
 
     pub fn notifiers(&self) -> usize {
