@@ -95,7 +95,7 @@ pub struct IlqrFlip {
     control_dt: f64,
     effectiveness: RollEffectiveness,
     /// The flip planned once from hover (translation does not matter), as every plan's warm start.
-    nominal: Ilqr,
+    nominal: Option<Ilqr>,
     replanned: bool,
     /// Monotonic clock (ns) for solve-time statistics only; results never depend on it.
     clock: Option<std::sync::Arc<dyn Fn() -> u64 + Send + Sync>>,
@@ -109,12 +109,11 @@ impl IlqrFlip {
         let hover = vehicle.hover_speed(gravity);
         let tau: Vec<f64> = vehicle.rotors.iter().map(|r| r.time_constant_up_s).collect();
         let lag_alpha = Control::from_iterator(tau.iter().map(|t| (-control_dt / t).exp()));
-        // Plan once from hover: validates that the problem builds and solves for this vehicle, and
-        // is the warm start of the plans made in flight.
+        // Plan once from hover: the warm start of the plans made in flight (validates that the
+        // problem builds for this vehicle; a solve that fails leaves plans to the cold solve).
         let p = setup.build(vehicle, gravity)?;
         let mut solver = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default())?;
-        p.solve(&mut solver, &p.x0)?;
-        let nominal = solver;
+        let nominal = p.solve(&mut solver, &p.x0).is_ok().then_some(solver);
         Ok(IlqrFlip {
             vehicle: vehicle.clone(),
             gravity,
@@ -171,10 +170,13 @@ impl IlqrFlip {
     /// Controls for `n` stages from `x0`: the nominal plan's feedback policy (its last `n` stages)
     /// flown on `model`, with the plan's start `start_p_w` in place of the nominal's.
     fn warm_start(&self, model: &QuadModel, x0: &QuadState, start_p_w: Vec3, n: usize) -> Vec<Control> {
-        let Some(first) = self.nominal.horizon().checked_sub(n) else {
+        let Some(nominal) = &self.nominal else {
             return Vec::new();
         };
-        self.nominal.policy_rollout(model, x0, &(start_p_w - self.setup.start_p_w), first, n)
+        let Some(first) = nominal.horizon().checked_sub(n) else {
+            return Vec::new();
+        };
+        nominal.policy_rollout(model, x0, &(start_p_w - self.setup.start_p_w), first, n)
     }
 
     /// Plan `self.active` from `s` on `vehicle` and make its tracking cost; on failure there is
@@ -395,8 +397,9 @@ mod tests {
             let p = setup.build(&vehicle, 9.80665).unwrap();
             // Where the vehicle is when this plan is made: at rest, or having flown the nominal's
             // first stages.
-            let skip = flip.nominal.horizon() - p.horizon;
-            let flown = flip.nominal.states()[skip];
+            let nominal = flip.nominal.as_ref().expect("the nominal flip solves");
+            let skip = nominal.horizon() - p.horizon;
+            let flown = nominal.states()[skip];
             let x0 = QuadState { p_w: flown.p_w - flip.setup.start_p_w + start, v_w: flown.v_w + dv, ..flown };
             let warm = flip.warm_start(&p.model, &x0, start, p.horizon);
             assert_eq!(warm.len(), p.horizon);
@@ -406,7 +409,7 @@ mod tests {
             let mut cold = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
             let c = p.solve(&mut cold, &x0).unwrap();
             assert!(4 * r.iterations <= c.iterations, "{} iterations warm, {} cold", r.iterations, c.iterations);
-            assert!(r.cost < 1.1 * flip.nominal.cost(), "J {} vs nominal {}", r.cost, flip.nominal.cost());
+            assert!(r.cost < 1.1 * nominal.cost(), "J {} vs nominal {}", r.cost, nominal.cost());
             assert!((planned_roll(solver.states()) - 2.0 * std::f64::consts::PI).abs() < 0.2);
         }
     }
