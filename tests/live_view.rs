@@ -126,4 +126,6 @@ fn a_sitl_run_with_a_live_view_runs_to_the_end() {
     assert!(out.status.success(), "{stdout}{}", String::from_utf8_lossy(&out.stderr));
     assert!(stdout.contains("Foxglove live view"), "{stdout}");
     assert!(stdout.contains("2501 ticks"), "{stdout}");
+    // Port 0 is resolved to the port actually served, which is the one printed.
+    assert!(!stdout.contains("ws://127.0.0.1:0 "), "the printed address names a real port: {stdout}");
 }

@@ -197,6 +197,7 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
     let SitlArgs { instance, pacing, live, no_pin } = a;
     let w = load_world(world)?;
     let (dir, paths, summary) = recording_paths(rec, &w.name)?;
+    let foxglove = live.foxglove.map(free_port).transpose()?;
     let opts = SitlOptions {
         world: world.to_path_buf(),
         instance,
@@ -206,11 +207,11 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         mcap: paths.mcap.clone(),
         summary: summary.or_else(|| rec.summary.clone()),
         speed: live.speed(pacing),
-        foxglove: live.foxglove,
+        foxglove,
         pin: !no_pin,
         forward_output: verbosity == Verbosity::Verbose,
     };
-    if let (Some(a), true) = (live.foxglove, verbosity != Verbosity::Quiet) {
+    if let (Some(a), true) = (foxglove, verbosity != Verbosity::Quiet) {
         println!(
             "Foxglove live view: ws://{a} (Foxglove: Open connection), paced at {}x real time",
             opts.speed.unwrap_or(1.0)
@@ -222,6 +223,17 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
     })?;
     print_summary(&s);
     finish_records(&s, dir.as_ref(), rec, verbosity)
+}
+
+/// `address` with port 0 replaced by a port that is free now: the live view is served by the
+/// world process, and the address printed here must be the one it binds.
+fn free_port(address: std::net::SocketAddr) -> Result<std::net::SocketAddr, Failure> {
+    if address.port() != 0 {
+        return Ok(address);
+    }
+    std::net::TcpListener::bind(address)
+        .and_then(|l| l.local_addr())
+        .map_err(|e| Failure::BadInput(format!("--foxglove {address}: {e}")))
 }
 
 fn instance(arg: Option<&str>) -> Result<Instance, Failure> {
