@@ -56,18 +56,37 @@ fn next_data(ws: &mut Client) -> (u32, Vec<u8>) {
     }
 }
 
+/// The next message-data frame if one arrives within 30 ms.
+fn try_next_data(ws: &mut Client) -> Option<(u32, Vec<u8>)> {
+    if let MaybeTlsStream::Plain(tcp) = ws.get_ref() {
+        tcp.set_read_timeout(Some(Duration::from_millis(30))).unwrap();
+    }
+    loop {
+        match ws.read() {
+            Ok(Message::Binary(b)) if b[0] == 1 => {
+                return Some((u32::from_le_bytes(b[1..5].try_into().unwrap()), b[13..].to_vec()))
+            }
+            Ok(_) => {}
+            Err(tungstenite::Error::Io(e))
+                if matches!(e.kind(), std::io::ErrorKind::WouldBlock | std::io::ErrorKind::TimedOut) =>
+            {
+                return None
+            }
+            Err(e) => panic!("live view connection: {e}"),
+        }
+    }
+}
+
+fn contains_bytes(haystack: &[u8], needle: &[u8]) -> bool {
+    haystack.windows(needle.len()).any(|w| w == needle)
+}
+
 fn contains(haystack: &[u8], needle: &str) -> bool {
     haystack.windows(needle.len()).any(|w| w == needle.as_bytes())
 }
 
-fn rotorsim() -> Command {
-    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-}
-
-#[test]
-fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
-    let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
-    let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
+/// A client of `view` subscribed to `/tf` (subscription 1) and `/scene` (2).
+fn subscribed(view: &LiveView) -> Client {
     let mut ws = connect(view.address());
     let advertised = until_op(&mut ws, "advertise");
     let channel = |topic: &str| {
@@ -86,6 +105,18 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
         std::thread::sleep(Duration::from_millis(5));
     }
     std::thread::sleep(Duration::from_millis(100)); // let the subscription land
+    ws
+}
+
+fn rotorsim() -> Command {
+    Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+}
+
+#[test]
+fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
+    let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
+    let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
+    let mut ws = subscribed(&view);
     let vehicle = &world.vehicles[0].name;
     let (mut got_pose, mut got_scene) = (false, false);
     for k in 0..20 {
@@ -110,6 +141,42 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
     // Ground, every obstacle, every vehicle.
     let ids = scene_entity_ids(&world);
     assert_eq!(ids.len(), 1 + world.obstacles.len() + world.vehicles.len(), "{ids:?}");
+}
+
+/// A scripted event moves the door: the view redraws it where the physics has it, and sends the
+/// scene with the poses (not only every second) while it moves.
+#[test]
+fn a_moved_obstacle_is_redrawn_where_it_is() {
+    let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
+    let door = world.obstacles.iter().position(|o| o.shape.name == "door").expect("the door");
+    assert!(world.obstacles[door].movable);
+    let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
+    let mut ws = subscribed(&view);
+    let x = 12.345_f64;
+    let (mut scenes, mut moved) = (0, false);
+    for k in 0..40 {
+        view.update_obstacles(|i| {
+            let mut p = world.obstacles[i].shape.pose;
+            if i == door && k >= 5 {
+                p.translation.x = x + k as f64 * 1e-3;
+            }
+            p
+        });
+        view.pose(0, k * 4_000_000, &[1.0, 2.0, 3.0], &[1.0, 0.0, 0.0, 0.0]);
+        std::thread::sleep(POSE_PERIOD + Duration::from_millis(5));
+        while let Some((sub, payload)) = try_next_data(&mut ws) {
+            if sub == 2 {
+                scenes += 1;
+                let at = x + k as f64 * 1e-3;
+                moved |= contains_bytes(&payload, &at.to_le_bytes()) || contains(&payload, &format!("{at}"));
+            }
+        }
+        if moved && scenes >= 3 {
+            break;
+        }
+    }
+    assert!(moved, "the door drawn at its new place ({scenes} scene messages)");
+    assert!(scenes >= 3, "scenes go out with the poses while the door moves: {scenes} in under a second");
 }
 
 #[test]

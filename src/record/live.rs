@@ -6,7 +6,8 @@
 //!   own frame (body and rotor discs, counter-clockwise rotors blue, clockwise red).
 //!
 //! Poses go out at most every [`POSE_PERIOD`] of wall time per vehicle and the scene every
-//! [`SCENE_PERIOD`] (so a client that connects late gets it): a lockstep run at 30× real time
+//! [`SCENE_PERIOD`] (so a client that connects late gets it), or with the poses while a scripted
+//! event moves an obstacle: a lockstep run at 30× real time
 //! is not slowed by its viewer, and nothing here feeds back into the run. Each view has its own
 //! SDK context, so views (and tests) in one process never see each other's channels.
 
@@ -32,6 +33,7 @@ pub const POSE_PERIOD: Duration = Duration::from_millis(20);
 pub const SCENE_PERIOD: Duration = Duration::from_secs(1);
 /// Half the side of the ground plane drawn, m.
 const GROUND_HALF_SIDE_M: f64 = 20.0;
+const OBSTACLE_COLOR: Option<Color> = Some(Color { r: 0.8, g: 0.7, b: 0.5, a: 0.9 });
 
 pub struct LiveView {
     server: Option<WebSocketServerHandle>,
@@ -44,6 +46,18 @@ pub struct LiveView {
     frames: Vec<String>,
     last_pose: Vec<Option<Instant>>,
     last_scene: Option<Instant>,
+    /// Obstacles a scripted event moves: world index, their entity in `scene_message`, geometry
+    /// and the pose drawn.
+    movable: Vec<MovableObstacle>,
+    /// A movable obstacle was redrawn since the last scene message.
+    scene_changed: bool,
+}
+
+struct MovableObstacle {
+    index: usize,
+    entity: usize,
+    geometry: Geometry,
+    drawn: Transform,
 }
 
 impl LiveView {
@@ -60,6 +74,19 @@ impl LiveView {
             .map_err(|e| format!("foxglove live view on {address}: {e}"))?;
         let address = SocketAddr::new(address.ip(), server.port());
         let frames = world.vehicles.iter().map(|v| format!("{}/base_link", v.name)).collect();
+        let first_obstacle = usize::from(world.ground.is_some());
+        let movable = world
+            .obstacles
+            .iter()
+            .enumerate()
+            .filter(|(_, o)| o.movable)
+            .map(|(index, o)| MovableObstacle {
+                index,
+                entity: first_obstacle + index,
+                geometry: o.shape.geometry.clone(),
+                drawn: o.shape.pose,
+            })
+            .collect();
         Ok(LiveView {
             server: Some(server),
             _context: context,
@@ -70,6 +97,8 @@ impl LiveView {
             frames,
             last_pose: vec![None; world.vehicles.len()],
             last_scene: None,
+            movable,
+            scene_changed: false,
         })
     }
 
@@ -83,11 +112,30 @@ impl LiveView {
         self.server.as_ref().map_or(0, |s| s.client_count())
     }
 
+    /// Redraws the obstacles that scripted events move where `pose_of` (world index → pose)
+    /// puts them now; a change goes out with the next pose, at most every [`POSE_PERIOD`].
+    pub fn update_obstacles(&mut self, pose_of: impl Fn(usize) -> Transform) {
+        for m in &mut self.movable {
+            let pose = pose_of(m.index);
+            if m.drawn == pose {
+                continue;
+            }
+            m.drawn = pose;
+            let e = &mut self.scene_message.entities[m.entity];
+            *e = SceneEntity { frame_id: e.frame_id.clone(), id: e.id.clone(), ..Default::default() };
+            add_geometry(e, &m.geometry, &pose, OBSTACLE_COLOR);
+            self.scene_changed = true;
+        }
+    }
+
     /// One vehicle's pose at simulation time `time_ns`; dropped when the last one of this vehicle
-    /// went out less than [`POSE_PERIOD`] ago.
+    /// went out less than [`POSE_PERIOD`] ago. The scene goes out with it every
+    /// [`SCENE_PERIOD`], or every [`POSE_PERIOD`] while obstacles move.
     pub fn pose(&mut self, vehicle: usize, time_ns: u64, position: &[f64; 3], q_wxyz: &[f64; 4]) {
         let now = Instant::now();
-        if self.last_scene.is_none_or(|t| now - t >= SCENE_PERIOD) {
+        let period = if self.scene_changed { POSE_PERIOD } else { SCENE_PERIOD };
+        if self.last_scene.is_none_or(|t| now - t >= period) {
+            self.scene_changed = false;
             self.scene.log(&self.scene_message);
             self.last_scene = Some(now);
         }
@@ -208,7 +256,7 @@ fn scene_of(world: &WorldModel) -> SceneUpdate {
     }
     for o in &world.obstacles {
         let mut e = SceneEntity { frame_id: "world".into(), id: o.shape.name.clone(), ..Default::default() };
-        add_geometry(&mut e, &o.shape.geometry, &o.shape.pose, color(0.8, 0.7, 0.5, 0.9));
+        add_geometry(&mut e, &o.shape.geometry, &o.shape.pose, OBSTACLE_COLOR);
         entities.push(e);
     }
     for v in &world.vehicles {

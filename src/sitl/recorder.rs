@@ -104,6 +104,7 @@ impl Recorder {
             record_mcap(m, &self.names[vehicle], frame, est, out, runner.contacts()).map_err(RunError::Io)?;
         }
         if let Some(l) = self.live.as_mut() {
+            l.update_obstacles(|i| runner.sim().obstacle_pose(i));
             let o = &frame.odometry;
             l.pose(vehicle, o.stamp.time_ns, &o.position_m, &o.q_wxyz);
         }
