@@ -7,8 +7,8 @@
 //!
 //! Poses go out at most every [`POSE_PERIOD`] of wall time per vehicle and the scene every
 //! [`SCENE_PERIOD`] (so a client that connects late gets it), or with the poses while a scripted
-//! event moves an obstacle: a lockstep run at 30× real time
-//! is not slowed by its viewer, and nothing here feeds back into the run. Each view has its own
+//! event moves an obstacle: a lockstep run at 30× real time is not slowed by its viewer, and
+//! nothing here feeds back into the run. Each view has its own
 //! SDK context, so views (and tests) in one process never see each other's channels.
 
 use std::net::SocketAddr;
@@ -74,17 +74,15 @@ impl LiveView {
             .map_err(|e| format!("foxglove live view on {address}: {e}"))?;
         let address = SocketAddr::new(address.ip(), server.port());
         let frames = world.vehicles.iter().map(|v| format!("{}/base_link", v.name)).collect();
-        let first_obstacle = usize::from(world.ground.is_some());
+        let scene_message = scene_of(world);
         let movable = world
             .obstacles
             .iter()
             .enumerate()
             .filter(|(_, o)| o.movable)
-            .map(|(index, o)| MovableObstacle {
-                index,
-                entity: first_obstacle + index,
-                geometry: o.shape.geometry.clone(),
-                drawn: o.shape.pose,
+            .filter_map(|(index, o)| {
+                let entity = scene_message.entities.iter().position(|e| e.id == o.shape.name)?;
+                Some(MovableObstacle { index, entity, geometry: o.shape.geometry.clone(), drawn: o.shape.pose })
             })
             .collect();
         Ok(LiveView {
@@ -93,7 +91,7 @@ impl LiveView {
             address,
             tf,
             scene,
-            scene_message: scene_of(world),
+            scene_message,
             frames,
             last_pose: vec![None; world.vehicles.len()],
             last_scene: None,

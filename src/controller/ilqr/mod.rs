@@ -70,12 +70,12 @@ pub mod cost;
 pub mod problems;
 mod riccati;
 
-use crate::math::Vec3;
 use nalgebra::{Matrix4, SMatrix};
 
 use crate::controller::model::{
     Control, ControllerModelError, ErrorState, InputJacobian, QuadModel, QuadState, StateJacobian, NX,
 };
+use crate::math::Vec3;
 pub use cost::{
     Cost, CostError, RawQuaternionCost, RawWeights, StageDerivatives, TerminalDerivatives, TrackingCost,
     TrackingWeights,
