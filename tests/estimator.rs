@@ -264,18 +264,22 @@ fn nan_and_impossible_samples_are_rejected_and_counted_never_propagated() {
         ekf.update(&flight.tick());
     }
     let before = ekf.counters().rejected_samples;
+    let mut corrupted = [0u64; 3];
     for k in 0..100 {
         let mut f = flight.tick();
         if let Some(imu) = f.imu.as_mut() {
             if k % 3 == 0 {
                 imu.delta_velocity_m_s[1] = f64::NAN;
+                corrupted[0] += 1;
             }
         }
         if let Some(b) = f.baro.as_mut() {
             b.pressure_pa = f64::INFINITY;
+            corrupted[1] += 1;
         }
         if let Some(g) = f.gps.as_mut() {
             g.latitude_deg = 400.0;
+            corrupted[2] += 1;
         }
         let est = ekf.update(&f);
         assert!(
@@ -285,7 +289,13 @@ fn nan_and_impossible_samples_are_rejected_and_counted_never_propagated() {
         assert!(est.health & health_bits::VALID != 0);
     }
     let rejected = ekf.counters().rejected_samples - before;
-    assert!(rejected >= 34 + 5 + 4, "IMU, baro and GPS rejections counted: {rejected}");
+    assert!(corrupted.iter().all(|n| *n > 0), "every sensor must deliver a corrupted sample: {corrupted:?}");
+    // Each corrupted sample counted once, none of the others.
+    assert_eq!(
+        rejected,
+        corrupted.iter().sum::<u64>(),
+        "rejections counted vs IMU, baro, GPS samples corrupted {corrupted:?}"
+    );
 }
 
 #[test]
@@ -314,6 +324,37 @@ fn after_a_hard_landing_that_clips_the_accelerometer_the_filter_recovers_on_gps_
     assert!(clipped > 0, "the impact must saturate the accelerometer for this test to mean anything");
     assert!(worst_late < 0.5, "position error at rest after the crash: {worst_late} m");
     assert_eq!(degraded_late, 0, "ticks still flagged degraded long after the impact");
+}
+
+#[test]
+fn the_published_variance_covers_a_clipped_impact_at_once_and_stays_consistent() {
+    // The published estimate is the fusion horizon's state re-integrated to now, so its
+    // variance must be carried to now too: a clipped impact (the velocity change lost) has to
+    // widen it in the tick the clipped sample arrives, not a fusion delay (120 ms) later.
+    let w = world("", 21, 4.0, true);
+    let mut ekf = ekf_for(&w);
+    let mut flight = Flight::new(w, Pilot::Drop { t0: 3.0, hold: Vec3::new(0.0, 0.0, 4.0) });
+    let mut eval = Evaluator::new("quad", "ekf");
+    let mut first_clipped = None;
+    for k in 0..2500 {
+        let f = flight.tick();
+        let est = ekf.update(&f);
+        eval.observe(&f.odometry, &est, flight.biases());
+        let clipped = f.imu.as_ref().is_some_and(|m| m.clipping & 0b111 != 0);
+        if clipped && first_clipped.is_none() {
+            first_clipped = Some(k);
+            let var_v = est.variance[3..6].iter().cloned().fold(f64::INFINITY, f64::min);
+            assert!(
+                var_v >= rotorsim::estimator::ekf::filter::CLIPPED_VELOCITY_VAR,
+                "tick {k}: published velocity variance {var_v} (m/s)² right after a clipped sample"
+            );
+        }
+    }
+    assert!(first_clipped.is_some(), "the impact must saturate the accelerometer for this test to mean anything");
+    // 15 error states: a consistent diagonal gives about 15 (the horizon's variance gave 50–80
+    // here, all of it from the ticks after the impact).
+    let nees = eval.report().average_nees;
+    assert!(nees < 20.0, "average published-state NEES {nees}");
 }
 
 #[test]
@@ -353,7 +394,12 @@ fn nees_is_consistent_over_20_seeded_runs() {
         averages.len(),
         inside * 100.0
     );
-    assert!((12.64..=17.54).contains(&mean), "average NEES {mean}");
+    // The bounds above are for one tick's average over the runs; the mean over 2000 ticks is
+    // held to ±10 % of 15, and most ticks to the per-tick bounds (measured: 16.3, 76 % — the
+    // filter is a little overconfident at the horizon, and neighbouring ticks are correlated,
+    // so the fraction inside varies more than for independent draws).
+    assert!((13.5..=16.5).contains(&mean), "average NEES {mean}");
+    assert!(inside >= 0.7, "only {:.0} % of ticks inside the 95 % bounds", inside * 100.0);
 }
 
 fn error_at_horizon(truth: &VehicleOdometry, x: &Nominal, ba: Vec3, bg: Vec3) -> nalgebra::SVector<f64, N> {

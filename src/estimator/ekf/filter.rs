@@ -126,6 +126,29 @@ pub fn transition(x: &Nominal, d: &ImuDelta) -> Cov {
     f
 }
 
+/// Consecutive intervals as one: durations and velocity changes summed (the velocity changes
+/// in the first interval's body frame), rotations composed, clipped if any was; None if there
+/// are none.
+pub fn compose<'a>(intervals: impl IntoIterator<Item = &'a ImuDelta>) -> Option<ImuDelta> {
+    let mut window: Option<ImuDelta> = None;
+    let mut turned = Quat::identity();
+    for d in intervals {
+        let w = window.get_or_insert(ImuDelta {
+            dt: 0.0,
+            dtheta: Vec3::zeros(),
+            dvel: Vec3::zeros(),
+            clipped: false,
+            ..*d
+        });
+        w.t_end_ns = d.t_end_ns;
+        w.dt += d.dt;
+        w.dvel += turned * d.dvel;
+        w.clipped |= d.clipped;
+        turned *= Quat::from_scaled_axis(d.dtheta);
+    }
+    window.map(|w| ImuDelta { dtheta: turned.scaled_axis(), ..w })
+}
+
 /// Process noise of one interval.
 pub fn process_noise(noise: &ProcessNoise, dt: f64) -> Cov {
     let mut q = Cov::zeros();
@@ -169,9 +192,12 @@ impl Filter {
         self.cov = f * self.cov * f.transpose() + process_noise(noise, d.dt);
         if d.clipped {
             // A saturated accelerometer lost part of a real velocity change (a hard landing, a
-            // crash): widen the velocity uncertainty so the aiding sensors can pull it back.
+            // crash): widen the velocity uncertainty so the aiding sensors can pull it back. An
+            // impact can take the whole speed, so the variance is at least the speed squared.
+            let floor = CLIPPED_VELOCITY_VAR + self.x.v.norm_squared();
             for k in 0..3 {
-                self.cov[(V + k, V + k)] += CLIPPED_VELOCITY_VAR;
+                let var = &mut self.cov[(V + k, V + k)];
+                *var = (*var + CLIPPED_VELOCITY_VAR).max(floor);
             }
         }
         self.cov = (self.cov + self.cov.transpose()) * 0.5;

@@ -186,6 +186,8 @@ pub struct Ekf {
     reset_flag: bool,
     last_gyro: Vec3,
     output: Option<Nominal>,
+    /// The covariance of `output`: the horizon's carried over the buffered intervals.
+    output_cov: Option<Cov>,
 }
 
 impl Ekf {
@@ -206,6 +208,7 @@ impl Ekf {
             reset_flag: false,
             last_gyro: Vec3::zeros(),
             output: None,
+            output_cov: None,
         }
     }
 
@@ -261,6 +264,7 @@ impl Ekf {
         self.filter = None;
         self.alignment = Alignment::default();
         self.output = None;
+        self.output_cov = None;
         self.counters.resets += 1;
         self.reset_flag = true;
     }
@@ -502,7 +506,7 @@ impl Ekf {
         if std::mem::take(&mut self.reset_flag) {
             health |= health_bits::RESET;
         }
-        let (Some(f), Some(out)) = (&self.filter, &self.output) else {
+        let (Some(cov), Some(out)) = (&self.output_cov, &self.output) else {
             return VehicleStateEstimate { stamp, health, source: estimate_source::EKF, ..Default::default() };
         };
         health |= health_bits::ALIGNED;
@@ -517,7 +521,7 @@ impl Ekf {
         }
         let mut variance = [0.0; 15];
         for (i, v) in variance.iter_mut().enumerate() {
-            *v = f.cov[(i, i)];
+            *v = cov[(i, i)];
         }
         VehicleStateEstimate {
             stamp,
@@ -573,6 +577,27 @@ fn cov_set_xy(f: &mut Filter, var: f64) {
     f.cov[(P + 1, P + 1)] = var;
 }
 
+impl Ekf {
+    /// The covariance of the published estimate (the horizon's state re-integrated over the
+    /// buffered IMU intervals to now): the horizon's covariance carried over those intervals as
+    /// one (their composed rotation and summed velocity change, ~1.5 µs instead of one
+    /// prediction per interval). Without it the published variance is the horizon's, a fusion
+    /// delay old: a clipped impact widened it only 120 ms after the estimate had gone wrong
+    /// (published-state NEES in the thousands for those ticks). The intervals up to the last
+    /// clipped one are carried apart from the rest, so the velocity lost in the impact also
+    /// widens the position for the time after it.
+    fn covariance_now(&self, f: &Filter) -> Cov {
+        let split = self.imu_buffer.iter().rposition(|d| d.clipped).map_or(0, |i| i + 1);
+        let mut carried = f.clone();
+        for part in [self.imu_buffer.range(..split), self.imu_buffer.range(split..)] {
+            if let Some(window) = filter::compose(part) {
+                carried.predict(&window, &self.cfg.gravity_w, &self.cfg.noise);
+            }
+        }
+        carried.cov
+    }
+}
+
 impl Estimator for Ekf {
     fn update(&mut self, frame: &SensorFrame) -> VehicleStateEstimate {
         let now = frame.clock.stamp.time_ns;
@@ -599,6 +624,7 @@ impl Estimator for Ekf {
                     out = filter::propagate(&out, d, &self.cfg.gravity_w);
                 }
                 self.output = Some(out);
+                self.output_cov = Some(self.covariance_now(f));
             }
         }
         self.estimate(frame)
