@@ -20,12 +20,16 @@ use rotorsim::sitl::WorldRunner;
 use rotorsim::world::WorldModel;
 
 fn resting_world(extra: &str) -> WorldModel {
+    resting_world_seeded(5, extra)
+}
+
+fn resting_world_seeded(seed: u64, extra: &str) -> WorldModel {
     let text = format!(
         r#"
 [scenario]
 duration = 3.0
 [physics]
-seed = 5
+seed = {seed}
 [[vehicles]]
 name = "quad"
 model = "models/x_quad.urdf"
@@ -156,7 +160,11 @@ fn gps_fixes_arrive_exactly_the_configured_delay_after_measurement() {
 }
 
 fn imu_trace(extra: &str) -> Vec<[f64; 3]> {
-    let mut runner = WorldRunner::new(resting_world(extra)).unwrap();
+    imu_trace_of(resting_world(extra))
+}
+
+fn imu_trace_of(world: WorldModel) -> Vec<[f64; 3]> {
+    let mut runner = WorldRunner::new(world).unwrap();
     (0..200)
         .map(|_| {
             runner.advance().unwrap();
@@ -171,15 +179,10 @@ fn the_same_seed_gives_identical_samples_and_sensors_do_not_share_streams() {
     assert_eq!(a, imu_trace(""));
     // Changing the GPS and switching off the rangefinder leaves the IMU's samples untouched.
     assert_eq!(a, imu_trace("gps.horizontal_noise = 3.0\nrangefinder.enabled = false"));
-    // A different world seed changes them.
-    let other = {
-        let text = std::fs::read_to_string(repo_path("worlds/hover.toml")).unwrap();
-        let w = WorldModel::from_str(&text.replace("seed = 7", "seed = 8"), &repo_path("worlds/hover.toml")).unwrap();
-        let mut r = WorldRunner::new(w).unwrap();
-        r.advance().unwrap();
-        r.frame(0).imu.unwrap().delta_velocity_m_s
-    };
-    assert_ne!(other, a[0]);
+    // The same scene with another world seed: other noise, every sample of it (the physics is
+    // the same, so only the noise can differ).
+    let other = imu_trace_of(resting_world_seeded(6, ""));
+    assert!(a.iter().zip(&other).all(|(x, y)| x != y), "a sample kept its value under another seed");
 }
 
 #[test]
