@@ -41,22 +41,19 @@ fn main() -> ExitCode {
         }
         Command::Run { world, components, recording } => commands::run(&world, &components, &recording, verbosity),
         Command::World { world, instance, summary, log, mcap, pacing, live, pin_cpu } => {
-            commands::pin(pin_cpu);
             let speed = live.speed(&pacing);
             let foxglove = live.foxglove;
             let a = WorldArgs { world: &world, instance: instance.as_deref(), summary, log, mcap, speed, foxglove };
-            commands::world_process(a, verbosity)
+            commands::pin(pin_cpu).and_then(|()| commands::world_process(a, verbosity))
         }
-        Command::Estimator { world, vehicle, estimator, instance, pin_cpu } => {
-            commands::pin(pin_cpu);
-            commands::estimator(&world, vehicle.as_deref(), estimator, instance.as_deref())
-        }
-        Command::Controller { world, vehicle, controller, instance, pin_cpu } => {
-            commands::pin(pin_cpu);
-            commands::controller(&world, vehicle.as_deref(), controller, instance.as_deref())
-        }
+        Command::Estimator { world, vehicle, estimator, instance, pin_cpu } => commands::pin(pin_cpu)
+            .and_then(|()| commands::estimator(&world, vehicle.as_deref(), estimator, instance.as_deref())),
+        Command::Controller { world, vehicle, controller, instance, pin_cpu } => commands::pin(pin_cpu)
+            .and_then(|()| commands::controller(&world, vehicle.as_deref(), controller, instance.as_deref())),
         Command::Plot { run_dir } => commands::plot(&run_dir),
         Command::Batch { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir, logs } => {
+            // The parser holds --runs to 1..=1 000 000.
+            let runs = runs as usize;
             let a =
                 commands::BatchArgs { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir, logs };
             commands::batch(a, verbosity)

@@ -29,6 +29,8 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("extension_unknown_attribute.urdf", &[":176: <rotorsim><body_drag> linar", "unknown attribute"]),
     ("extension_unknown_element.urdf", &[":175: <rotorsim><rotor_inertial>", "unknown element"]),
     ("hover_and_rotor_speeds.toml", &[":10: vehicles[0].rotor_speeds", "not both"]),
+    ("huge_command_timeout.toml", &[":2: sitl.command_timeout = 1e300", "at most 3600"]),
+    ("huge_duration.toml", &[":2: scenario.duration = 1e9", "at most 86400"]),
     (
         "inertia_not_positive_definite.urdf",
         &[":20: <link name=\"base_link\"> inertial/inertia", "not positive definite"],
@@ -61,13 +63,16 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("plugin_negative_motor_constant.urdf", &[":105:", "motorConstant = \"-1.48e-06\""]),
     ("plugin_text_time_constant.urdf", &[":102:", "timeConstantUp = \"fast\": not a number"]),
     ("plugin_unknown_joint.urdf", &[":137:", "jointName = \"rotor_9_joint\": no such joint"]),
+    ("rotor_axis_down.urdf", &[":53: <joint name=\"rotor_0_joint\"> axis", "upward (+z)"]),
     ("rotor_speed_too_fast.toml", &[":9: vehicles[0].rotor_speeds = 3000", "[0, 2100]"]),
     ("rotor_speeds_count.toml", &[":9: vehicles[0].rotor_speeds", "has 2 values", "4 rotors"]),
+    ("rotors_all_one_direction.urdf", &["<robot name=\"x_quad\"> rotors", "yaw", "rank 3 < 4"]),
     ("shape_wrong_field.toml", &[":13:", "unknown field `size`"]),
     ("syntax_error.toml", &[":3:"]),
     ("unknown_field.toml", &[":2:1:", "unknown field `dtt`"]),
     ("unknown_override.toml", &[":12:", "unknown field `masss`"]),
     ("unknown_shape.toml", &[":13:", "unknown variant `cone`"]),
+    ("upward_gravity.toml", &[":4: physics.gravity", "must point down"]),
     ("vehicle_name_with_slash.toml", &[":6: vehicles[0].name", "topic names"]),
     ("zero_box_size.urdf", &[":20:", "size.y = 0"]),
     ("zero_mass.urdf", &[":20:", "has no mass"]),
@@ -117,4 +122,24 @@ fn the_cli_reports_bad_input_in_one_line_with_exit_code_2() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "one line, no backtrace: {err}");
     assert!(err.starts_with("rotorsim: error: ") && err.contains("physics.dt"), "{err}");
+}
+
+#[test]
+fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
+    let world = repo_path("worlds/hover.toml");
+    let w = world.to_str().unwrap();
+    let cases: &[(&[&str], &str)] = &[
+        (&["sitl", w, "--speed", "0"], "--speed"),
+        (&["sitl", w, "--speed=-1"], "--speed"),
+        (&["sitl", w, "--speed", "NaN"], "--speed"),
+        (&["world", w, "--pin-cpu", "4096", "--instance", "bad-args"], "--pin-cpu"),
+        (&["batch", w, "--runs", "18446744073709551615"], "--runs"),
+        (&["ardupilot", w, "--timeout", "1e30"], "--timeout"),
+    ];
+    for (args, name) in cases {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
+        assert!(err.contains(name) && !err.contains("panicked"), "{args:?}: {err}");
+    }
 }

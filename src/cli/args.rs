@@ -67,7 +67,7 @@ pub struct Pacing {
     #[arg(long, conflicts_with = "speed")]
     pub realtime: bool,
     /// Pace to N times real time.
-    #[arg(long)]
+    #[arg(long, value_parser = speed_factor)]
     pub speed: Option<f64>,
 }
 
@@ -140,7 +140,7 @@ pub enum Command {
         pacing: Pacing,
         #[command(flatten)]
         live: Live,
-        #[arg(long)]
+        #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
     /// An estimator process: sensors in, VehicleStateEstimate out.
@@ -153,7 +153,7 @@ pub enum Command {
         estimator: EstimatorKind,
         #[arg(long)]
         instance: Option<String>,
-        #[arg(long)]
+        #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
     /// A controller process: VehicleStateEstimate in, ActuatorMotors out.
@@ -165,7 +165,7 @@ pub enum Command {
         controller: ControllerKind,
         #[arg(long)]
         instance: Option<String>,
-        #[arg(long)]
+        #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
     /// Monte-Carlo flips with model mismatch, noise seeds and a gust, per controller, in parallel.
@@ -173,8 +173,8 @@ pub enum Command {
         #[arg(default_value = "worlds/default.toml")]
         world: PathBuf,
         /// Runs per controller.
-        #[arg(long, default_value_t = 100)]
-        runs: usize,
+        #[arg(long, default_value_t = 100, value_parser = clap::value_parser!(u64).range(1..=MAX_RUNS))]
+        runs: u64,
         /// Seed of the variations.
         #[arg(long, default_value_t = 1)]
         seed: u64,
@@ -239,7 +239,7 @@ pub enum Command {
         bind: Option<SocketAddr>,
         /// Stop when ArduPilot has sent nothing for this many seconds (wall time) after it
         /// started sending.
-        #[arg(long, default_value_t = 10.0)]
+        #[arg(long, default_value_t = 10.0, value_parser = link_timeout)]
         timeout: f64,
         /// Vehicle ArduPilot flies (default: the first).
         #[arg(long)]
@@ -256,4 +256,34 @@ pub enum Command {
         #[command(flatten)]
         live: Live,
     },
+}
+
+/// Most runs a batch takes (its table and JSON hold every run).
+const MAX_RUNS: u64 = 1_000_000;
+
+/// A finite number in (0, max], or a message saying what `what` must be.
+fn positive_up_to(s: &str, max: f64, what: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if v.is_finite() && v > 0.0 && v <= max => Ok(v),
+        _ => Err(format!("{what} must be a number in (0, {max}]")),
+    }
+}
+
+/// `--speed`: a factor of real time.
+fn speed_factor(s: &str) -> Result<f64, String> {
+    positive_up_to(s, 1e6, "the factor of real time")
+}
+
+/// `--timeout` of the ArduPilot link: seconds, at most a day.
+fn link_timeout(s: &str) -> Result<f64, String> {
+    positive_up_to(s, 86_400.0, "the timeout (seconds)")
+}
+
+/// `--pin-cpu`: an index the kernel's CPU sets can hold.
+fn cpu_index(s: &str) -> Result<usize, String> {
+    let max = libc::CPU_SETSIZE as usize;
+    match s.parse::<usize>() {
+        Ok(c) if c < max => Ok(c),
+        _ => Err(format!("a CPU index below {max}")),
+    }
 }

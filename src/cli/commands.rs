@@ -240,10 +240,11 @@ fn instance(arg: Option<&str>) -> Result<Instance, Failure> {
     Instance::from_arg_or_env(arg).map_err(Failure::BadInput)
 }
 
-pub fn pin(cpu: Option<usize>) {
+pub fn pin(cpu: Option<usize>) -> Outcome {
     if let Some(c) = cpu {
-        processes::pin_to_cpu(c);
+        processes::pin_to_cpu(c).map_err(|e| Failure::BadInput(format!("--pin-cpu {c}: {e}")))?;
     }
+    Ok(())
 }
 
 pub struct WorldArgs<'a> {
@@ -319,9 +320,6 @@ pub struct BatchArgs {
 pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     use rotorsim::sitl::batch::{batch, table, BatchOptions};
     let w = load_world(&a.world)?;
-    if a.runs == 0 {
-        return Err(Failure::BadInput("--runs must be at least 1".into()));
-    }
     if !(0.0..0.5).contains(&a.mismatch) || !a.gust.is_finite() || a.gust < 0.0 {
         return Err(Failure::BadInput("--mismatch must lie in [0, 0.5) and --gust be a non-negative speed".into()));
     }

@@ -38,12 +38,25 @@ fn t(e: crate::transport::TransportError) -> RunError {
 
 /// Pins this process to one CPU: the lockstep chain runs one process at a time, and a wake-up
 /// on the same core costs ~5 µs instead of ~40 µs across cores on this kind of VM.
-pub fn pin_to_cpu(cpu: usize) {
-    // SAFETY: a zeroed cpu_set_t is valid; CPU_SET and sched_setaffinity only read/write it.
-    unsafe {
+/// Fails for a CPU this process may not run on (or beyond what a CPU set holds).
+pub fn pin_to_cpu(cpu: usize) -> std::io::Result<()> {
+    if cpu >= libc::CPU_SETSIZE as usize {
+        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "beyond the largest CPU index"));
+    }
+    // SAFETY: a zeroed cpu_set_t is valid; CPU_SET (index checked above) and sched_setaffinity
+    // only read/write it.
+    let r = unsafe {
         let mut set: libc::cpu_set_t = std::mem::zeroed();
         libc::CPU_SET(cpu, &mut set);
-        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set);
+        libc::sched_setaffinity(0, std::mem::size_of::<libc::cpu_set_t>(), &set)
+    };
+    match r {
+        0 => Ok(()),
+        _ if std::io::Error::last_os_error().raw_os_error() == Some(libc::EINVAL) => Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "not a CPU this process may run on (see `nproc`)",
+        )),
+        _ => Err(std::io::Error::last_os_error()),
     }
 }
 
@@ -261,7 +274,7 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
     wait_until("every controller's wake-up notifier", || waiter.notifiers() >= names.len())?;
 
     let start = Instant::now();
-    let mut cycles_ns = Vec::with_capacity(runner.end_tick() as usize + 1);
+    let mut cycles_ns = Vec::with_capacity((runner.end_tick() as usize + 1).min(1 << 20));
     loop {
         let tick = runner.tick();
         let mut frames = Vec::with_capacity(names.len());

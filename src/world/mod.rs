@@ -189,6 +189,11 @@ impl VehicleSpec {
     }
 }
 
+/// Longest scenario, s (a day; logs and timing keep every tick).
+const MAX_DURATION_S: f64 = 86_400.0;
+/// Longest a SITL process waits for a peer's message, s.
+const MAX_COMMAND_TIMEOUT_S: f64 = 3_600.0;
+
 struct Compiler<'a> {
     text: &'a str,
     file: &'a str,
@@ -217,11 +222,22 @@ impl<'a> Compiler<'a> {
         }
     }
 
-    fn positive(&self, path: &[Seg], v: f64) -> Result<f64, WorldError> {
-        if v.is_finite() && v > 0.0 {
+    fn positive_up_to(&self, path: &[Seg], v: f64, max: f64) -> Result<f64, WorldError> {
+        if v.is_finite() && v > 0.0 && v <= max {
             Ok(v)
         } else {
-            Err(self.invalid(path, format!("= {v}: must be finite and positive")))
+            let shown = if v.abs() >= 1e6 { format!("{v:e}") } else { v.to_string() };
+            Err(self.invalid(path, format!("= {shown}: must be positive and at most {max}")))
+        }
+    }
+
+    /// Gravity along −z (ENU, SPEC.md): the estimators align on it and hover from it.
+    fn gravity(&self, path: &[Seg], g: &[f64; 3]) -> Result<(), WorldError> {
+        self.finite(path, g)?;
+        if g[2] < 0.0 && g[0] == 0.0 && g[1] == 0.0 {
+            Ok(())
+        } else {
+            Err(self.invalid(path, format!("= {g:?}: must point down, [0, 0, -g] with g > 0 (the world is ENU)")))
         }
     }
 
@@ -236,12 +252,13 @@ impl<'a> Compiler<'a> {
     fn compile(&self, path: &Path, w: &WorldFile) -> Result<WorldModel, WorldError> {
         use Seg::*;
         let dt_ns = step_ns(w.physics.dt).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e.to_string()))?;
-        self.finite(&[Key("physics"), Key("gravity")], &w.physics.gravity)?;
+        self.gravity(&[Key("physics"), Key("gravity")], &w.physics.gravity)?;
         let control_steps = crate::time::steps_per_period(dt_ns, w.sitl.control_rate)
             .map_err(|e| self.invalid(&[Key("sitl"), Key("control_rate")], e.to_string()))?;
-        let command_timeout_s = self.positive(&[Key("sitl"), Key("command_timeout")], w.sitl.command_timeout)?;
+        let command_timeout_s =
+            self.positive_up_to(&[Key("sitl"), Key("command_timeout")], w.sitl.command_timeout, MAX_COMMAND_TIMEOUT_S)?;
         let duration = w.scenario.duration.unwrap_or(10.0);
-        self.positive(&[Key("scenario"), Key("duration")], duration)?;
+        self.positive_up_to(&[Key("scenario"), Key("duration")], duration, MAX_DURATION_S)?;
 
         let ground = if w.ground.enabled {
             self.finite(&[Key("ground"), Key("height")], &[w.ground.height])?;

@@ -205,9 +205,9 @@ impl Bridge {
                 .ok_or_else(|| BridgeError::Config(format!("{file}: no vehicle named {name:?}")))?,
             None => 0,
         };
-        if !(opts.timeout_s.is_finite() && opts.timeout_s > 0.0) {
+        if !(opts.timeout_s.is_finite() && opts.timeout_s > 0.0 && opts.timeout_s <= 86_400.0) {
             return Err(BridgeError::Config(format!(
-                "timeout {} s: must be a positive number of seconds",
+                "timeout {} s: must be a positive number of seconds, at most a day",
                 opts.timeout_s
             )));
         }
