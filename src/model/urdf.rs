@@ -94,7 +94,7 @@ impl<'a> Loader<'a> {
         let effects = self.effects(&ext)?;
         let aero = self.aero(&ext)?;
         let collision = self.collision(&tree, &mut warnings)?;
-        Ok(VehicleModel {
+        let model = VehicleModel {
             name: self.robot.name.clone(),
             source: self.path.to_path_buf(),
             mass_kg,
@@ -105,7 +105,53 @@ impl<'a> Loader<'a> {
             effects,
             collision,
             warnings,
-        })
+        };
+        self.check_flyable(&model)?;
+        Ok(model)
+    }
+
+    /// What a multirotor needs to hover and be steered: every rotor pushing up, and rotors
+    /// that together command thrust, roll, pitch and yaw independently (the allocation's
+    /// [F_z, τ_x, τ_y, τ_z] rows of full rank). Three rotors, one spin direction for all or
+    /// rotors on one line fail the second.
+    fn check_flyable(&self, model: &VehicleModel) -> Result<(), Invalid> {
+        for r in &model.rotors {
+            if r.axis_b.z <= 0.0 {
+                return Err(self.err(
+                    "joint",
+                    &r.joint,
+                    "axis",
+                    format!(
+                        "is {:.3?} in the body frame: a rotor's thrust must have an upward (+z) part",
+                        r.axis_b.as_slice()
+                    ),
+                ));
+            }
+        }
+        let mut a = super::allocation::AllocationMatrix::from_model(model).thrust_and_torques();
+        // Rows in their own units (N, N m): scaled to a largest entry of 1 before the rank test.
+        for mut row in a.row_iter_mut() {
+            let max = row.amax();
+            if max > 0.0 {
+                row /= max;
+            }
+        }
+        let sv = a.singular_values();
+        let rank = sv.iter().filter(|s| **s > 1e-6 * sv.max()).count();
+        if rank < 4 {
+            return Err(Invalid {
+                file: self.file.into(),
+                line: None,
+                element: format!("<robot name=\"{}\">", self.robot.name),
+                field: "rotors".into(),
+                message: format!(
+                    "{} rotors cannot command thrust, roll, pitch and yaw independently (allocation rank {rank} < 4): \
+                     check the rotor positions and spin directions",
+                    model.rotors.len()
+                ),
+            });
+        }
+        Ok(())
     }
 
     fn tree(&self) -> Result<Tree, Invalid> {
