@@ -50,6 +50,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("not_robot.urdf", &[":1: <model>", "root element must be <robot>"]),
     ("not_xml.urdf", &["not well-formed XML", "unexpected end of stream"]),
     ("one_rotor.urdf", &["found 1 motor-model plugin", "at least 2"]),
+    ("override_inertia_triangle.toml", &[":14: vehicles[0].overrides.inertia", "triangle inequality"]),
     (
         "plugin_bad_direction.urdf",
         &[":139: <plugin name=\"rotor_2_motor_model\"> turningDirection = \"clockwise\"", "cw or ccw"],
@@ -67,7 +68,9 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("rotor_speed_too_fast.toml", &[":9: vehicles[0].rotor_speeds = 3000", "[0, 2100]"]),
     ("rotor_speeds_count.toml", &[":9: vehicles[0].rotor_speeds", "has 2 values", "4 rotors"]),
     ("rotors_all_one_direction.urdf", &["<robot name=\"x_quad\"> rotors", "yaw", "rank 3 < 4"]),
+    ("scenario_name_path.toml", &[":2: scenario.name", "path separator"]),
     ("shape_wrong_field.toml", &[":13:", "unknown field `size`"]),
+    ("start_below_ground.toml", &[":11: vehicles[0].position", "below the ground (height 100)"]),
     ("syntax_error.toml", &[":3:"]),
     ("unknown_field.toml", &[":2:1:", "unknown field `dtt`"]),
     ("unknown_override.toml", &[":12:", "unknown field `masss`"]),

@@ -155,3 +155,19 @@ impl VehicleModel {
         AllocationMatrix::from_model(self)
     }
 }
+
+/// A physical inertia tensor: positive definite, principal moments within the triangle
+/// inequality (each at most the sum of the others, as for every real body).
+pub fn check_inertia(inertia: &Mat3) -> Result<(), String> {
+    let eig = nalgebra::SymmetricEigen::new(*inertia).eigenvalues;
+    let (min, max) = (eig.min(), eig.max());
+    let moments = format!("principal moments {:.4e} {:.4e} {:.4e}", eig[0], eig[1], eig[2]);
+    if !(min > 1e-12 * max.max(1e-30)) {
+        return Err(format!("not positive definite ({moments})"));
+    }
+    let sum: f64 = eig.iter().sum();
+    if eig.iter().any(|&e| e > sum - e + 1e-9 * sum) {
+        return Err(format!("{moments} violate the triangle inequality (no real body has them)"));
+    }
+    Ok(())
+}

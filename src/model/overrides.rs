@@ -98,6 +98,9 @@ impl ModelOverrides {
         if let Some(v) = self.inertia_scale {
             m.inertia_b *= check("inertia_scale", v, false)?;
         }
+        if self.inertia.is_some() {
+            super::check_inertia(&m.inertia_b).map_err(|message| OverrideError { field: "inertia", message })?;
+        }
         for r in &mut m.rotors {
             if let Some(v) = self.motor_constant {
                 r.motor_constant = check("motor_constant", v, false)?;

@@ -8,7 +8,6 @@
 use std::collections::BTreeMap;
 use std::path::Path;
 
-use nalgebra::SymmetricEigen;
 use roxmltree::Document;
 
 use super::error::{Invalid, ModelError};
@@ -285,31 +284,8 @@ impl<'a> Loader<'a> {
             let d = c - com;
             inertia += i + (Mat3::identity() * d.norm_squared() - d * d.transpose()) * *m;
         }
-        let eig = SymmetricEigen::new(inertia).eigenvalues;
-        let (min, max) = (eig.min(), eig.max());
-        if min <= 1e-12 * max.max(1e-30) {
-            return Err(self.err(
-                "link",
-                &tree.root,
-                "inertial/inertia",
-                format!(
-                    "composite inertia is not positive definite (principal moments {:.4e} {:.4e} {:.4e})",
-                    eig[0], eig[1], eig[2]
-                ),
-            ));
-        }
-        let sum: f64 = eig.iter().sum();
-        if eig.iter().any(|&e| e > sum - e + 1e-9 * sum) {
-            return Err(self.err(
-                "link",
-                &tree.root,
-                "inertial/inertia",
-                format!(
-                    "principal moments {:.4e} {:.4e} {:.4e} violate the triangle inequality (no real body has them)",
-                    eig[0], eig[1], eig[2]
-                ),
-            ));
-        }
+        super::check_inertia(&inertia)
+            .map_err(|m| self.err("link", &tree.root, "inertial/inertia", format!("composite inertia: {m}")))?;
         Ok((mass, com, inertia))
     }
 

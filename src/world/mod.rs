@@ -298,6 +298,12 @@ impl<'a> Compiler<'a> {
         }
         for (i, v) in w.vehicles.iter().enumerate() {
             vehicles.push(self.vehicle(i, v, gravity, &vehicles, dt_ns, control_steps)?);
+            if let Some(g) = ground.as_ref().filter(|g| v.position[2] < g.height) {
+                return Err(self.invalid(
+                    &[Key("vehicles"), Index(i), Key("position")],
+                    format!("z = {} is below the ground (height {})", v.position[2], g.height),
+                ));
+            }
         }
 
         let mut events = Vec::new();
@@ -306,6 +312,16 @@ impl<'a> Compiler<'a> {
         }
         events.sort_by_key(|e: &ScheduledEvent| e.tick);
 
+        if let Some(n) = &w.scenario.name {
+            let path_like =
+                n.is_empty() || n.starts_with('.') || n.chars().any(|c| c == '/' || c == '\\' || c.is_control());
+            if path_like {
+                return Err(self.invalid(
+                    &[Key("scenario"), Key("name")],
+                    format!("{n:?}: names the run directory, so it must not be empty, start with '.' or hold a path separator"),
+                ));
+            }
+        }
         let name = w.scenario.name.clone().unwrap_or_else(|| {
             path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "world".into())
         });
