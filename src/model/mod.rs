@@ -162,7 +162,7 @@ pub fn check_inertia(inertia: &Mat3) -> Result<(), String> {
     let eig = nalgebra::SymmetricEigen::new(*inertia).eigenvalues;
     let (min, max) = (eig.min(), eig.max());
     let moments = format!("principal moments {:.4e} {:.4e} {:.4e}", eig[0], eig[1], eig[2]);
-    if !(min > 1e-12 * max.max(1e-30)) {
+    if min.is_nan() || min <= 1e-12 * max.max(1e-30) {
         return Err(format!("not positive definite ({moments})"));
     }
     let sum: f64 = eig.iter().sum();
