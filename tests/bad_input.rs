@@ -28,6 +28,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("extension_negative_drag.urdf", &[":176: <rotorsim><body_drag> linear", "not negative"]),
     ("extension_unknown_attribute.urdf", &[":176: <rotorsim><body_drag> linar", "unknown attribute"]),
     ("extension_unknown_element.urdf", &[":175: <rotorsim><rotor_inertial>", "unknown element"]),
+    ("gps_delay_huge.toml", &[":11: vehicles[0].sensors.gps.delay = 1000 s", "at most 1 s"]),
     ("hover_and_rotor_speeds.toml", &[":10: vehicles[0].rotor_speeds", "not both"]),
     ("huge_command_timeout.toml", &[":2: sitl.command_timeout = 1e300", "at most 3600"]),
     ("huge_duration.toml", &[":2: scenario.duration = 1e9", "at most 86400"]),
@@ -37,6 +38,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ),
     ("inertia_triangle_inequality.urdf", &[":20:", "triangle inequality"]),
     ("joint_unknown_parent.urdf", &[":65: <joint name=\"rotor_1_joint\"> parent", "\"base\", which does not exist"]),
+    ("mag_field_vertical.toml", &[":11: vehicles[0].sensors.mag.field", "horizontal part"]),
     ("missing_collision_mesh.urdf", &[":20: <link name=\"base_link\"> collision/geometry/mesh", "no_such_body.stl"]),
     ("missing_mass_value.urdf", &["not a valid URDF", "missing field `value`"]),
     ("missing_model_file.toml", &[":7: vehicles[0].model", "no such file"]),
@@ -138,6 +140,9 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         (&["world", w, "--pin-cpu", "4096", "--instance", "bad-args"], "--pin-cpu"),
         (&["batch", w, "--runs", "18446744073709551615"], "--runs"),
         (&["ardupilot", w, "--timeout", "1e30"], "--timeout"),
+        // A batch evaluates flips: a world without one, or only the controller that does none.
+        (&["batch", w, "--runs", "2"], "has no [vehicles.mission.flip]"),
+        (&["batch", "--runs", "2", "--controllers", "hold"], "`hold` flies no flip"),
     ];
     for (args, name) in cases {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();

@@ -320,6 +320,17 @@ pub struct BatchArgs {
 pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     use rotorsim::sitl::batch::{batch, table, BatchOptions};
     let w = load_world(&a.world)?;
+    // Every figure of a batch is about the flip: refuse a batch that cannot fly one.
+    if w.vehicles[0].mission.flip.is_none() {
+        return Err(Failure::BadInput(format!(
+            "{}: vehicle {:?} has no [vehicles.mission.flip], and a batch evaluates flips",
+            a.world.display(),
+            w.vehicles[0].name
+        )));
+    }
+    if a.controllers.contains(&ControllerKind::Hold) {
+        return Err(Failure::BadInput("--controllers: `hold` flies no flip (use mission and/or clover)".into()));
+    }
     if !(0.0..0.5).contains(&a.mismatch) || !a.gust.is_finite() || a.gust < 0.0 {
         return Err(Failure::BadInput("--mismatch must lie in [0, 0.5) and --gust be a non-negative speed".into()));
     }

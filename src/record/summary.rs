@@ -85,6 +85,15 @@ impl std::fmt::Display for RunSummary {
             )?;
         }
         for e in &s.estimator {
+            if e.valid_ticks == 0 {
+                // Errors over no ticks would read as zero: say that nothing was estimated.
+                writeln!(
+                    out,
+                    "{} {}: no valid estimate in {} ticks (never aligned or never got a position)",
+                    e.vehicle, e.estimator, e.ticks
+                )?;
+                continue;
+            }
             // Only a filter with a covariance has a NEES (the dead-reckoning baseline has none).
             let nees = if e.average_nees.is_finite() { format!("{:.1}", e.average_nees) } else { "n/a".to_string() };
             writeln!(
@@ -171,5 +180,38 @@ impl VehicleTracker {
             max_altitude_m: self.max_z,
             max_horizontal_excursion_m: self.max_xy,
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::estimator::evaluate::Evaluator;
+    use crate::math::Vec3;
+    use crate::transport::messages::{VehicleOdometry, VehicleStateEstimate};
+
+    #[test]
+    fn an_estimator_that_never_gave_a_valid_estimate_is_reported_so_not_as_zero_error() {
+        let mut eval = Evaluator::new("quad", "ekf");
+        for _ in 0..3 {
+            // health 0: not valid.
+            eval.observe(&VehicleOdometry::default(), &VehicleStateEstimate::default(), (Vec3::zeros(), Vec3::zeros()));
+        }
+        let s = RunSummary {
+            world: "w.toml".into(),
+            scenario: "w".into(),
+            mode: "run".into(),
+            ticks: 3,
+            sim_time_s: 0.012,
+            wall_time_s: 0.001,
+            real_time_factor: 12.0,
+            vehicles: Vec::new(),
+            lockstep: None,
+            estimator: vec![eval.report()],
+            flip: Vec::new(),
+        };
+        let text = s.to_string();
+        assert!(text.contains("quad ekf: no valid estimate in 3 ticks"), "{text}");
+        assert!(!text.contains("position RMS"), "{text}");
     }
 }

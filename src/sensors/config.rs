@@ -390,6 +390,12 @@ impl SensorsSection {
     }
 }
 
+/// Weakest horizontal Earth field the estimators take a heading from, Gauss (Earth's is
+/// 0.05–0.4 G outside the magnetic poles).
+const MIN_HORIZONTAL_FIELD_GAUSS: f64 = 0.01;
+/// Longest GPS delay: the EKF fuses on a horizon this far behind now (receivers: 0.1–0.3 s).
+const MAX_GPS_DELAY_S: f64 = 1.0;
+
 impl SensorConfig {
     fn validate(&self) -> Result<(), SensorConfigError> {
         let err = |field: &str, message: String| Err(SensorConfigError { field: field.into(), message });
@@ -460,8 +466,18 @@ impl SensorConfig {
                 ),
             );
         }
-        if !self.mag.field_enu_gauss.iter().all(|c| c.is_finite()) {
+        let f = self.mag.field_enu_gauss;
+        if !f.iter().all(|c| c.is_finite()) {
             return err("mag.field", "must be finite".into());
+        }
+        if f[0].hypot(f[1]) < MIN_HORIZONTAL_FIELD_GAUSS {
+            return err(
+                "mag.field",
+                format!("= {f:?}: needs a horizontal part of at least {MIN_HORIZONTAL_FIELD_GAUSS} G (heading comes from it)"),
+            );
+        }
+        if self.gps.delay_s > MAX_GPS_DELAY_S {
+            return err("gps.delay", format!("= {} s: at most {MAX_GPS_DELAY_S} s", self.gps.delay_s));
         }
         Ok(())
     }
