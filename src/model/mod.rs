@@ -5,6 +5,7 @@
 //! A vehicle is one rigid body; rotors are data (a table with units), not spinning links.
 
 mod allocation;
+mod attributes;
 mod error;
 mod overrides;
 mod plugins;

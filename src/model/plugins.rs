@@ -177,7 +177,17 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
         match tag {
             "rotor_inertia" => {
                 let v = node.attribute("value").ok_or_else(|| invalid(file, line, &element, "value", "missing"))?;
-                ext.rotor_inertia = Some(parse_number(v).map_err(|m| invalid(file, line, &element, "value", &m))?);
+                let j = parse_number(v).map_err(|m| invalid(file, line, &element, "value", &m))?;
+                if !(j.is_finite() && j >= 0.0) {
+                    return Err(invalid(
+                        file,
+                        line,
+                        &element,
+                        "value",
+                        &format!("= {j}: must be finite and not negative"),
+                    ));
+                }
+                ext.rotor_inertia = Some(j);
             }
             "body_drag" => {
                 ext.body_drag_line = line;

@@ -10,6 +10,7 @@ use std::path::Path;
 
 use roxmltree::Document;
 
+use super::attributes;
 use super::error::{Invalid, ModelError};
 use super::plugins::{self, invalid, parse_number, Extension, MotorPlugin};
 use super::{BodyAero, Effects, Rotor, Spin, VehicleModel};
@@ -45,6 +46,7 @@ pub fn load_vehicle_from_str(text: &str, path: &Path) -> Result<VehicleModel, Mo
             "the root element must be <robot>",
         )));
     }
+    attributes::check(&doc, &file).map_err(ModelError::Invalid)?;
     let robot =
         urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf { file: file.clone(), message: e.to_string() })?;
     Loader { file: &file, path, doc: &doc, robot: &robot, dir: path.parent().unwrap_or(Path::new(".")) }
@@ -447,16 +449,8 @@ impl<'a> Loader<'a> {
         let position_b = tree.frames[&joint.child.link].translation;
 
         let inertia_kg_m2 = match ext.rotor_inertia {
-            Some(j) if j.is_finite() && j >= 0.0 => j,
-            Some(j) => {
-                return Err(invalid(
-                    self.file,
-                    p.line,
-                    "<rotorsim><rotor_inertia>",
-                    "value",
-                    &format!("= {j}: must be finite and not negative"),
-                ))
-            }
+            // Checked where it is read, with its line.
+            Some(j) => j,
             None => {
                 let link = self.robot.links.iter().find(|l| l.name == joint.child.link).expect("checked");
                 self.link_inertia(tree, link)?.map(|(_, _, i)| axis_b.dot(&(i * axis_b))).unwrap_or(0.0)
