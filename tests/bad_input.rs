@@ -49,6 +49,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("missing_mass_value.urdf", &[":23: <link name=\"base_link\"> inertial/mass value: missing"]),
     ("missing_model_file.toml", &[":7: vehicles[0].model", "no such file"]),
     ("missing_obstacle_mesh.toml", &[":13: obstacles[0].shape.file", "no_such_rock.obj"]),
+    ("model_is_a_directory.toml", &[":10: vehicles[0].model", "a directory, not a URDF file"]),
     ("nan_gravity.toml", &[":4: physics.gravity", "must be finite"]),
     ("negative_dt.toml", &[":2: physics.dt", "-0.001"]),
     ("negative_duration.toml", &[":2: scenario.duration = -1"]),

@@ -396,7 +396,8 @@ impl<'a> Compiler<'a> {
         }
         let model_path = self.dir.join(&v.model);
         if !model_path.is_file() {
-            return Err(self.invalid(&at("model"), format!("{:?}: no such file ({})", v.model, model_path.display())));
+            let what = if model_path.is_dir() { "a directory, not a URDF file" } else { "no such file" };
+            return Err(self.invalid(&at("model"), format!("{:?}: {what} ({})", v.model, model_path.display())));
         }
         let base = load_vehicle(&model_path)
             .map_err(|source| WorldError::Model { context: self.field(&at("model"), ""), source: Box::new(source) })?;
