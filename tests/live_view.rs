@@ -12,7 +12,7 @@ use std::process::Command;
 use std::time::{Duration, Instant};
 
 use common::repo_path;
-use rotorsim::record::live::{scene_entity_ids, LiveView, POSE_PERIOD};
+use rotorsim::record::live::{scene_entity_ids, LiveView, POSE_PERIOD, SCENE_PERIOD};
 use rotorsim::world::WorldModel;
 use serde_json::{json, Value};
 use tungstenite::client::IntoClientRequest;
@@ -145,6 +145,10 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
 
 /// A scripted event moves the door: the view redraws it where the physics has it, and sends the
 /// scene with the poses (not only every second) while it moves.
+///
+/// The door starts moving right after a scene went out, so a view that only sent the periodic
+/// scene would show no new door pose until [`SCENE_PERIOD`] later; the test wants three scenes
+/// with the door at three new places before then.
 #[test]
 fn a_moved_obstacle_is_redrawn_where_it_is() {
     let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
@@ -153,12 +157,30 @@ fn a_moved_obstacle_is_redrawn_where_it_is() {
     let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
     let mut ws = subscribed(&view);
     let x = 12.345_f64;
-    let (mut scenes, mut moved) = (0, false);
-    for k in 0..40 {
+    let at = |k: u64| x + k as f64 * 1e-3;
+    let drawn_at =
+        |payload: &[u8], at: f64| contains_bytes(payload, &at.to_le_bytes()) || contains(payload, &format!("{at}"));
+    // The first pose sends the scene with the door where the world has it; no later scene can
+    // come from the periodic send before `scene_sent + SCENE_PERIOD`.
+    let scene_sent = Instant::now();
+    view.pose(0, 0, &[1.0, 2.0, 3.0], &[1.0, 0.0, 0.0, 0.0]);
+    let first = loop {
+        if let (2, payload) = next_data(&mut ws) {
+            break payload;
+        }
+    };
+    assert!(!drawn_at(&first, at(1)), "the door is drawn where the world has it before it moves");
+    // (k, wall time since `scene_sent`) of each new door pose seen in a scene message.
+    let mut seen: Vec<(u64, Duration)> = Vec::new();
+    let mut scenes = 0;
+    for k in 1.. {
+        if seen.len() >= 3 || scene_sent.elapsed() > 4 * SCENE_PERIOD {
+            break;
+        }
         view.update_obstacles(|i| {
             let mut p = world.obstacles[i].shape.pose;
-            if i == door && k >= 5 {
-                p.translation.x = x + k as f64 * 1e-3;
+            if i == door {
+                p.translation.x = at(k);
             }
             p
         });
@@ -167,16 +189,19 @@ fn a_moved_obstacle_is_redrawn_where_it_is() {
         while let Some((sub, payload)) = try_next_data(&mut ws) {
             if sub == 2 {
                 scenes += 1;
-                let at = x + k as f64 * 1e-3;
-                moved |= contains_bytes(&payload, &at.to_le_bytes()) || contains(&payload, &format!("{at}"));
+                let new = (1..=k).find(|&j| drawn_at(&payload, at(j)) && !seen.iter().any(|s| s.0 == j));
+                if let Some(j) = new {
+                    seen.push((j, scene_sent.elapsed()));
+                }
             }
         }
-        if moved && scenes >= 3 {
-            break;
-        }
     }
-    assert!(moved, "the door drawn at its new place ({scenes} scene messages)");
-    assert!(scenes >= 3, "scenes go out with the poses while the door moves: {scenes} in under a second");
+    assert!(seen.len() >= 3, "the door drawn at its new places: {seen:?} ({scenes} scene messages)");
+    assert!(
+        seen[2].1 < SCENE_PERIOD,
+        "scenes go out with the poses while the door moves, not every {SCENE_PERIOD:?}: \
+         door poses (step, wall time) seen {seen:?} ({scenes} scene messages)"
+    );
 }
 
 #[test]
