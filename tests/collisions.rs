@@ -11,6 +11,10 @@ use rotorsim::world::Obstacle;
 /// below the origin: centre −0.075, half length 0.045).
 const X_QUAD_STANDING_HEIGHT_M: f64 = 0.12;
 const LEVEL_TOL_M: f64 = 1e-3;
+/// How far past a wall face a collision shape may get at 10 m/s (contact softness), m: five times
+/// the 0.2 mm resting penetration the solver is set to allow (`normalized_allowed_linear_error`);
+/// measured, the front rotor discs stop 0.3 µm short of the face.
+const CONTACT_PENETRATION_TOL_M: f64 = 1e-3;
 
 #[test]
 fn dropped_from_1_m_it_comes_to_rest_level_at_its_collider_height() {
@@ -42,9 +46,36 @@ fn resting_with_motors_off_for_60_s_it_does_not_creep() {
     assert!(max_move < 1e-4, "moved {max_move} m while resting");
 }
 
+/// The largest world x of any of `shapes` (in the base link frame) with the base link at `base`, m.
+fn front_x(shapes: &[PlacedShape], base: &rotorsim::math::Transform) -> f64 {
+    let x_of = |s: &PlacedShape| {
+        let t = base.compose(&s.pose);
+        // How far local axis `a` reaches along world x per unit length.
+        let along = |a: Vec3| (t.rotation * a).x.abs();
+        match &s.geometry {
+            Geometry::Box { half_extents: h } => {
+                t.translation.x + along(Vec3::x()) * h.x + along(Vec3::y()) * h.y + along(Vec3::z()) * h.z
+            }
+            Geometry::Sphere { radius } => t.translation.x + radius,
+            Geometry::Cylinder { radius, half_length } => {
+                let a = along(Vec3::z());
+                t.translation.x + a * half_length + radius * (1.0 - a * a).max(0.0).sqrt()
+            }
+            Geometry::Capsule { radius, half_length } => t.translation.x + along(Vec3::z()) * half_length + radius,
+            Geometry::Mesh { vertices, .. } => vertices.iter().map(|v| t.apply_point(v).x).fold(f64::MIN, f64::max),
+        }
+    };
+    shapes.iter().map(x_of).fold(f64::MIN, f64::max)
+}
+
 #[test]
 fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reported() {
-    let mut w = world_with(without_aero(&x_quad()), Vec3::new(0.0, 0.0, 3.0), true, false);
+    let model = without_aero(&x_quad());
+    // Level, the vehicle's front (the front rotor discs) is 0.17 m ahead of its origin.
+    let level_front = front_x(&model.collision, &rotorsim::math::Transform::IDENTITY);
+    assert!((level_front - 0.17).abs() < 1e-3, "x_quad's front is {level_front} m ahead of its origin");
+    let collision = model.collision.clone();
+    let mut w = world_with(model, Vec3::new(0.0, 0.0, 3.0), true, false);
     // A 5 cm thick wall whose near face is at x = 1 m.
     w.obstacles.push(Obstacle {
         shape: PlacedShape {
@@ -61,14 +92,21 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
     w.vehicles[0].velocity_w = Vec3::new(10.0, 0.0, 0.0);
     let mut sim = rotorsim::sim::Sim::new(w).unwrap();
     let mut events = Vec::new();
-    let mut max_x: f64 = f64::MIN;
+    let mut max_front: f64 = f64::MIN;
     for _ in 0..500 {
         sim.step();
         events.extend(sim.contact_events().iter().cloned());
-        max_x = max_x.max(sim.vehicle_state(0).position_w.x);
+        let s = sim.vehicle_state(0);
+        let base = rotorsim::math::Transform { rotation: s.q_wb, translation: s.position_w };
+        max_front = max_front.max(front_x(&collision, &base));
     }
-    // The vehicle's front extends 0.17 m ahead of its origin (rotor discs); it must stay in front of the wall.
-    assert!(max_x < 1.0, "the origin never passes the wall face: max x = {max_x}");
+    // Its collision shapes, wherever the vehicle is and however it turned, stay in front of the wall
+    // face, bar the solver's contact softness.
+    assert!(
+        max_front < 1.0 + CONTACT_PENETRATION_TOL_M,
+        "the vehicle's front never passes the wall face: max x = {max_front} m, {:.1} mm in",
+        (max_front - 1.0) * 1e3
+    );
     assert!(sim.vehicle_state(0).velocity_w.x <= 1e-6, "stopped or bounced: v = {:?}", sim.vehicle_state(0).velocity_w);
     let hit = events.iter().find(|e| e.other == "wall").expect("a contact event names the wall");
     assert!(hit.impulse > 0.0 && hit.normal_w[0] > 0.9, "impulse {} normal {:?}", hit.impulse, hit.normal_w);
