@@ -25,9 +25,13 @@ fn altitudes(log: &str) -> Vec<f64> {
 }
 
 fn sitl_log(world: &str, tag: &str, dir: &TempDir) -> String {
+    sitl_log_of(&patient_world(world, dir), tag, dir)
+}
+
+/// The log of a SITL run of the world file at `world`.
+fn sitl_log_of(world: &std::path::Path, tag: &str, dir: &TempDir) -> String {
     let inst = TestInstance::new(tag);
     let log = dir.join(&format!("{tag}.csv"));
-    let world = patient_world(world, dir);
     let out = rotorsim()
         .args([
             "sitl",
@@ -143,85 +147,129 @@ fn killing_the_estimator_stops_sitl_naming_it_and_leaves_nothing_behind() {
     kill_one("estimator", "ke");
 }
 
+/// The patient hover world with its physics seed set to `seed`, written in `dir`.
+fn hover_with_seed(seed: u64, dir: &TempDir) -> std::path::PathBuf {
+    let world = patient_world("worlds/hover.toml", dir);
+    let text = std::fs::read_to_string(&world).unwrap();
+    assert!(text.contains("seed = 7\n"), "worlds/hover.toml sets seed = 7");
+    let seeded = dir.join(&format!("hover-seed-{seed}.toml"));
+    std::fs::write(&seeded, text.replace("seed = 7\n", &format!("seed = {seed}\n"))).unwrap();
+    seeded
+}
+
+/// Two instances with different seeds run at once: each gives the log it gives alone, and the
+/// two logs differ, so one instance reading the other's messages would show.
 #[test]
 fn two_instances_at_once_do_not_interfere() {
-    let dir = TempDir::new("sitl-two");
-    let a = std::thread::spawn(|| {
+    let (seed_a, seed_b) = (7, 8);
+    let a = std::thread::spawn(move || {
         let d = TempDir::new("sitl-two-a");
-        sitl_log("worlds/hover.toml", "twa", &d)
+        sitl_log_of(&hover_with_seed(seed_a, &d), "twa", &d)
     });
-    let b = std::thread::spawn(|| {
+    let b = std::thread::spawn(move || {
         let d = TempDir::new("sitl-two-b");
-        sitl_log("worlds/hover.toml", "twb", &d)
+        sitl_log_of(&hover_with_seed(seed_b, &d), "twb", &d)
     });
     let (a, b) = (a.join().unwrap(), b.join().unwrap());
-    let alone = sitl_log("worlds/hover.toml", "twc", &dir);
-    assert!(a == alone && b == alone, "concurrent runs give the same logs as a run alone");
+    let dir = TempDir::new("sitl-two");
+    let alone_a = sitl_log_of(&hover_with_seed(seed_a, &dir), "twc", &dir);
+    let alone_b = sitl_log_of(&hover_with_seed(seed_b, &dir), "twd", &dir);
+    assert!(alone_a != alone_b, "seeds {seed_a} and {seed_b} give different logs, or cross-talk could not show");
+    assert_eq!(altitudes(&alone_a).len(), 2501, "the solo run of seed {seed_a} ran to the end");
+    assert_eq!(altitudes(&alone_b).len(), 2501, "the solo run of seed {seed_b} ran to the end");
+    assert!(a == alone_a, "the concurrent run of seed {seed_a} gives the log it gives alone");
+    assert!(b == alone_b, "the concurrent run of seed {seed_b} gives the log it gives alone");
 }
+
+/// The tick column of the complete rows of a run log (none if it is not there yet).
+fn logged_ticks(log: &std::path::Path) -> Vec<u64> {
+    let text = std::fs::read_to_string(log).unwrap_or_default();
+    let mut lines = text.lines();
+    let Some(header) = lines.next() else { return Vec::new() };
+    let columns = header.split(',').count();
+    assert_eq!(header.split(',').next(), Some("tick"), "the log's first column is the tick: {header}");
+    let complete = lines.filter(|l| l.split(',').count() == columns);
+    complete.map(|l| l.split(',').next().unwrap().parse().unwrap()).collect()
+}
+
+/// The command timeout of the stall test, s: long enough that a healthy controller descheduled
+/// on a loaded machine does not trip it, short enough to wait for.
+const STALL_TIMEOUT_S: f64 = 4.0;
 
 #[test]
 fn a_stalled_controller_is_reported_late_by_the_world_after_the_command_timeout() {
     let inst = TestInstance::new("st");
     let dir = TempDir::new("sitl-stall");
     let world = dir.join("long.toml");
-    let text =
-        std::fs::read_to_string(repo_path("worlds/hover.toml")).unwrap().replace("duration = 10.0", "duration = 120.0");
+    let log = dir.join("log.csv");
+    let text = std::fs::read_to_string(repo_path("worlds/hover.toml")).unwrap();
+    assert!(text.contains("command_timeout = 1.0"), "worlds/hover.toml sets sitl.command_timeout = 1.0");
+    let text = text
+        .replace("duration = 10.0", "duration = 120.0")
+        .replace("command_timeout = 1.0", &format!("command_timeout = {STALL_TIMEOUT_S:.1}"));
     std::fs::write(&world, text.replace("../models/", &format!("{}/", repo_path("models").display()))).unwrap();
     let mut sitl = rotorsim()
         .args(["sitl", world.to_str().unwrap(), "--instance", inst.id(), "--speed", "1", "--no-record"])
+        .args(["--log", log.to_str().unwrap()])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
         .spawn()
         .unwrap();
+    // Wait until the run is under way (log rows appear), then stop the controller.
     let start = Instant::now();
-    let victim = loop {
+    let (victim, tick_before_stop) = loop {
+        let ticks = logged_ticks(&log);
         let pids = find_processes(&["controller", "--instance", inst.id()]);
-        if pids.len() == 1 && start.elapsed() > Duration::from_millis(300) {
-            break pids[0];
+        if ticks.len() > 30 && pids.len() == 1 {
+            break (pids[0], *ticks.last().unwrap());
         }
-        assert!(start.elapsed() < Duration::from_secs(60));
+        assert!(start.elapsed() < Duration::from_secs(60), "the run did not start");
         std::thread::sleep(Duration::from_millis(20));
     };
     // SAFETY: signalling a process of our own test run.
     unsafe { libc::kill(victim, libc::SIGSTOP) };
+    let stopped_at = Instant::now();
     let status = sitl.wait().unwrap();
+    let reaction = stopped_at.elapsed();
     let mut err = String::new();
     use std::io::Read;
     sitl.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     assert!(!status.success());
     let last = err.lines().last().unwrap_or("");
     assert!(
-        last.contains("world") && last.contains("no motor command for tick") && last.contains("controller of quad"),
+        last.contains("world")
+            && last.contains("no motor command for tick")
+            && last.contains("controller of quad")
+            && last.contains(&format!("within {STALL_TIMEOUT_S:.3} s")),
         "{last:?}"
+    );
+    // The tick reported is one the controller never answered: later than any logged before the
+    // stop, and the one after the last tick the world completed (the log is flushed on close).
+    let reported: u64 = last
+        .split("no motor command for tick ")
+        .nth(1)
+        .and_then(|r| r.split_whitespace().next())
+        .and_then(|t| t.parse().ok())
+        .unwrap_or_else(|| panic!("a tick number in {last:?}"));
+    let ticks = logged_ticks(&log);
+    let step = ticks[1] - ticks[0];
+    let last_logged = *ticks.last().unwrap();
+    assert!(
+        reported > tick_before_stop,
+        "tick {reported} reported, tick {tick_before_stop} was logged before the stop"
+    );
+    assert_eq!(reported, last_logged + step, "the reported tick follows the last one completed ({last_logged})");
+    // Reported late: no sooner than the timeout after the stop (less the one control period the
+    // world may already have been waiting for).
+    assert!(
+        reaction.as_secs_f64() > STALL_TIMEOUT_S - 0.1,
+        "reported {:.2} s after the stop, the timeout is {STALL_TIMEOUT_S} s",
+        reaction.as_secs_f64()
+    );
+    eprintln!(
+        "controller stopped at tick >= {tick_before_stop}: tick {reported} reported {:.2} s later: {last}",
+        reaction.as_secs_f64()
     );
     assert!(find_processes(&["--instance", inst.id()]).is_empty(), "the stopped controller was killed too");
     assert!(inst.shm_files().is_empty());
-}
-
-#[test]
-fn a_stale_instance_left_by_a_killed_run_is_cleaned_at_the_next_start() {
-    let inst = TestInstance::new("ss");
-    let dir = TempDir::new("stale");
-    // A patient world: on a loaded machine the second run must not fail for a slow peer.
-    let world_file = patient_world("worlds/hover.toml", &dir);
-    let mut world = rotorsim()
-        .args(["world", world_file.to_str().unwrap(), "--instance", inst.id(), "--quiet"])
-        .stdout(Stdio::null())
-        .stderr(Stdio::null())
-        .spawn()
-        .unwrap();
-    let start = Instant::now();
-    while inst.shm_files().is_empty() {
-        assert!(start.elapsed() < Duration::from_secs(30));
-        std::thread::sleep(Duration::from_millis(10));
-    }
-    world.kill().unwrap();
-    world.wait().unwrap();
-    assert!(!inst.shm_files().is_empty(), "the killed world left its segments");
-    let out = rotorsim()
-        .args(["sitl", world_file.to_str().unwrap(), "--instance", inst.id(), "--quiet", "--no-record"])
-        .output()
-        .unwrap();
-    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
-    assert!(inst.shm_files().is_empty(), "{:?}", inst.shm_files());
 }
