@@ -11,7 +11,7 @@ mod common;
 use common::*;
 use rand::SeedableRng;
 use rotorsim::math::{Vec3, STANDARD_GRAVITY};
-use rotorsim::sensors::baro::altitude_from_pressure;
+use rotorsim::sensors::baro::{altitude_from_pressure, pressure_at};
 use rotorsim::sensors::config::ImuConfig;
 use rotorsim::sensors::imu::Imu;
 use rotorsim::sensors::noise::{ChannelNoise, NoisyChannel};
@@ -127,8 +127,20 @@ fn bias_random_walk_and_gauss_markov_statistics_match() {
     assert!((var_gm / want_gm - 1.0).abs() < 0.12, "Gauss-Markov variance {var_gm} vs {want_gm}");
 }
 
+/// ISA (troposphere) pressure at geopotential altitude h: 101325 (1 − 2.25577e-5 h)^5.25588 Pa,
+/// (h m, p Pa), from the standard atmosphere tables.
+const ISA_PRESSURES: [(f64, f64); 4] = [(0.0, 101_325.0), (1000.0, 89_874.6), (5000.0, 54_019.9), (11_000.0, 22_632.0)];
+/// The SPEC.md §5 formula rounds ISA's 44330.77 m and 5.25588 to 44330 m and 5.255, which puts
+/// it 1.6 Pa above the table at 1000 m and 5.1 Pa at 5000 m (0.7 m of altitude); an exponent off
+/// by 0.1 % moves it 10 Pa at 1000 m and 32 Pa at 5000 m.
+const ISA_TOL_PA: f64 = 6.0;
+
 #[test]
 fn baro_altitude_inverts_the_isa_formula() {
+    for (h, p) in ISA_PRESSURES {
+        let got = pressure_at(h);
+        assert!((got - p).abs() < ISA_TOL_PA, "ISA pressure at {h} m: {got} Pa, the standard atmosphere has {p} Pa");
+    }
     let mut runner = WorldRunner::new(resting_world("baro.noise = 0.0")).unwrap();
     let home = SensorConfig::default().home.altitude_m;
     for _ in 0..30 {
