@@ -10,7 +10,7 @@
 //! `cargo run --release --example external_subscriber -- --instance demo [--vehicle quad]`.
 
 mod common;
-use std::time::Duration;
+use std::time::{Duration, Instant};
 
 use common::*;
 use rotorsim::math::Vec3;
@@ -38,10 +38,19 @@ fn simulate(instance: &Instance) -> Result<(), String> {
     Ok(())
 }
 
+/// How long the reader waits for the first sample (the run may take a while to start).
+const STARTUP_WAIT: Duration = Duration::from_secs(60);
+/// How long the reader waits, once samples flow, for the next sample or wake-up before it
+/// takes the run as over.
+const SILENCE: Duration = Duration::from_secs(5);
+
 #[derive(Default)]
 struct ImuStats {
     samples: u64,
     gaps: u64,
+    /// Samples whose timestamp is not after the one before (dropped from the statistics).
+    out_of_order: u64,
+    first_ns: Option<u64>,
     last_ns: Option<u64>,
     period_ns: u64,
     accel_sum: Vec3,
@@ -52,6 +61,10 @@ struct ImuStats {
 impl ImuStats {
     fn add(&mut self, m: &VehicleImu) {
         if let Some(last) = self.last_ns {
+            if m.timestamp_sample_ns <= last {
+                self.out_of_order += 1;
+                return;
+            }
             let step = m.timestamp_sample_ns - last;
             if self.period_ns == 0 {
                 self.period_ns = step;
@@ -59,6 +72,7 @@ impl ImuStats {
                 self.gaps += step / self.period_ns - 1;
             }
         }
+        self.first_ns.get_or_insert(m.timestamp_sample_ns);
         self.last_ns = Some(m.timestamp_sample_ns);
         self.samples += 1;
         let g = Vec3::from(m.gyro_rad_s);
@@ -85,13 +99,16 @@ fn attach(instance: &Instance, vehicle: &str) -> Result<Ports, String> {
     Ok(Ports { _bus: bus, imu, clock, waiter })
 }
 
-/// Reads the IMU until the run's last tick (or Ctrl-C, or 5 s of silence).
+/// Reads the IMU until the run's last tick (or Ctrl-C, or [`SILENCE`] without a sample or
+/// wake-up once samples flow, or no sample in the first [`STARTUP_WAIT`]).
 fn subscribe(ports: &Ports) -> Result<ImuStats, String> {
     let Ports { imu, clock, waiter, .. } = ports;
     let mut stats = ImuStats::default();
-    let mut silent = 0;
+    let started = Instant::now();
+    let mut last_heard = started;
     loop {
         let woke = waiter.wait(Duration::from_millis(100)).map_err(|e| e.to_string())?;
+        let before = stats.samples + stats.out_of_order;
         while let Some(m) = imu.receive().map_err(|e| e.to_string())? {
             stats.add(&m);
         }
@@ -99,12 +116,15 @@ fn subscribe(ports: &Ports) -> Result<ImuStats, String> {
         while let Some(c) = clock.receive().map_err(|e| e.to_string())? {
             end |= c.flags & clock_flags::END != 0;
         }
+        let heard = stats.samples + stats.out_of_order > before;
         match woke {
             Woke::Interrupted => break,
-            Woke::TimedOut => silent += 1,
-            Woke::Notified => silent = 0,
+            Woke::Notified => last_heard = Instant::now(),
+            Woke::TimedOut if heard => last_heard = Instant::now(),
+            Woke::TimedOut => {}
         }
-        if end || silent >= 50 {
+        let silent = if stats.samples == 0 { started.elapsed() > STARTUP_WAIT } else { last_heard.elapsed() > SILENCE };
+        if end || silent {
             break;
         }
     }
@@ -163,6 +183,13 @@ fn main() -> std::process::ExitCode {
             instance.id,
             s.gaps,
             s.period_ns as f64 * 1e-6
+        );
+        let span_s = |ns: Option<u64>| ns.unwrap_or(0) as f64 * 1e-9;
+        println!(
+            "sample times from {:.3} s to {:.3} s; out of order: {}",
+            span_s(s.first_ns),
+            span_s(s.last_ns),
+            s.out_of_order
         );
         println!(
             "mean specific force [{:.3}, {:.3}, {:.3}] m/s^2 (|f| = {:.3}: hover holds gravity), gyro mean [{:.4}, {:.4}, {:.4}] std [{:.4}, {:.4}, {:.4}] rad/s",

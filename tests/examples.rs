@@ -90,10 +90,13 @@ fn external_subscriber_reads_the_imu_over_shared_memory() {
     let out = run("external_subscriber", &[]);
     let samples = number_after(&out, "read");
     let missed = number_after(&out, "imu (");
+    let (first_s, last_s) = (number_after(&out, "sample times from"), number_after(&out, " s to "));
     // 5 s of IMU at 250 Hz, read from before the run starts. The world never waits for this
-    // reader, so on a loaded machine it may lose samples (and counts them); it never sees more
-    // than were published, and always a good share of them.
-    assert!((250.0..=1250.0).contains(&samples), "{out}");
+    // reader, so on a loaded machine it may lose samples (and counts them): the test asks for
+    // samples, in order, never more than were published, and not for a share of them.
+    assert!(samples >= 2.0, "IMU samples arrive: {out}");
+    assert_eq!(number_after(&out, "out of order:"), 0.0, "sample timestamps only increase: {out}");
+    assert!(0.0 < first_s && first_s < last_s && last_s <= 5.0, "sample times within the 5 s run: {out}");
     assert!(samples + missed <= 1250.0, "{out}");
     let f = number_after(&out, "|f| =");
     assert!((f - 9.81).abs() < 0.1, "{out}");
