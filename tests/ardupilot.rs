@@ -26,6 +26,9 @@ use rotorsim::world::WorldModel;
 const G: f64 = STANDARD_GRAVITY;
 /// Generous: a loaded CI machine must never make a test fail by waiting.
 const CLIENT_TIMEOUT: Duration = Duration::from_secs(60);
+/// Link timeout of the "ArduPilot goes away" tests, s: it ends them (waited for once, at the
+/// end), so it is long enough that a descheduled client on a loaded machine never trips it.
+const GONE_TIMEOUT_S: u64 = 15;
 
 // ---------------------------------------------------------------------------------------------
 // The test client: the servo packet from its documented layout, and ArduPilot's reader.
@@ -590,8 +593,8 @@ fn the_bridge_stops_cleanly_when_ardupilot_goes_away_and_the_logs_are_readable()
     let dir = std::env::temp_dir().join(format!("rotorsim-ardupilot-gone-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
     let paths = RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")), live: None };
-    // The timeout ends this test; 3 s of silence cannot happen between lockstep exchanges.
-    let b = start_with(on_ground(0.0), 3.0, paths);
+    // The timeout ends this test; that much silence cannot happen between lockstep exchanges.
+    let b = start_with(on_ground(0.0), GONE_TIMEOUT_S as f64, paths);
     let c = Client::new(b.addr);
     for k in 0..400 {
         c.step(k, &[1000; 4]);
@@ -599,7 +602,8 @@ fn the_bridge_stops_cleanly_when_ardupilot_goes_away_and_the_logs_are_readable()
     drop(c);
     // No stop request: the bridge must end by itself.
     let out = b.handle.join().unwrap().unwrap();
-    assert!(out.report.stop.contains("ArduPilot went away: no servo packet for 3 s"), "{}", out.report.stop);
+    let gone = format!("ArduPilot went away: no servo packet for {GONE_TIMEOUT_S} s");
+    assert!(out.report.stop.contains(&gone), "{}", out.report.stop);
     assert!((out.summary.sim_time_s - 0.4).abs() < 1e-12);
     assert_eq!(out.summary.mode, "ardupilot");
     let mut rdr = csv::Reader::from_path(dir.join("log.csv")).unwrap();
@@ -765,7 +769,9 @@ fn the_cli_serves_arducopter_and_writes_a_run_directory_like_run() {
     .unwrap();
     let run_dir = dir.join("run");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["ardupilot", world_path.to_str().unwrap(), "--bind", "127.0.0.1:0", "--timeout", "3", "--run-dir"])
+        .args(["ardupilot", world_path.to_str().unwrap(), "--bind", "127.0.0.1:0", "--timeout"])
+        .arg(GONE_TIMEOUT_S.to_string())
+        .arg("--run-dir")
         .arg(&run_dir)
         .stdout(std::process::Stdio::piped())
         .stderr(std::process::Stdio::piped())
