@@ -8,7 +8,7 @@ mod common;
 use common::repo_path;
 use rotorsim::sitl::batch::{batch, variations, varied_world, BatchOptions, BatchReport};
 use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
-use rotorsim::world::WorldModel;
+use rotorsim::world::{EventKind, WorldModel};
 
 fn options(runs: usize) -> BatchOptions {
     BatchOptions {
@@ -70,16 +70,52 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
         }
         let w = varied_world(&world, v).unwrap();
         let (sim, nominal) = (&w.vehicles[0].model, &w.vehicles[0].nominal);
+        let unvaried = &world.vehicles[0].model;
         assert!((sim.mass_kg / nominal.mass_kg - v.mass_scale).abs() < 1e-12, "the physics gets the mismatch");
+        assert!((sim.mass_kg / unvaried.mass_kg - v.mass_scale).abs() < 1e-12, "the mass scale reaches the physics");
+        for i in 0..3 {
+            let ratio = sim.inertia_b[(i, i)] / unvaried.inertia_b[(i, i)];
+            assert!(
+                (ratio - v.inertia_scale).abs() < 1e-12,
+                "the inertia scale reaches the physics: I{i}{i} × {ratio}, {v:?}"
+            );
+        }
+        let off = (sim.inertia_b - unvaried.inertia_b * v.inertia_scale).norm() / unvaried.inertia_b.norm();
+        assert!(off < 1e-12, "the whole inertia tensor is scaled: relative error {off}");
+        assert_eq!(sim.rotors.len(), unvaried.rotors.len());
+        for (r, u) in sim.rotors.iter().zip(&unvaried.rotors) {
+            let ratio = r.motor_constant / u.motor_constant;
+            assert!(
+                (ratio - v.motor_constant_scale).abs() < 1e-12,
+                "the motor-constant scale reaches the physics: kf × {ratio}, {v:?}"
+            );
+        }
         assert_eq!(nominal, &world.vehicles[0].nominal, "the controller keeps the nominal model");
         assert_eq!(w.events.len(), world.events.len() + 1, "one gust added");
+        let gusts = |w: &WorldModel| w.events.iter().filter(|e| matches!(e.kind, EventKind::Gust { .. })).count();
+        assert_eq!(gusts(&w), gusts(&world) + 1, "the added event is a gust: {:?}", w.events);
+        let gust_tick = rotorsim::time::step_at_or_after(w.dt_ns, v.gust_start_s);
+        let added = w.events.iter().any(|e| {
+            e.tick == gust_tick
+                && matches!(e.kind, EventKind::Gust { delta_w, .. } if delta_w == rotorsim::math::Vec3::from(v.gust_velocity_m_s))
+        });
+        assert!(added, "a gust of {:?} at {} s: {:?}", v.gust_velocity_m_s, v.gust_start_s, w.events);
     }
     let other_seed = variations(&world, &BatchOptions { seed: 2, ..options(10) });
     for (a, b) in vars.iter().zip(&other_seed) {
         assert_ne!(a.world_seed, b.world_seed, "another batch seed reseeds the sensor noise of run {}", a.index);
     }
-    let masses: Vec<f64> = vars.iter().map(|v| v.mass_scale).collect();
-    assert!(masses.iter().any(|m| *m > 1.02) && masses.iter().any(|m| *m < 0.98), "mass really varies: {masses:?}");
+    for (name, scale) in [
+        ("mass", (|v: &rotorsim::sitl::batch::Variation| v.mass_scale) as fn(&_) -> f64),
+        ("inertia", |v| v.inertia_scale),
+        ("motor constant", |v| v.motor_constant_scale),
+    ] {
+        let scales: Vec<f64> = vars.iter().map(scale).collect();
+        assert!(
+            scales.iter().any(|m| *m > 1.02) && scales.iter().any(|m| *m < 0.98),
+            "{name} really varies: {scales:?}"
+        );
+    }
 }
 
 #[test]
