@@ -132,13 +132,36 @@ mod tests {
     fn roll_authority_is_kept_before_yaw_and_thrust() {
         let m = model();
         let mixer = Mixer::new(&m);
+        let a = m.allocation().thrust_and_torques();
+        // x_quad is symmetric: one kf and one roll arm (kf·|y|) for every rotor, one speed limit.
+        let (kf, roll_arm, max) = (a[(0, 0)], a[(1, 0)].abs(), m.rotors[0].max_speed_rad_s);
+        for i in 0..m.rotors.len() {
+            assert!((a[(0, i)] - kf).abs() < 1e-15 && (a[(1, i)].abs() - roll_arm).abs() < 1e-15);
+            assert_eq!(m.rotors[i].max_speed_rad_s, max);
+        }
         // A roll torque beyond what fits at this thrust, plus a yaw demand.
-        let mix = mixer.mix(20.0, &Vec3::new(1.0, 0.0, 0.3));
+        let (thrust, roll) = (20.0, 1.0);
+        assert!(thrust / (4.0 * kf) + roll / (4.0 * roll_arm) > max * max, "the demand saturates");
+        let mix = mixer.mix(thrust, &Vec3::new(roll, 0.0, 0.3));
         assert!(mix.saturated);
         let sq: Vec<f64> = mix.speeds.iter().map(|w| w * w).collect();
-        let got = &m.allocation().thrust_and_torques() * DVector::from_vec(sq);
-        assert!(got[1] > 0.5, "most of the roll demand survives: {}", got[1]);
-        assert!(got[3].abs() < 0.3, "yaw gave way");
-        assert!(mix.speeds.iter().all(|w| *w <= 2100.0 + 1e-9 && *w >= 0.0));
+        let got = &a * DVector::from_vec(sq);
+        // Roll is kept whole (and pitch stays zero) ...
+        assert!((got[1] - roll).abs() < 1e-9, "the whole roll demand survives: {got:?}");
+        assert!(got[2].abs() < 1e-9, "no pitch appears: {got:?}");
+        // ... by shifting thrust down just until the rotors rolling up reach their limit:
+        // T/(4 kf) + τx/(4 kf |y|) = ω_max², so T = 4 kf (ω_max² − τx/(4 kf |y|)).
+        let kept_thrust = 4.0 * kf * (max * max - roll / (4.0 * roll_arm));
+        assert!((got[0] - kept_thrust).abs() < 1e-9, "thrust {} N, want {kept_thrust} N: {got:?}", got[0]);
+        assert!(kept_thrust < thrust - 1.0, "thrust gave way: {kept_thrust} N of {thrust} N");
+        for (i, w) in mix.speeds.iter().enumerate() {
+            if a[(1, i)] > 0.0 {
+                assert!((w - max).abs() < 1e-6, "rotor {i} rolling up is at its limit: {w} rad/s");
+            }
+        }
+        // Yaw gets what is left, and nothing is: raising either yaw pair needs a rotor already at
+        // its limit, so the 0.3 N m of yaw is dropped altogether.
+        assert!(got[3].abs() < 1e-9, "yaw gave way: {} N m of 0.3", got[3]);
+        assert!(mix.speeds.iter().all(|w| *w <= max + 1e-9 && *w >= 0.0));
     }
 }
