@@ -14,8 +14,10 @@ use rotorsim::sim::Sim;
 use rotorsim::world::Obstacle;
 
 const GOLDEN_COLLISION: u64 = 0x8d744afc34a3b483;
-/// Snapshot time: while the collision scenario is touching the wall.
-const SNAPSHOT_TICK: u64 = 300;
+/// Snapshot time: while the collision scenario is touching the wall. Its wall contacts are
+/// impacts one step long (restitution 0.2): the steps ending at ticks 271 and 364 (the vehicle
+/// is clear of the wall at 300); the snapshot is taken at the end of the first.
+const SNAPSHOT_TICK: u64 = 271;
 const GOLDEN_AGGRESSIVE: u64 = 0x1aa32c4d1bac0e6e;
 
 /// x_quad thrown at 5 m/s into a wall at an angle, then falling to the ground, 2 s.
@@ -85,8 +87,9 @@ fn a_restored_snapshot_continues_bit_identically() {
         } else {
             (collision_scenario(), None)
         };
-        // Mid-run (in the collision scenario: just after hitting the wall).
+        // Mid-run (in the collision scenario: in the step it hits the wall).
         drive(&mut sim, &mut rng, SNAPSHOT_TICK);
+        assert_eq!(sim.in_contact(0), !aggressive, "in contact at the snapshot only in the collision scenario");
         let snap = sim.snapshot();
         let rng_at_snap = rng.clone();
         drive(&mut sim, &mut rng, 700);
@@ -97,6 +100,7 @@ fn a_restored_snapshot_continues_bit_identically() {
         sim.restore(&snap);
         let mut rng = rng_at_snap;
         assert_eq!(sim.tick(), SNAPSHOT_TICK);
+        assert_eq!(sim.in_contact(0), !aggressive, "the contact is restored with the snapshot");
         drive(&mut sim, &mut rng, 700);
         let mut second = FNV_OFFSET;
         state_hash(&sim, &mut second);
@@ -108,12 +112,21 @@ fn a_restored_snapshot_continues_bit_identically() {
 fn the_collision_scenario_hits_the_wall_and_the_ground() {
     let mut sim = collision_scenario();
     let mut hit = Vec::new();
+    let mut in_contact_at_snapshot = None;
     for _ in 0..2000 {
         sim.step();
         hit.extend(sim.contact_events().iter().map(|e| (e.tick, e.other.clone())));
+        if sim.tick() == SNAPSHOT_TICK {
+            in_contact_at_snapshot = Some(sim.in_contact(0));
+        }
     }
     let first_wall = hit.iter().find(|h| h.1 == "wall").expect("hits the wall").0;
     assert!(first_wall < SNAPSHOT_TICK, "the snapshot is taken after the wall contact began ({first_wall})");
+    // Still touching it at the snapshot: in contact in the step that ends there, and not with the
+    // ground, which it has not reached yet.
+    assert_eq!(in_contact_at_snapshot, Some(true), "in contact at the snapshot (tick {SNAPSHOT_TICK}): {hit:?}");
+    let first_ground = hit.iter().find(|h| h.1 == "ground").map(|h| h.0);
+    assert!(first_ground.is_none_or(|t| t >= SNAPSHOT_TICK), "the contact at the snapshot is the wall: {hit:?}");
     assert!(hit.iter().any(|h| h.1 == "ground"), "then falls to the ground: {hit:?} final {:?}", sim.vehicle_state(0));
 }
 
