@@ -30,6 +30,18 @@ fn deterministic(f: &FlipReport) -> serde_json::Value {
     v
 }
 
+/// `ROTORSIM_BLESS` is set: rewrite the checked-in report instead of comparing with it.
+fn blessing() -> bool {
+    std::env::var_os("ROTORSIM_BLESS").is_some()
+}
+
+/// The flip report of the default world flown in one process.
+fn in_process_flip() -> serde_json::Value {
+    let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
+    let s = run_in_process(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default()).unwrap();
+    deterministic(s.flip.first().expect("a flip report"))
+}
+
 fn sitl_summary(tag: &str) -> RunSummary {
     let inst = TestInstance::new(tag);
     let dir = TempDir::new(tag);
@@ -64,25 +76,30 @@ fn the_default_flip_in_lockstep_sitl_on_the_ekf_meets_acceptance_and_lands() {
     assert!(e.attitude_deg.rms <= 1.0 && e.attitude_deg.max <= 3.0, "attitude error {:?}", e.attitude_deg);
     assert!(e.velocity_m_s.rms <= 0.1, "velocity error {:?}", e.velocity_m_s);
     assert!(e.position_m.rms <= 0.1, "position error {:?}", e.position_m);
-    // Across processes the flip is the one flown in a single process and checked in.
-    let checked_in: serde_json::Value =
-        serde_json::from_str(&std::fs::read_to_string(repo_path(CHECKED_IN)).unwrap()).unwrap();
-    assert_eq!(deterministic(f), checked_in, "the SITL flip differs from {CHECKED_IN}");
+    // Across processes the flip is the one flown in a single process and checked in (while
+    // blessing, the checked-in file is being rewritten: compare with a run in this process).
+    if blessing() {
+        assert_eq!(deterministic(f), in_process_flip(), "the SITL flip differs from the one flown in one process");
+    } else {
+        let checked_in: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(repo_path(CHECKED_IN)).unwrap()).unwrap();
+        assert_eq!(deterministic(f), checked_in, "the SITL flip differs from {CHECKED_IN}");
+    }
 }
 
 #[test]
 fn a_fixed_seed_gives_the_checked_in_flip_report() {
-    let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
-    let run = || {
-        let s = run_in_process(world.clone(), EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default())
-            .unwrap();
-        deterministic(s.flip.first().expect("a flip report"))
-    };
-    let first = run();
-    assert_eq!(first, run(), "two runs of the same seed differ");
+    let first = in_process_flip();
+    assert_eq!(first, in_process_flip(), "two runs of the same seed differ");
     let path = repo_path(CHECKED_IN);
-    if std::env::var_os("ROTORSIM_BLESS").is_some() {
-        std::fs::write(&path, serde_json::to_string_pretty(&first).unwrap() + "\n").unwrap();
+    if blessing() {
+        // Written beside it and renamed over it, so no reader ever sees half a file; nothing to
+        // compare with then.
+        let tmp = path.with_extension(format!("json.bless-{}", std::process::id()));
+        std::fs::write(&tmp, serde_json::to_string_pretty(&first).unwrap() + "\n").unwrap();
+        std::fs::rename(&tmp, &path).unwrap();
+        eprintln!("blessed {CHECKED_IN}: review its diff");
+        return;
     }
     let checked_in: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
     assert_eq!(first, checked_in, "the flip changed; if on purpose, bless it and review the diff");
