@@ -5,6 +5,7 @@
 //! Input header `t,w1,...,wn`: time (s) and rotor speed commands (rad/s) in motor order, times
 //! non-decreasing, each row held (zero-order hold) from the first physics step at or after its
 //! `t` until the next row. Before the first row the world's initial rotor speeds are commanded.
+//! Speeds must not be negative; above a rotor's ω_max they saturate there, as an ESC would.
 //!
 //! Output header `t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,r1,...,rn`: one row at t = 0 and one
 //! after every step; base link position and velocity in world ENU, attitude quaternion
@@ -75,6 +76,9 @@ pub fn parse_commands(text: &str, file: &str, rotors: usize, dt_ns: u64) -> Resu
                 return Err(err(line, format!("column {}: {field:?} is not finite", expected[col])));
             }
             values.push(v);
+        }
+        if let Some((col, v)) = values.iter().enumerate().skip(1).find(|(_, v)| **v < 0.0) {
+            return Err(err(line, format!("column {}: {v} rad/s: rotor speeds are not negative", expected[col])));
         }
         let t = values[0];
         if t < 0.0 || t < last_t {

@@ -5,6 +5,7 @@
 mod common;
 use common::repo_path;
 use rotorsim::model::load_vehicle;
+use rotorsim::sim::Sim;
 use rotorsim::world::WorldModel;
 
 /// (file, substrings its error message must contain besides the file name).
@@ -80,6 +81,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("scenario_name_path.toml", &[":2: scenario.name", "path separator"]),
     ("shape_wrong_field.toml", &[":13:", "unknown field `size`"]),
     ("start_below_ground.toml", &[":11: vehicles[0].position", "below the ground (height 100)"]),
+    ("start_inside_obstacle.toml", &["vehicle quad: starts", "mm inside obstacle \"wall\"", "vehicles[0].position"]),
     ("syntax_error.toml", &[":3:"]),
     ("unknown_field.toml", &[":2:1:", "unknown field `dtt`"]),
     ("unknown_override.toml", &[":12:", "unknown field `masss`"]),
@@ -93,7 +95,12 @@ const EXPECTED: &[(&str, &[&str])] = &[
 fn load_error(path: &std::path::Path) -> String {
     let result = std::panic::catch_unwind(|| match path.extension().and_then(|e| e.to_str()) {
         Some("urdf") => load_vehicle(path).err().map(|e| e.to_string()),
-        Some("toml") => WorldModel::load(path).err().map(|e| e.to_string()),
+        // A world that loads must also build (as the CLI's loader checks): some mistakes (a
+        // vehicle inside a wall) only show when the shapes are placed.
+        Some("toml") => match WorldModel::load(path) {
+            Ok(w) => Sim::new(w).err().map(|e| format!("{}: {e}", path.display())),
+            Err(e) => Some(e.to_string()),
+        },
         other => panic!("unexpected corpus file type {other:?}"),
     });
     match result {
@@ -150,6 +157,9 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         // A batch evaluates flips: a world without one, or only the controller that does none.
         (&["batch", w, "--runs", "2"], "has no [vehicles.mission.flip]"),
         (&["batch", "--runs", "2", "--controllers", "hold"], "`hold` flies no flip"),
+        // Output files that could not be written after the run are refused before it.
+        (&["run", w, "--no-record", "--summary", "/no/such/dir/summary.json"], "--summary /no/such/dir/summary.json"),
+        (&["run", w, "--no-record", "--log", "/"], "--log /: is a directory"),
     ];
     for (args, name) in cases {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();

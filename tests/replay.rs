@@ -64,4 +64,7 @@ fn bad_command_files_name_the_line_and_column() {
     assert!(err.contains("c.csv:3") && err.contains("non-decreasing"), "{err}");
     let err = parse_commands("t,w1,w2,w3,w4\n0.2,1,NaN,3,4\n", "c.csv", 4, 1_000_000).unwrap_err().to_string();
     assert!(err.contains("not finite"), "{err}");
+    let err =
+        parse_commands("t,w1,w2,w3,w4\n0,1,2,3,4\n0.2,1,2,-3,4\n", "c.csv", 4, 1_000_000).unwrap_err().to_string();
+    assert!(err.contains("c.csv:3") && err.contains("column w3: -3 rad/s") && err.contains("not negative"), "{err}");
 }

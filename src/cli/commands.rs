@@ -33,8 +33,12 @@ pub enum Verbosity {
     Verbose,
 }
 
+/// Loads a world and builds it once, so that mistakes which only show when the shapes are placed
+/// (a vehicle inside a wall) are reported against the file before any process starts.
 fn load_world(path: &Path) -> Result<WorldModel, Failure> {
-    WorldModel::load(path).map_err(|e| Failure::BadInput(e.to_string()))
+    let w = WorldModel::load(path).map_err(|e| Failure::BadInput(e.to_string()))?;
+    Sim::new(w.clone()).map_err(|e| Failure::BadInput(format!("{}: {e}", path.display())))?;
+    Ok(w)
 }
 
 pub fn check(file: &Path) -> Outcome {
@@ -45,7 +49,6 @@ pub fn check(file: &Path) -> Outcome {
         }
         "toml" => {
             let w = load_world(file)?;
-            Sim::new(w.clone()).map_err(|e| Failure::BadInput(format!("{}: {e}", file.display())))?;
             print!("{}", world_summary(&w));
         }
         _ => {
@@ -141,8 +144,28 @@ pub fn print_summary(s: &RunSummary) {
     print!("{s}");
 }
 
+/// Refuses an output file that cannot be written before the run rather than after it: a
+/// directory, or a file in a directory that does not exist.
+fn check_output_file(path: &Path, flag: &str) -> Result<(), Failure> {
+    let bad = |why: String| Err(Failure::BadInput(format!("{flag} {}: {why}", path.display())));
+    if path.is_dir() {
+        return bad("is a directory, not a file".into());
+    }
+    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    if !parent.is_dir() {
+        return bad(format!("directory {} does not exist", parent.display()));
+    }
+    Ok(())
+}
+
 /// The run directory (if recording) and the record paths for it.
 fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
+    if let Some(p) = &rec.summary {
+        check_output_file(p, "--summary")?;
+    }
+    if let Some(p) = &rec.log {
+        check_output_file(p, "--log")?;
+    }
     if rec.no_record {
         return Ok((None, RecordPaths { log: rec.log.clone(), ..Default::default() }, rec.summary.clone()));
     }
@@ -298,7 +321,11 @@ pub fn plot(dir: &Path) -> Outcome {
     if !dir.join("log.csv").is_file() {
         return Err(Failure::BadInput(format!("{}: not a run directory (no log.csv)", dir.display())));
     }
-    for p in rotorsim::record::plot::plot_run(dir).map_err(Failure::Run)? {
+    let made = rotorsim::record::plot::plot_run(dir).map_err(Failure::Run)?;
+    if made.is_empty() {
+        return Err(Failure::BadInput(format!("{}: log.csv has no rows, nothing to plot", dir.display())));
+    }
+    for p in made {
         println!("{}", p.display());
     }
     Ok(())

@@ -55,6 +55,9 @@ pub enum SimError {
 }
 
 /// Below these speeds a vehicle in contact counts as resting (m/s, rad/s).
+/// A vehicle may start this deep in contact (m): resting on the ground is fine, inside a wall is not.
+const START_OVERLAP_TOLERANCE_M: f64 = 1e-3;
+
 const SETTLED_SPEED_M_S: f64 = 0.05;
 const SETTLED_RATE_RAD_S: f64 = 0.1;
 
@@ -151,6 +154,19 @@ impl Sim {
             });
         }
         physics.prepare_queries();
+        for (i, vs) in vehicles.iter().enumerate() {
+            if let Some((other, depth)) = physics.deepest_overlap(&vs.body, START_OVERLAP_TOLERANCE_M) {
+                let what = match other {
+                    Owner::Ground => "the ground".to_string(),
+                    Owner::Obstacle(j) => format!("obstacle {:?}", world.obstacles[j].shape.name),
+                    Owner::Vehicle(j) => format!("vehicle {:?}", world.vehicles[j].name),
+                };
+                return Err(SimError::Build {
+                    vehicle: world.vehicles[i].name.clone(),
+                    message: format!("starts {:.1} mm inside {what} (move vehicles[{i}].position)", depth * 1e3),
+                });
+            }
+        }
         let state = SimState {
             tick: 0,
             physics,

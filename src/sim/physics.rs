@@ -350,6 +350,24 @@ impl PhysicsState {
         }
     }
 
+    /// The deepest overlap of a vehicle's colliders with anything else as placed now, when it
+    /// is deeper than `tolerance` (m): (what it overlaps, depth). Needs the narrow phase
+    /// (`prepare_queries` or a step). A vehicle wholly inside a hollow triangle mesh touches no
+    /// triangle, so it is not seen.
+    pub fn deepest_overlap(&self, vb: &VehicleBody, tolerance: f64) -> Option<(Owner, f64)> {
+        let mut deepest: Option<(Owner, f64)> = None;
+        for &ch in &vb.colliders {
+            for pair in self.narrow_phase.contact_pairs_with(ch) {
+                let theirs = if pair.collider1 == ch { pair.collider2 } else { pair.collider1 };
+                let depth = pair.find_deepest_contact().map_or(0.0, |(_, c)| -c.dist);
+                if depth > tolerance && deepest.is_none_or(|(_, d)| depth > d) {
+                    deepest = Some((Owner::decode(self.colliders[theirs].user_data), depth));
+                }
+            }
+        }
+        deepest
+    }
+
     /// First hit of a ray from `origin_w` along unit `dir_w` within `max_range` (m), ignoring
     /// the given vehicle's own colliders.
     pub fn cast_ray(
