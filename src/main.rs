@@ -19,6 +19,9 @@ fn main() -> ExitCode {
     // instead of a panic on the next print.
     // SAFETY: setting a signal disposition to the default before any thread starts.
     unsafe { libc::signal(libc::SIGPIPE, libc::SIG_DFL) };
+    // iceoryx2's own warnings (a peer's service gone while a failed run winds down, no config
+    // file) would bury the one-line error this tool prints; IOX2_LOG_LEVEL=warn shows them.
+    iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
     let cli = Cli::parse();
     let verbosity = match (cli.quiet, cli.verbose) {
         (true, _) => Verbosity::Quiet,

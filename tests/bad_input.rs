@@ -168,3 +168,25 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         assert!(err.contains(name) && !err.contains("panicked"), "{args:?}: {err}");
     }
 }
+
+#[test]
+fn a_vehicle_that_cannot_hover_is_refused_by_the_controller_in_one_line() {
+    let world = repo_path("tests/data/cannot_hover.toml");
+    let w = world.to_str().unwrap();
+    let instance = format!("cannot-hover-{}", std::process::id());
+    let cases: &[&[&str]] = &[
+        &["run", w, "--no-record", "--controller", "hold"],
+        &["run", w, "--no-record", "--controller", "clover"],
+        &["sitl", w, "--no-record", "--instance", &instance],
+    ];
+    for args in cases {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();
+        let err = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(err.lines().count(), 1, "{args:?}: one line, no backtrace or peer noise: {err}");
+        assert!(
+            err.contains("vehicle brick: thrust/weight is 0.000") && err.contains("cannot hover"),
+            "{args:?}: {err}"
+        );
+    }
+}

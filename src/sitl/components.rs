@@ -6,6 +6,7 @@ use crate::controller::clover::CloverFlip;
 use crate::controller::mission::Mission;
 use crate::controller::{Controller, PositionHold};
 use crate::estimator::{DeadReckoning, Ekf, EkfConfig, Estimator, GroundTruth};
+use crate::math::STANDARD_GRAVITY;
 use crate::world::WorldModel;
 
 /// Which estimator a run uses.
@@ -52,13 +53,23 @@ pub fn make_controller(
     let g = world.gravity_w.norm();
     let dt = world.control_period_ns() as f64 * 1e-9;
     let yaw = v.pose.rotation.euler_angles().2;
+    // Every controller here flies: with no thrust to spare over the weight its gains and
+    // hover feed-forward would only saturate (or overflow to NaN for absurd models).
+    let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / g;
+    if !(thrust_to_weight > 1.0) {
+        return Err(RunError::Config(format!(
+            "vehicle {}: thrust/weight is {thrust_to_weight:.3}: the `{}` controller cannot fly a vehicle that cannot hover",
+            v.name,
+            clap::ValueEnum::to_possible_value(&kind).map(|p| p.get_name().to_string()).unwrap_or_default()
+        )));
+    }
     Ok(match kind {
         ControllerKind::Hold => Box::new(PositionHold::new(&v.nominal, g, dt, v.pose.translation, yaw)),
         ControllerKind::Mission => {
             let flip: Option<Box<dyn crate::controller::flip::FlipExecutor>> = match &v.mission.flip {
                 Some(f) => Some(Box::new(
                     crate::controller::ilqr_flip::IlqrFlip::new(&v.nominal, g, dt, f.duration_s)
-                        .map_err(|e| RunError::Transport(format!("iLQR flip: {e}")))?
+                        .map_err(|e| RunError::Config(format!("iLQR flip: {e}")))?
                         .with_clock(std::sync::Arc::new(monotonic_ns)),
                 )),
                 None => None,

@@ -19,6 +19,9 @@ pub enum RunError {
     WrongTick { vehicle: String, expected: u64, got: u64 },
     #[error("vehicle {vehicle} diverged (non-finite state) at t = {t_s} s")]
     Diverged { vehicle: String, t_s: f64 },
+    /// The world asks for something the chosen estimator or controller cannot do.
+    #[error("{0}")]
+    Config(String),
     #[error("{0}")]
     Transport(String),
     #[error("{0}")]
