@@ -56,7 +56,7 @@ pub fn make_controller(
     // Every controller here flies: with no thrust to spare over the weight its gains and
     // hover feed-forward would only saturate (or overflow to NaN for absurd models).
     let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / g;
-    if !(thrust_to_weight > 1.0) {
+    if thrust_to_weight.is_nan() || thrust_to_weight <= 1.0 {
         return Err(RunError::Config(format!(
             "vehicle {}: thrust/weight is {thrust_to_weight:.3}: the `{}` controller cannot fly a vehicle that cannot hover",
             v.name,
