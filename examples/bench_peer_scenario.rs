@@ -1,4 +1,4 @@
-//! The scenario of `../shared/peers/` (MuJoCo, pybullet, PyFlyt, RotorPy scripts), in rotorsim:
+//! The scenario of `benches/peers/` (MuJoCo, pybullet, PyFlyt, RotorPy scripts), in rotorsim:
 //! the reference quad at 5 m with rotors at hover, a constant 1180 rad/s command for 10 s at
 //! 1 kHz, ground present, g = 9.81. Prints the median µs per step over 5 runs (CPU time of
 //! this process) and the final altitude against the closed form, so the figures can be put

@@ -1,4 +1,4 @@
-//! Hover: the reference quad holds 2 m on the EKF; compares the rotor speeds the controller
+//! Hover: the reference quad holds 5 m on the EKF; compares the rotor speeds the controller
 //! settles on with the closed-form hover speed ω = √(m g / (n kf)).
 //!
 //! `cargo run --release --example hover`
