@@ -22,7 +22,10 @@ fn main() -> ExitCode {
     // iceoryx2's own warnings (a peer's service gone while a failed run winds down, no config
     // file) would bury the one-line error this tool prints; IOX2_LOG_LEVEL=warn shows them.
     iceoryx2::prelude::set_log_level_from_env_or(iceoryx2::prelude::LogLevel::Error);
-    let cli = Cli::parse();
+    let cli = match Cli::try_parse() {
+        Ok(cli) => cli,
+        Err(e) => return argument_error(e),
+    };
     let verbosity = match (cli.quiet, cli.verbose) {
         (true, _) => Verbosity::Quiet,
         (_, true) => Verbosity::Verbose,
@@ -83,6 +86,28 @@ fn main() -> ExitCode {
             Ok(())
         }
     };
+    report(result)
+}
+
+/// Help and version go out as clap prints them; a bad argument becomes one line like every other
+/// error (clap's first line, with its "tip" if it has one), exit code 2.
+fn argument_error(e: clap::Error) -> ExitCode {
+    use clap::error::ErrorKind;
+    if matches!(
+        e.kind(),
+        ErrorKind::DisplayHelp | ErrorKind::DisplayVersion | ErrorKind::DisplayHelpOnMissingArgumentOrSubcommand
+    ) {
+        e.exit();
+    }
+    let text = e.render().to_string();
+    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
+    let first = lines.next().unwrap_or("bad arguments").trim_start_matches("error: ").to_string();
+    let tips: Vec<&str> = lines.filter(|l| l.starts_with("tip:")).collect();
+    let message = if tips.is_empty() { first } else { format!("{first} ({})", tips.join("; ")) };
+    report(Err(Failure::BadInput(format!("{message}; see --help"))))
+}
+
+fn report(result: Result<(), Failure>) -> ExitCode {
     match result {
         Ok(()) => ExitCode::SUCCESS,
         Err(Failure::BadInput(m)) => {

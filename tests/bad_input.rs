@@ -74,6 +74,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("plugin_negative_motor_constant.urdf", &[":105:", "motorConstant = \"-1.48e-06\""]),
     ("plugin_text_time_constant.urdf", &[":102:", "timeConstantUp = \"fast\": not a number"]),
     ("plugin_unknown_joint.urdf", &[":137:", "jointName = \"rotor_9_joint\": no such joint"]),
+    ("position_two_numbers.toml", &[":8:12: vehicles[0].position: invalid length 2", "length 3"]),
     ("rotor_axis_down.urdf", &[":53: <joint name=\"rotor_0_joint\"> axis", "upward (+z)"]),
     ("rotor_speed_too_fast.toml", &[":9: vehicles[0].rotor_speeds = 3000", "[0, 2100]"]),
     ("rotor_speeds_count.toml", &[":9: vehicles[0].rotor_speeds", "has 2 values", "4 rotors"]),
@@ -83,11 +84,12 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ("start_below_ground.toml", &[":11: vehicles[0].position", "below the ground (height 100)"]),
     ("start_inside_obstacle.toml", &["vehicle quad: starts", "mm inside obstacle \"wall\"", "vehicles[0].position"]),
     ("syntax_error.toml", &[":3:"]),
-    ("unknown_field.toml", &[":2:1:", "unknown field `dtt`"]),
+    ("unknown_field.toml", &[":2:1: physics.dtt: unknown field `dtt`"]),
     ("unknown_override.toml", &[":12:", "unknown field `masss`"]),
     ("unknown_shape.toml", &[":13:", "unknown variant `cone`"]),
     ("upward_gravity.toml", &[":4: physics.gravity", "must point down"]),
     ("vehicle_name_with_slash.toml", &[":6: vehicles[0].name", "topic names"]),
+    ("wrong_type.toml", &[":9:9: vehicles[0].hover: invalid type: string \"yes\"", "boolean"]),
     ("zero_box_size.urdf", &[":20:", "size.y = 0"]),
     ("zero_mass.urdf", &[":20:", "has no mass"]),
 ];
@@ -160,12 +162,24 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         // Output files that could not be written after the run are refused before it.
         (&["run", w, "--no-record", "--summary", "/no/such/dir/summary.json"], "--summary /no/such/dir/summary.json"),
         (&["run", w, "--no-record", "--log", "/"], "--log /: is a directory"),
+        (&["run", w, "--run-dir", "Cargo.toml"], "--run-dir Cargo.toml: cannot create the run directory"),
+        (&["replay", w, "--commands", "c.csv", "--out", "/no/such/dir/o.csv"], "--out /no/such/dir/o.csv"),
+        // Argument errors are one line too: a negative number is a bad value, not a flag; a
+        // typo gets clap's tip; each flag its own message.
+        (&["sitl", w, "--speed", "-3"], "invalid value '-3' for '--speed"),
+        (&["replay", w, "--commands", "c", "--out", "o", "--duration", "-1"], "for '--duration"),
+        (&["sitl", w, "--sped", "3"], "a similar argument exists: '--speed'"),
+        (&["batch", w, "--jobs", "0"], "--jobs"),
+        (&["batch", w, "--mismatch", "1.5"], "mismatch half-width"),
+        (&["batch", w, "--gust", "-1"], "the gust must be"),
+        (&["sitl", w, "--estimator", "ekff"], "a similar value exists: 'ekf'"),
     ];
     for (args, name) in cases {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();
         let err = String::from_utf8_lossy(&out.stderr);
         assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         assert!(err.contains(name) && !err.contains("panicked"), "{args:?}: {err}");
+        assert!(err.starts_with("rotorsim: error: ") && err.lines().count() == 1, "{args:?}: one line: {err}");
     }
 }
 

@@ -95,3 +95,37 @@ fn a_nan_command_from_your_own_controller_stops_the_world_with_a_clear_error_and
     let ticks: Vec<u64> = rows.iter().map(|r| r.split(',').next().unwrap().parse().unwrap()).collect();
     assert_eq!(ticks[..200], (0..200).collect::<Vec<u64>>()[..]);
 }
+
+#[test]
+fn processes_started_by_hand_need_the_world_first_and_the_last_one_out_leaves_nothing_behind() {
+    let bin = env!("CARGO_BIN_EXE_rotorsim");
+    let dir = TempDir::new("sitl-by-hand");
+    let world_file = patient_world("worlds/hover.toml", &dir);
+    let w = world_file.to_str().unwrap();
+
+    // An estimator with no world to join says so, rather than that the world went away.
+    let lonely = TestInstance::new("lonely");
+    let out = Command::new(bin).args(["estimator", w, "--instance", lonely.id()]).output().unwrap();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(1), "{err}");
+    assert_eq!(err.lines().count(), 1, "{err}");
+    assert!(err.contains("no world process in this instance") && err.contains("rotorsim world"), "{err}");
+    assert!(lonely.shm_files().is_empty() && !lonely.0.root().exists(), "{:?}", lonely.shm_files());
+
+    // World first, then its peers, each a process of its own: all finish, nothing stays.
+    let inst = TestInstance::new("by-hand");
+    let spawn =
+        |args: &[&str]| Command::new(bin).args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let mut world = spawn(&["world", w, "--instance", inst.id(), "--quiet"]);
+    let mut estimator = spawn(&["estimator", w, "--instance", inst.id()]);
+    let mut controller = spawn(&["controller", w, "--instance", inst.id(), "--controller", "hold"]);
+    for (name, child) in [("world", &mut world), ("estimator", &mut estimator), ("controller", &mut controller)] {
+        let status = wait_with_limit(child, Duration::from_secs(120));
+        let mut err = String::new();
+        use std::io::Read;
+        child.stderr.take().unwrap().read_to_string(&mut err).unwrap();
+        assert!(status.success(), "{name}: {status:?}: {err}");
+    }
+    assert!(inst.shm_files().is_empty(), "left in /dev/shm: {:?}", inst.shm_files());
+    assert!(!inst.0.root().exists(), "left: {}", inst.0.root().display());
+}

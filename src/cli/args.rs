@@ -17,7 +17,8 @@ use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
 pub struct Cli {
     #[command(subcommand)]
     pub command: Option<Command>,
-    /// Print less (only errors and the final report).
+    /// Print less: only errors and the final report (the `world` process prints only errors;
+    /// its report is what --summary writes).
     #[arg(long, short, global = true)]
     pub quiet: bool,
     /// Print more (the processes' output in SITL).
@@ -49,7 +50,8 @@ pub struct Recording {
 #[derive(Args, Clone, Debug, Default)]
 pub struct Live {
     /// Serve a Foxglove live view (WebSocket, default 127.0.0.1:8765: Foxglove's "Open
-    /// connection"); paces the run to real time unless --speed says otherwise.
+    /// connection"); paces `sitl`/`world` to real time unless --speed says otherwise
+    /// (under `ardupilot`, ArduPilot's own --speedup paces the run).
     #[arg(long, value_name = "ADDR", num_args = 0..=1, default_missing_value = rotorsim::record::live::DEFAULT_ADDRESS)]
     pub foxglove: Option<SocketAddr>,
 }
@@ -67,7 +69,7 @@ pub struct Pacing {
     #[arg(long, conflicts_with = "speed")]
     pub realtime: bool,
     /// Pace to N times real time.
-    #[arg(long, value_parser = speed_factor)]
+    #[arg(long, value_parser = speed_factor, allow_negative_numbers = true)]
     pub speed: Option<f64>,
 }
 
@@ -126,24 +128,31 @@ pub enum Command {
         recording: Recording,
     },
     /// The world process of a SITL run (started by `sitl`, or by hand with the same --instance).
+    /// Start it before its estimator and controller processes: it creates the instance's
+    /// services and waits for them.
     World {
         world: PathBuf,
+        /// Instance id shared with the estimator and controller processes (isolates runs).
         #[arg(long)]
         instance: Option<String>,
+        /// Write the summary JSON here.
         #[arg(long)]
         summary: Option<PathBuf>,
+        /// Write the per-tick CSV log here.
         #[arg(long)]
         log: Option<PathBuf>,
+        /// Write the MCAP recording here.
         #[arg(long)]
         mcap: Option<PathBuf>,
         #[command(flatten)]
         pacing: Pacing,
         #[command(flatten)]
         live: Live,
+        /// Pin this process to CPU N.
         #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
-    /// An estimator process: sensors in, VehicleStateEstimate out.
+    /// An estimator process: sensors in, VehicleStateEstimate out (start the world first).
     Estimator {
         world: PathBuf,
         /// Vehicle name (default: the first).
@@ -151,20 +160,25 @@ pub enum Command {
         vehicle: Option<String>,
         #[arg(long, value_enum, default_value = "ekf")]
         estimator: EstimatorKind,
+        /// Instance id of the world process to join.
         #[arg(long)]
         instance: Option<String>,
+        /// Pin this process to CPU N.
         #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
-    /// A controller process: VehicleStateEstimate in, ActuatorMotors out.
+    /// A controller process: VehicleStateEstimate in, ActuatorMotors out (start the world first).
     Controller {
         world: PathBuf,
+        /// Vehicle name (default: the first).
         #[arg(long)]
         vehicle: Option<String>,
         #[arg(long, value_enum, default_value = "mission")]
         controller: ControllerKind,
+        /// Instance id of the world process to join.
         #[arg(long)]
         instance: Option<String>,
+        /// Pin this process to CPU N.
         #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
@@ -183,14 +197,14 @@ pub enum Command {
         controllers: Vec<ControllerKind>,
         #[arg(long, value_enum, default_value = "ekf")]
         estimator: EstimatorKind,
-        /// Mass / inertia / kf mismatch half-width (0.1 = ±10 %).
-        #[arg(long, default_value_t = 0.1)]
+        /// Mass / inertia / kf mismatch half-width in [0, 0.5) (0.1 = ±10 %).
+        #[arg(long, default_value_t = 0.1, value_parser = mismatch_fraction, allow_negative_numbers = true)]
         mismatch: f64,
-        /// Peak gust, m/s.
-        #[arg(long, default_value_t = 2.0)]
+        /// Peak gust, m/s (0 for none).
+        #[arg(long, default_value_t = 2.0, value_parser = gust_speed, allow_negative_numbers = true)]
         gust: f64,
         /// Parallel runs (default: the number of CPUs).
-        #[arg(long)]
+        #[arg(long, value_parser = job_count)]
         jobs: Option<usize>,
         /// Where to write batch.json (default: runs/<scenario>-batch-<UTC time>).
         #[arg(long)]
@@ -219,7 +233,7 @@ pub enum Command {
         #[arg(long)]
         vehicle: Option<String>,
         /// Simulated seconds (default: the world's duration).
-        #[arg(long)]
+        #[arg(long, value_parser = simulated_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
     },
     /// Simulate a world open loop (rotors held at their initial speeds) and print what happened.
@@ -239,14 +253,14 @@ pub enum Command {
         bind: Option<SocketAddr>,
         /// Stop when ArduPilot has sent nothing for this many seconds (wall time) after it
         /// started sending.
-        #[arg(long, default_value_t = 10.0, value_parser = link_timeout)]
+        #[arg(long, default_value_t = 10.0, value_parser = link_timeout, allow_negative_numbers = true)]
         timeout: f64,
         /// Vehicle ArduPilot flies (default: the first).
         #[arg(long)]
         vehicle: Option<String>,
         /// Stop after this many simulated seconds (default: only when ArduPilot goes away or on
         /// Ctrl-C; the world's scenario duration does not apply).
-        #[arg(long)]
+        #[arg(long, value_parser = simulated_seconds, allow_negative_numbers = true)]
         duration: Option<f64>,
         /// Print the ArduCopter parameter file estimated for the vehicle and exit.
         #[arg(long)]
@@ -277,6 +291,35 @@ fn speed_factor(s: &str) -> Result<f64, String> {
 /// `--timeout` of the ArduPilot link: seconds, at most a day.
 fn link_timeout(s: &str) -> Result<f64, String> {
     positive_up_to(s, 86_400.0, "the timeout (seconds)")
+}
+
+/// `--duration`: simulated seconds, at most a day (as a world's `scenario.duration`).
+fn simulated_seconds(s: &str) -> Result<f64, String> {
+    positive_up_to(s, 86_400.0, "the duration (simulated seconds)")
+}
+
+/// `--mismatch`: a half-width in [0, 0.5) (a model at −50 % mass or kf is no longer the vehicle).
+fn mismatch_fraction(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..0.5).contains(&v) => Ok(v),
+        _ => Err("the mismatch half-width must be a number in [0, 0.5)".into()),
+    }
+}
+
+/// `--gust`: a peak speed in [0, 50] m/s.
+fn gust_speed(s: &str) -> Result<f64, String> {
+    match s.parse::<f64>() {
+        Ok(v) if (0.0..=50.0).contains(&v) => Ok(v),
+        _ => Err("the gust must be a speed in [0, 50] m/s".into()),
+    }
+}
+
+/// `--jobs`: at least one parallel run.
+fn job_count(s: &str) -> Result<usize, String> {
+    match s.parse::<usize>() {
+        Ok(n) if (1..=1024).contains(&n) => Ok(n),
+        _ => Err("the number of parallel runs must be in 1..=1024".into()),
+    }
 }
 
 /// `--pin-cpu`: an index the kernel's CPU sets can hold.

@@ -72,6 +72,7 @@ pub fn replay(world: &Path, commands: &Path, out: &Path, vehicle: Option<&str>, 
         Some(d) => return Err(Failure::BadInput(format!("--duration {d}: must be a positive number of seconds"))),
         None => w.duration_ticks,
     };
+    check_output_file(out, "--out")?;
     let mut sim = Sim::new(w).map_err(|e| Failure::BadInput(e.to_string()))?;
     let rows = rotorsim::replay::replay_files(&mut sim, index, commands, out, steps).map_err(|e| match e {
         rotorsim::replay::ReplayError::Diverged { .. } | rotorsim::replay::ReplayError::Write { .. } => {
@@ -158,6 +159,14 @@ fn check_output_file(path: &Path, flag: &str) -> Result<(), Failure> {
     Ok(())
 }
 
+/// The run directory: one the user named that cannot be made is their input's fault.
+fn create_run_dir(asked: Option<&Path>, scenario: &str) -> Result<RunDir, Failure> {
+    RunDir::create(asked, scenario).map_err(|e| match asked {
+        Some(_) => Failure::BadInput(format!("--run-dir {e}")),
+        None => Failure::Run(e),
+    })
+}
+
 /// The run directory (if recording) and the record paths for it.
 fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
     if let Some(p) = &rec.summary {
@@ -169,7 +178,7 @@ fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, R
     if rec.no_record {
         return Ok((None, RecordPaths { log: rec.log.clone(), ..Default::default() }, rec.summary.clone()));
     }
-    let dir = RunDir::create(rec.run_dir.as_deref(), scenario).map_err(Failure::Run)?;
+    let dir = create_run_dir(rec.run_dir.as_deref(), scenario)?;
     let paths =
         RecordPaths { log: Some(rec.log.clone().unwrap_or_else(|| dir.log())), mcap: Some(dir.mcap()), live: None };
     let summary = Some(dir.summary());
@@ -280,12 +289,21 @@ pub struct WorldArgs<'a> {
     pub foxglove: Option<std::net::SocketAddr>,
 }
 
+/// How long the world process waits for its estimator and controller processes to leave (they
+/// do as soon as the run ends) before it removes the instance.
+const PEERS_LEAVING_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
+
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
     let i = instance(a.instance)?;
     let opts =
         processes::WorldOptions { log: a.log, mcap: a.mcap, summary: a.summary, speed: a.speed, foxglove: a.foxglove };
-    let s = processes::world_process(w, &i, &opts).map_err(|e| Failure::Run(format!("world: {e}")))?;
+    let result = processes::world_process(w, &i, &opts);
+    // After a failure the error goes out at once (a supervisor reports the first process to
+    // fail, and the peers may be the reason); after a run the peers are leaving anyway.
+    let wait = if result.is_ok() { PEERS_LEAVING_WAIT } else { std::time::Duration::ZERO };
+    rotorsim::transport::ipc::remove_instance_when_unused(&i, wait);
+    let s = result.map_err(|e| Failure::Run(format!("world: {e}")))?;
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
     }
@@ -314,7 +332,9 @@ fn peer(
             .ok_or_else(|| Failure::BadInput(format!("{}: no vehicle named {name:?}", world.display())))?,
         None => 0,
     };
-    body(&w, v, &i).map(|_| ()).map_err(|e| Failure::Run(e.to_string()))
+    let result = body(&w, v, &i);
+    rotorsim::transport::ipc::remove_instance_when_unused(&i, std::time::Duration::ZERO);
+    result.map(|_| ()).map_err(|e| Failure::Run(e.to_string()))
 }
 
 pub fn plot(dir: &Path) -> Outcome {
@@ -358,11 +378,8 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     if a.controllers.contains(&ControllerKind::Hold) {
         return Err(Failure::BadInput("--controllers: `hold` flies no flip (use mission and/or clover)".into()));
     }
-    if !(0.0..0.5).contains(&a.mismatch) || !a.gust.is_finite() || a.gust < 0.0 {
-        return Err(Failure::BadInput("--mismatch must lie in [0, 0.5) and --gust be a non-negative speed".into()));
-    }
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let dir = RunDir::create(a.run_dir.as_deref(), &format!("{}-batch", w.name)).map_err(Failure::Run)?;
+    let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-batch", w.name))?;
     let log_dir = if a.logs {
         let d = dir.path.join("runs");
         std::fs::create_dir_all(&d).map_err(|e| Failure::Run(format!("{}: {e}", d.display())))?;

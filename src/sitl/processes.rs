@@ -29,6 +29,8 @@ const WORLD_SCOPE: &str = "_world";
 const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
 /// Estimator and controller check that the world is alive this often while waiting.
 const LIVENESS_SLICE: Duration = Duration::from_millis(100);
+/// A peer waits this long for a world that is not (yet) there before giving up.
+const WORLD_START_GRACE: Duration = Duration::from_secs(2);
 /// They give up after this long without a tick.
 const PEER_SILENCE_LIMIT: Duration = Duration::from_secs(30);
 
@@ -365,8 +367,15 @@ fn collect_commands(
 }
 
 /// Waits for the next message on `sub`, checking that the world lives.
-fn next<T: crate::transport::ipc::Message>(bus: &Bus, waiter: &Waiter, sub: &Sub<T>) -> Result<T, RunError> {
+/// `served`: ticks served so far (before the first, a missing world may never have started).
+fn next<T: crate::transport::ipc::Message>(
+    bus: &Bus,
+    waiter: &Waiter,
+    sub: &Sub<T>,
+    served: u64,
+) -> Result<T, RunError> {
     let mut silent = Duration::ZERO;
+    let mut seen_world = served > 0;
     loop {
         if let Some(m) = sub.receive().map_err(t)? {
             return Ok(m);
@@ -376,8 +385,16 @@ fn next<T: crate::transport::ipc::Message>(bus: &Bus, waiter: &Waiter, sub: &Sub
             Woke::Interrupted => return Err(RunError::Transport("interrupted".into())),
             Woke::TimedOut => {
                 silent += LIVENESS_SLICE;
-                if !bus.alive_nodes().iter().any(|n| n == "world") {
-                    return Err(RunError::Transport("the world process is gone".into()));
+                let world_alive = bus.alive_nodes().iter().any(|n| n == "world");
+                seen_world |= world_alive;
+                // A peer started together with its world may look before the world is up.
+                if !world_alive && (seen_world || silent >= WORLD_START_GRACE) {
+                    return Err(RunError::Transport(if seen_world {
+                        "the world process is gone".into()
+                    } else {
+                        "no world process in this instance: start `rotorsim world` with the same --instance first"
+                            .into()
+                    }));
                 }
                 if silent > PEER_SILENCE_LIMIT {
                     return Err(RunError::Transport(format!("no tick for {} s", PEER_SILENCE_LIMIT.as_secs())));
@@ -413,7 +430,7 @@ pub fn serve_estimator(
     let wake_controller = bus.notifier(name, Wake::Controller).map_err(t)?;
     let mut ticks = 0;
     loop {
-        let clock = next(&bus, &waiter, &subs.clock)?;
+        let clock = next(&bus, &waiter, &subs.clock, ticks)?;
         let frame = subs.frame(clock)?;
         estimate.send(&estimator.update(&frame)).map_err(t)?;
         wake_controller.notify().map_err(t)?;
@@ -455,7 +472,7 @@ pub fn serve_controller(
     let clock_wait = Duration::from_secs_f64(world.sitl.command_timeout_s);
     let mut ticks = 0;
     loop {
-        let est = next(&bus, &waiter, &estimates)?;
+        let est = next(&bus, &waiter, &estimates, ticks)?;
         let k = est.stamp.tick;
         let end = take_tick_within(&clock, k, |c| c.stamp.tick, clock_wait)?
             .map(|c| c.flags & clock_flags::END != 0)

@@ -319,6 +319,30 @@ pub fn remove_instance(instance: &Instance) {
     let _ = std::fs::remove_dir_all(instance.root());
 }
 
+/// [`remove_instance`] once no process of the instance is alive, waiting up to `wait` for the
+/// others to leave: how processes started by hand (no supervisor to clean up after them) leave
+/// nothing behind. The world waits for its peers, so it is normally the last one out and
+/// cleans up; a peer that outlives the world cleans up itself.
+pub fn remove_instance_when_unused(instance: &Instance, wait: std::time::Duration) {
+    let Ok(cfg) = config(instance) else { return };
+    let deadline = std::time::Instant::now() + wait;
+    loop {
+        let mut alive = false;
+        let _ = Node::<ipc::Service>::list(&cfg, |state| {
+            alive |= matches!(state, NodeState::Alive(_));
+            CallbackProgression::Continue
+        });
+        if !alive {
+            remove_instance(instance);
+            return;
+        }
+        if std::time::Instant::now() >= deadline {
+            return;
+        }
+        std::thread::sleep(std::time::Duration::from_millis(5));
+    }
+}
+
 /// Files an instance has in /dev/shm (for tests and diagnostics).
 pub fn instance_shm_files(instance: &Instance) -> Vec<String> {
     let prefix = instance.prefix();

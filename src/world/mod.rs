@@ -117,7 +117,7 @@ impl WorldModel {
     /// Same as [`WorldModel::load`] for text in memory; `path` names it and anchors relative paths.
     pub fn from_str(text: &str, path: &Path) -> Result<WorldModel, WorldError> {
         let file = path.display().to_string();
-        let parsed: WorldFile = toml::from_str(text).map_err(|e| {
+        let parse_error = |e: toml::de::Error, path: String| {
             let (line, col) = match e.span() {
                 Some(s) => {
                     let line = spans::line_at(text, s.start);
@@ -126,7 +126,17 @@ impl WorldModel {
                 }
                 None => (0, 0),
             };
-            WorldError::Parse { file: file.clone(), line, col, message: e.message().trim().to_string() }
+            let message = e.message().trim();
+            // The field's path too: a wrong type's message ("invalid type: string, expected f64")
+            // names no field.
+            let message =
+                if path.is_empty() || path == "." { message.to_string() } else { format!("{path}: {message}") };
+            WorldError::Parse { file: file.clone(), line, col, message }
+        };
+        let de = toml::Deserializer::parse(text).map_err(|e| parse_error(e, String::new()))?;
+        let parsed: WorldFile = serde_path_to_error::deserialize(de).map_err(|e| {
+            let path = e.path().to_string();
+            parse_error(e.into_inner(), path)
         })?;
         Compiler { text, file: &file, dir: path.parent().unwrap_or(Path::new(".")) }.compile(path, &parsed)
     }
