@@ -111,7 +111,11 @@ pub fn world_summary(w: &WorldModel) -> String {
     }
     let _ = writeln!(s, "  events          {}", w.events.len());
     for e in &w.events {
-        let _ = writeln!(s, "    t = {:<8} {:?}", crate::time::tick_seconds(w.dt_ns, e.tick), e.kind);
+        // An event past the scenario's end never fires in `run`/`sitl` (only `ardupilot`,
+        // which runs until stopped, reaches it): say so where the world is checked.
+        let late =
+            if e.tick >= w.duration_ticks { "  (after the scenario ends: fires only under `ardupilot`)" } else { "" };
+        let _ = writeln!(s, "    t = {:<8} {:?}{late}", crate::time::tick_seconds(w.dt_ns, e.tick), e.kind);
     }
     let g = w.gravity_w.norm();
     for v in &w.vehicles {

@@ -77,3 +77,39 @@ fn the_message_reference_matches_the_code() {
         "docs/messages.md is stale: regenerate its Layout section with `rotorsim messages`"
     );
 }
+
+#[test]
+fn check_says_which_events_come_after_the_scenario_ends() {
+    let text = r#"
+[scenario]
+duration = 2.0
+
+[[vehicles]]
+name = "quad"
+model = "models/x_quad.urdf"
+position = [0.0, 0.0, 1.0]
+hover = true
+
+[[events]]
+t = 1.0
+type = "set_wind"
+velocity = [1.0, 0.0, 0.0]
+
+[[events]]
+t = 2.0
+type = "set_wind"
+velocity = [0.0, 0.0, 0.0]
+"#;
+    let w = WorldModel::from_str(text, &repo_path("late_event.toml")).unwrap_or_else(|e| panic!("{e}"));
+    let summary = rotorsim::summary::world_summary(&w);
+    let lines: Vec<&str> = summary.lines().filter(|l| l.contains("SetWind")).collect();
+    assert_eq!(lines.len(), 2, "{summary}");
+    assert!(!lines[0].contains("after the scenario ends"), "t = 1 s fires: {}", lines[0]);
+    assert!(lines[1].contains("after the scenario ends"), "t = 2 s is the end: {}", lines[1]);
+    // And so it is: at the end the first event's wind still blows.
+    let mut sim = Sim::new(w).unwrap();
+    while !sim.finished() {
+        sim.step();
+    }
+    assert_eq!(sim.wind_w(), rotorsim::math::Vec3::new(1.0, 0.0, 0.0));
+}
