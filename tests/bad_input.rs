@@ -204,3 +204,15 @@ fn a_vehicle_that_cannot_hover_is_refused_by_the_controller_in_one_line() {
         );
     }
 }
+
+#[test]
+fn plot_of_a_log_without_rows_says_there_is_nothing_to_plot() {
+    let dir = std::env::temp_dir().join(format!("rotorsim-plot-empty-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    std::fs::write(dir.join("log.csv"), "tick,t,vehicle,px,py,pz\n").unwrap();
+    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).arg("plot").arg(&dir).output().unwrap();
+    let _ = std::fs::remove_dir_all(&dir);
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains("log.csv has no rows, nothing to plot") && err.lines().count() == 1, "{err}");
+}
