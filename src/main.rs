@@ -99,12 +99,18 @@ fn argument_error(e: clap::Error) -> ExitCode {
     ) {
         e.exit();
     }
+    // clap's text: the error, its indented details (missing arguments, possible values, tips),
+    // then the usage; the details are kept, folded into the line.
     let text = e.render().to_string();
-    let mut lines = text.lines().map(str::trim).filter(|l| !l.is_empty());
-    let first = lines.next().unwrap_or("bad arguments").trim_start_matches("error: ").to_string();
-    let tips: Vec<&str> = lines.filter(|l| l.starts_with("tip:")).collect();
-    let message = if tips.is_empty() { first } else { format!("{first} ({})", tips.join("; ")) };
-    report(Err(Failure::BadInput(format!("{message}; see --help"))))
+    let parts: Vec<&str> = text
+        .lines()
+        .map(str::trim)
+        .take_while(|l| !l.starts_with("Usage:") && !l.starts_with("For more information"))
+        .filter(|l| !l.is_empty())
+        .collect();
+    let message = parts.join(" ");
+    let message = message.trim_start_matches("error: ");
+    report(Err(Failure::BadInput(format!("{message} (see --help)"))))
 }
 
 fn report(result: Result<(), Failure>) -> ExitCode {

@@ -3,6 +3,8 @@
 //! Every file in the corpus must be listed here, so none goes untested.
 
 mod common;
+#[path = "common/procs.rs"]
+mod procs;
 use common::repo_path;
 use rotorsim::model::load_vehicle;
 use rotorsim::sim::Sim;
@@ -173,6 +175,9 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         (&["batch", w, "--mismatch", "1.5"], "mismatch half-width"),
         (&["batch", w, "--gust", "-1"], "the gust must be"),
         (&["sitl", w, "--estimator", "ekff"], "a similar value exists: 'ekf'"),
+        // clap's details folded into the line: which arguments are missing, what is possible.
+        (&["replay", w], "not provided: --commands <COMMANDS> --out <OUT>"),
+        (&["sitl", w, "--estimator", "bogus"], "[possible values: ekf, dead-reckoning, ground-truth]"),
     ];
     for (args, name) in cases {
         let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();
@@ -188,15 +193,18 @@ fn a_vehicle_that_cannot_hover_is_refused_by_the_controller_in_one_line() {
     let world = repo_path("tests/data/cannot_hover.toml");
     let w = world.to_str().unwrap();
     let instance = format!("cannot-hover-{}", std::process::id());
+    // Refused as bad input before anything runs: no process is started, no instance made.
     let cases: &[&[&str]] = &[
         &["run", w, "--no-record", "--controller", "hold"],
         &["run", w, "--no-record", "--controller", "clover"],
         &["sitl", w, "--no-record", "--instance", &instance],
+        &["controller", w, "--instance", &instance],
     ];
     for args in cases {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args(*args).output().unwrap();
+        let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"));
+        let out = procs::output_within(cmd.args(*args), std::time::Duration::from_secs(120));
         let err = String::from_utf8_lossy(&out.stderr);
-        assert_eq!(out.status.code(), Some(1), "{args:?}: {err}");
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {err}");
         assert_eq!(err.lines().count(), 1, "{args:?}: one line, no backtrace or peer noise: {err}");
         assert!(
             err.contains("vehicle brick: thrust/weight is 0.000") && err.contains("cannot hover"),
@@ -215,4 +223,22 @@ fn plot_of_a_log_without_rows_says_there_is_nothing_to_plot() {
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
     assert!(err.contains("log.csv has no rows, nothing to plot") && err.lines().count() == 1, "{err}");
+}
+
+#[test]
+fn log_and_summary_may_point_into_the_run_directory_the_run_creates() {
+    let base = std::env::temp_dir().join(format!("rotorsim-into-run-dir-{}", std::process::id()));
+    let dir = base.join("new");
+    let (log, summary) = (dir.join("my.csv"), dir.join("my.json"));
+    let mut cmd = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"));
+    cmd.args(["run", repo_path("worlds/hover.toml").to_str().unwrap(), "--no-plots", "--quiet", "--run-dir"])
+        .arg(&dir)
+        .arg("--log")
+        .arg(&log)
+        .arg("--summary")
+        .arg(&summary);
+    let out = procs::output_within(&mut cmd, std::time::Duration::from_secs(300));
+    let ok = out.status.success() && log.is_file() && summary.is_file();
+    let _ = std::fs::remove_dir_all(&base);
+    assert!(ok, "{:?}: {}", out.status, String::from_utf8_lossy(&out.stderr));
 }

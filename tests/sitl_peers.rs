@@ -117,6 +117,11 @@ fn processes_started_by_hand_need_the_world_first_and_the_last_one_out_leaves_no
     let spawn =
         |args: &[&str]| Command::new(bin).args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     let mut world = spawn(&["world", w, "--instance", inst.id(), "--quiet"]);
+    let start = Instant::now();
+    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0).iter().any(|n| n == "world") {
+        assert!(start.elapsed() < Duration::from_secs(60), "the world process did not join");
+        std::thread::sleep(Duration::from_millis(10));
+    }
     let mut estimator = spawn(&["estimator", w, "--instance", inst.id()]);
     let mut controller = spawn(&["controller", w, "--instance", inst.id(), "--controller", "hold"]);
     for (name, child) in [("world", &mut world), ("estimator", &mut estimator), ("controller", &mut controller)] {

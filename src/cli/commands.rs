@@ -36,9 +36,24 @@ pub enum Verbosity {
 /// Loads a world and builds it once, so that mistakes which only show when the shapes are placed
 /// (a vehicle inside a wall) are reported against the file before any process starts.
 fn load_world(path: &Path) -> Result<WorldModel, Failure> {
-    let w = WorldModel::load(path).map_err(|e| Failure::BadInput(e.to_string()))?;
+    let w = load_world_unbuilt(path)?;
     Sim::new(w.clone()).map_err(|e| Failure::BadInput(format!("{}: {e}", path.display())))?;
     Ok(w)
+}
+
+/// Loads a world without building it: for the estimator and controller processes, whose world
+/// process builds (and checks) it.
+fn load_world_unbuilt(path: &Path) -> Result<WorldModel, Failure> {
+    WorldModel::load(path).map_err(|e| Failure::BadInput(e.to_string()))
+}
+
+/// Refuses a controller that cannot fly one of the vehicles, before anything runs.
+fn check_controller(path: &Path, w: &WorldModel, kind: ControllerKind, vehicles: std::ops::Range<usize>) -> Outcome {
+    for v in vehicles {
+        rotorsim::sitl::components::check_controller(kind, w, v)
+            .map_err(|e| Failure::BadInput(format!("{}: {e}", path.display())))?;
+    }
+    Ok(())
 }
 
 pub fn check(file: &Path) -> Outcome {
@@ -67,11 +82,8 @@ pub fn replay(world: &Path, commands: &Path, out: &Path, vehicle: Option<&str>, 
             .ok_or_else(|| Failure::BadInput(format!("{}: no vehicle named {name:?}", world.display())))?,
         None => 0,
     };
-    let steps = match duration {
-        Some(d) if d.is_finite() && d > 0.0 => rotorsim::time::step_at_or_after(w.dt_ns, d),
-        Some(d) => return Err(Failure::BadInput(format!("--duration {d}: must be a positive number of seconds"))),
-        None => w.duration_ticks,
-    };
+    // The parser holds --duration to (0, 86400] s.
+    let steps = duration.map_or(w.duration_ticks, |d| rotorsim::time::step_at_or_after(w.dt_ns, d));
     check_output_file(out, "--out")?;
     let mut sim = Sim::new(w).map_err(|e| Failure::BadInput(e.to_string()))?;
     let rows = rotorsim::replay::replay_files(&mut sim, index, commands, out, steps).map_err(|e| match e {
@@ -169,16 +181,20 @@ fn create_run_dir(asked: Option<&Path>, scenario: &str) -> Result<RunDir, Failur
 
 /// The run directory (if recording) and the record paths for it.
 fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
-    if let Some(p) = &rec.summary {
-        check_output_file(p, "--summary")?;
+    // The run directory first: --log and --summary may point into it.
+    let dir = if rec.no_record { None } else { Some(create_run_dir(rec.run_dir.as_deref(), scenario)?) };
+    let checked = [(&rec.summary, "--summary"), (&rec.log, "--log")]
+        .into_iter()
+        .try_for_each(|(p, flag)| p.as_deref().map_or(Ok(()), |p| check_output_file(p, flag)));
+    if let Err(e) = checked {
+        if let Some(d) = &dir {
+            let _ = std::fs::remove_dir(&d.path); // only if still empty
+        }
+        return Err(e);
     }
-    if let Some(p) = &rec.log {
-        check_output_file(p, "--log")?;
-    }
-    if rec.no_record {
+    let Some(dir) = dir else {
         return Ok((None, RecordPaths { log: rec.log.clone(), ..Default::default() }, rec.summary.clone()));
-    }
-    let dir = create_run_dir(rec.run_dir.as_deref(), scenario)?;
+    };
     let paths =
         RecordPaths { log: Some(rec.log.clone().unwrap_or_else(|| dir.log())), mcap: Some(dir.mcap()), live: None };
     let summary = Some(dir.summary());
@@ -210,6 +226,7 @@ fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recording, verbosi
 
 pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) -> Outcome {
     let w = load_world(world)?;
+    check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
     let (dir, paths, _) = recording_paths(rec, &w.name)?;
     let s = rotorsim::sitl::run_in_process(w, c.estimator, c.controller, &paths)
         .map_err(|e| Failure::Run(e.to_string()))?;
@@ -228,6 +245,7 @@ pub struct SitlArgs<'a> {
 pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosity: Verbosity) -> Outcome {
     let SitlArgs { instance, pacing, live, no_pin } = a;
     let w = load_world(world)?;
+    check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
     let (dir, paths, summary) = recording_paths(rec, &w.name)?;
     let foxglove = live.foxglove.map(free_port).transpose()?;
     let opts = SitlOptions {
@@ -289,21 +307,12 @@ pub struct WorldArgs<'a> {
     pub foxglove: Option<std::net::SocketAddr>,
 }
 
-/// How long the world process waits for its estimator and controller processes to leave (they
-/// do as soon as the run ends) before it removes the instance.
-const PEERS_LEAVING_WAIT: std::time::Duration = std::time::Duration::from_secs(2);
-
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
     let i = instance(a.instance)?;
     let opts =
         processes::WorldOptions { log: a.log, mcap: a.mcap, summary: a.summary, speed: a.speed, foxglove: a.foxglove };
-    let result = processes::world_process(w, &i, &opts);
-    // After a failure the error goes out at once (a supervisor reports the first process to
-    // fail, and the peers may be the reason); after a run the peers are leaving anyway.
-    let wait = if result.is_ok() { PEERS_LEAVING_WAIT } else { std::time::Duration::ZERO };
-    rotorsim::transport::ipc::remove_instance_when_unused(&i, wait);
-    let s = result.map_err(|e| Failure::Run(format!("world: {e}")))?;
+    let s = processes::world_process(w, &i, &opts).map_err(|e| Failure::Run(format!("world: {e}")))?;
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
     }
@@ -311,20 +320,22 @@ pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
 }
 
 pub fn estimator(world: &Path, vehicle: Option<&str>, kind: EstimatorKind, inst: Option<&str>) -> Outcome {
-    peer(world, vehicle, inst, |w, v, i| processes::estimator_process(w, v, kind, i))
+    peer(world, vehicle, inst, None, |w, v, i| processes::estimator_process(w, v, kind, i))
 }
 
 pub fn controller(world: &Path, vehicle: Option<&str>, kind: ControllerKind, inst: Option<&str>) -> Outcome {
-    peer(world, vehicle, inst, |w, v, i| processes::controller_process(w, v, kind, i))
+    peer(world, vehicle, inst, Some(kind), |w, v, i| processes::controller_process(w, v, kind, i))
 }
 
+/// An estimator or controller process (`controller`: the kind to check against the vehicle).
 fn peer(
     world: &Path,
     vehicle: Option<&str>,
     inst: Option<&str>,
+    controller: Option<ControllerKind>,
     body: impl FnOnce(&WorldModel, usize, &Instance) -> Result<u64, rotorsim::sitl::RunError>,
 ) -> Outcome {
-    let w = load_world(world)?;
+    let w = load_world_unbuilt(world)?;
     let i = instance(inst)?;
     let v = match vehicle {
         Some(name) => w
@@ -332,9 +343,10 @@ fn peer(
             .ok_or_else(|| Failure::BadInput(format!("{}: no vehicle named {name:?}", world.display())))?,
         None => 0,
     };
-    let result = body(&w, v, &i);
-    rotorsim::transport::ipc::remove_instance_when_unused(&i, std::time::Duration::ZERO);
-    result.map(|_| ()).map_err(|e| Failure::Run(e.to_string()))
+    if let Some(kind) = controller {
+        check_controller(world, &w, kind, v..v + 1)?;
+    }
+    body(&w, v, &i).map(|_| ()).map_err(|e| Failure::Run(e.to_string()))
 }
 
 pub fn plot(dir: &Path) -> Outcome {
@@ -377,6 +389,9 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     }
     if a.controllers.contains(&ControllerKind::Hold) {
         return Err(Failure::BadInput("--controllers: `hold` flies no flip (use mission and/or clover)".into()));
+    }
+    for &kind in &a.controllers {
+        check_controller(&a.world, &w, kind, 0..w.vehicles.len())?;
     }
     let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-batch", w.name))?;

@@ -54,10 +54,10 @@ pub enum SimError {
     CommandNotFinite { vehicle: String, rotor: usize, value: f64 },
 }
 
-/// Below these speeds a vehicle in contact counts as resting (m/s, rad/s).
 /// A vehicle may start this deep in contact (m): resting on the ground is fine, inside a wall is not.
 const START_OVERLAP_TOLERANCE_M: f64 = 1e-3;
 
+/// Below these speeds a vehicle in contact counts as resting (m/s, rad/s).
 const SETTLED_SPEED_M_S: f64 = 0.05;
 const SETTLED_RATE_RAD_S: f64 = 0.1;
 

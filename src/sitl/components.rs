@@ -44,25 +44,33 @@ pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -
     })
 }
 
+/// Whether controller `kind` can fly `vehicle` of `world`, checked before anything starts (the
+/// CLI reports a refusal as bad input). Every controller here flies: with no thrust to spare
+/// over the weight its gains and hover feed-forward would only saturate (or overflow to NaN for
+/// absurd models).
+pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize) -> Result<(), String> {
+    let v = &world.vehicles[vehicle];
+    let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / world.gravity_w.norm();
+    if thrust_to_weight.is_nan() || thrust_to_weight <= 1.0 {
+        return Err(format!(
+            "vehicle {}: thrust/weight is {thrust_to_weight:.3}: the `{}` controller cannot fly a vehicle that cannot hover",
+            v.name,
+            clap::ValueEnum::to_possible_value(&kind).map(|p| p.get_name().to_string()).unwrap_or_default()
+        ));
+    }
+    Ok(())
+}
+
 pub fn make_controller(
     kind: ControllerKind,
     world: &WorldModel,
     vehicle: usize,
 ) -> Result<Box<dyn Controller>, RunError> {
+    check_controller(kind, world, vehicle).map_err(RunError::Config)?;
     let v = &world.vehicles[vehicle];
     let g = world.gravity_w.norm();
     let dt = world.control_period_ns() as f64 * 1e-9;
     let yaw = v.pose.rotation.euler_angles().2;
-    // Every controller here flies: with no thrust to spare over the weight its gains and
-    // hover feed-forward would only saturate (or overflow to NaN for absurd models).
-    let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / g;
-    if thrust_to_weight.is_nan() || thrust_to_weight <= 1.0 {
-        return Err(RunError::Config(format!(
-            "vehicle {}: thrust/weight is {thrust_to_weight:.3}: the `{}` controller cannot fly a vehicle that cannot hover",
-            v.name,
-            clap::ValueEnum::to_possible_value(&kind).map(|p| p.get_name().to_string()).unwrap_or_default()
-        )));
-    }
     Ok(match kind {
         ControllerKind::Hold => Box::new(PositionHold::new(&v.nominal, g, dt, v.pose.translation, yaw)),
         ControllerKind::Mission => {

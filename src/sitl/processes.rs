@@ -23,6 +23,43 @@ use crate::transport::messages::*;
 use crate::transport::{Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
 use crate::world::WorldModel;
 
+/// This process's place in an instance: its bus and, on leaving, the clean-up that lets a run of
+/// processes started by hand leave nothing behind (the last one out removes the instance; a
+/// supervisor removes it anyway). Only a process that joined cleans up: one that failed
+/// before could remove the files of a peer still joining.
+struct Membership {
+    bus: Option<Bus>,
+    /// How long to wait on leaving for the others to leave first.
+    linger: Duration,
+}
+
+impl Membership {
+    fn join(instance: &Instance, name: &str) -> Result<Membership, RunError> {
+        Ok(Membership { bus: Some(Bus::open(instance, name, true).map_err(t)?), linger: Duration::ZERO })
+    }
+}
+
+impl std::ops::Deref for Membership {
+    type Target = Bus;
+    fn deref(&self) -> &Bus {
+        self.bus.as_ref().expect("the bus lives until drop")
+    }
+}
+
+impl Drop for Membership {
+    fn drop(&mut self) {
+        if let Some(bus) = self.bus.take() {
+            let instance = bus.instance().clone();
+            drop(bus);
+            crate::transport::ipc::remove_instance_when_unused(&instance, self.linger);
+        }
+    }
+}
+
+/// How long the world waits after a run for its estimator and controller processes to leave
+/// (they do as soon as they see the last tick) so that it is the one to remove the instance.
+const PEERS_LEAVING_WAIT: Duration = Duration::from_secs(2);
+
 /// Vehicle name used for the world's own services.
 const WORLD_SCOPE: &str = "_world";
 /// How long processes wait for each other to connect, wall s.
@@ -30,7 +67,7 @@ const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
 /// Estimator and controller check that the world is alive this often while waiting.
 const LIVENESS_SLICE: Duration = Duration::from_millis(100);
 /// A peer waits this long for a world that is not (yet) there before giving up.
-const WORLD_START_GRACE: Duration = Duration::from_secs(2);
+const WORLD_START_GRACE: Duration = Duration::from_secs(5);
 /// They give up after this long without a tick.
 const PEER_SILENCE_LIMIT: Duration = Duration::from_secs(30);
 
@@ -245,7 +282,7 @@ pub struct WorldOptions {
 
 /// `rotorsim world`: runs the world, publishes sensors, takes motor commands, in lockstep.
 pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions) -> Result<RunSummary, RunError> {
-    let bus = Bus::open(instance, "world", true).map_err(t)?;
+    let mut bus = Membership::join(instance, "world")?;
     let names: Vec<String> = world.vehicles.iter().map(|v| v.name.clone()).collect();
     let timeout = Duration::from_secs_f64(world.sitl.command_timeout_s);
     let waiter = bus.waiter(WORLD_SCOPE, Wake::World).map_err(t)?;
@@ -317,6 +354,9 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
     if let Some(p) = &opts.summary {
         summary.write(p).map_err(|e| RunError::Io(format!("{}: {e}", p.display())))?;
     }
+    // After a failure the error goes out at once (a supervisor reports the first process to
+    // fail, and the peers may be why); after a run the peers are leaving anyway.
+    bus.linger = PEERS_LEAVING_WAIT;
     Ok(summary)
 }
 
@@ -423,7 +463,7 @@ pub fn serve_estimator(
     instance: &Instance,
 ) -> Result<u64, RunError> {
     let name = &world.vehicles[vehicle].name;
-    let bus = Bus::open(instance, &Instance::node_name("estimator", Some(name)), true).map_err(t)?;
+    let bus = Membership::join(instance, &Instance::node_name("estimator", Some(name)))?;
     let subs = SensorSubs::new(&bus, name)?;
     let waiter = bus.waiter(name, Wake::Estimator).map_err(t)?;
     let estimate = bus.publisher::<VehicleStateEstimate>(name, Topic::Estimate).map_err(t)?;
@@ -460,7 +500,7 @@ pub fn serve_controller(
     instance: &Instance,
 ) -> Result<u64, RunError> {
     let name = &world.vehicles[vehicle].name;
-    let bus = Bus::open(instance, &Instance::node_name("controller", Some(name)), true).map_err(t)?;
+    let bus = Membership::join(instance, &Instance::node_name("controller", Some(name)))?;
     let estimates = bus.subscriber::<VehicleStateEstimate>(name, Topic::Estimate).map_err(t)?;
     let clock = bus.subscriber::<Clock>(name, Topic::Clock).map_err(t)?;
     let waiter = bus.waiter(name, Wake::Controller).map_err(t)?;

@@ -167,16 +167,7 @@ impl Bus {
 
     /// Names of the living nodes of this instance.
     pub fn alive_nodes(&self) -> Vec<String> {
-        let mut alive = Vec::new();
-        let _ = Node::<ipc::Service>::list(&self.cfg, |state| {
-            if let NodeState::Alive(v) = &state {
-                if let Some(d) = v.details().as_ref() {
-                    alive.push(d.name().as_str().to_string());
-                }
-            }
-            CallbackProgression::Continue
-        });
-        alive
+        alive_nodes_in(&self.cfg)
     }
 
     /// Frees what dead nodes of this instance left behind.
@@ -298,16 +289,9 @@ impl Waiter {
 /// Removes what an instance leaves in /dev/shm and its root directory. Call once none of the
 /// instance's processes is alive any more.
 pub fn remove_instance(instance: &Instance) {
-    if let Ok(cfg) = config(instance) {
-        // Creating a node cleans up dead nodes; dropping it removes its own resources.
-        if let Ok(node) =
-            NodeBuilder::new().config(&cfg).signal_handling_mode(SignalHandlingMode::Disabled).create::<ipc::Service>()
-        {
-            let _ = node.try_cleanup_dead_nodes();
-        }
-        // SAFETY: no process of this instance is alive, so nothing uses the segment.
-        let _ = unsafe { iceoryx2::testing::remove_global_mgmt_segment::<ipc::Service>(&cfg) };
-    }
+    // Plain unlinking, no iceoryx2 node: creating one cleans up dead nodes first, and that
+    // blocks for good on the half-made segment of a process killed while it was joining.
+    // Every file of the instance carries its prefix (/dev/shm) or lies under its root.
     let prefix = instance.prefix();
     if let Ok(entries) = std::fs::read_dir("/dev/shm") {
         for e in entries.flatten() {
@@ -323,24 +307,44 @@ pub fn remove_instance(instance: &Instance) {
 /// others to leave: how processes started by hand (no supervisor to clean up after them) leave
 /// nothing behind. The world waits for its peers, so it is normally the last one out and
 /// cleans up; a peer that outlives the world cleans up itself.
-pub fn remove_instance_when_unused(instance: &Instance, wait: std::time::Duration) {
+pub fn remove_instance_when_unused(instance: &Instance, wait: Duration) {
     let Ok(cfg) = config(instance) else { return };
     let deadline = std::time::Instant::now() + wait;
     loop {
-        let mut alive = false;
+        // A node being created or one of another user's may show as undefined or inaccessible:
+        // only dead ones are gone.
+        let mut in_use = false;
         let _ = Node::<ipc::Service>::list(&cfg, |state| {
-            alive |= matches!(state, NodeState::Alive(_));
+            in_use |= !matches!(state, NodeState::Dead(_));
             CallbackProgression::Continue
         });
-        if !alive {
+        if !in_use {
             remove_instance(instance);
             return;
         }
         if std::time::Instant::now() >= deadline {
             return;
         }
-        std::thread::sleep(std::time::Duration::from_millis(5));
+        std::thread::sleep(Duration::from_millis(5));
     }
+}
+
+fn alive_nodes_in(cfg: &Config) -> Vec<String> {
+    let mut alive = Vec::new();
+    let _ = Node::<ipc::Service>::list(cfg, |state| {
+        if let NodeState::Alive(v) = &state {
+            if let Some(d) = v.details().as_ref() {
+                alive.push(d.name().as_str().to_string());
+            }
+        }
+        CallbackProgression::Continue
+    });
+    alive
+}
+
+/// Names of the living nodes of an instance, without joining it (for tests and diagnostics).
+pub fn alive_nodes_of(instance: &Instance) -> Vec<String> {
+    config(instance).map(|cfg| alive_nodes_in(&cfg)).unwrap_or_default()
 }
 
 /// Files an instance has in /dev/shm (for tests and diagnostics).
