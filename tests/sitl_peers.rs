@@ -134,3 +134,33 @@ fn processes_started_by_hand_need_the_world_first_and_the_last_one_out_leaves_no
     assert!(inst.shm_files().is_empty(), "left in /dev/shm: {:?}", inst.shm_files());
     assert!(!inst.0.root().exists(), "left: {}", inst.0.root().display());
 }
+
+#[test]
+fn sitl_refuses_an_instance_id_that_running_processes_use() {
+    let bin = env!("CARGO_BIN_EXE_rotorsim");
+    let dir = TempDir::new("sitl-in-use");
+    let world_file = patient_world("worlds/hover.toml", &dir);
+    let w = world_file.to_str().unwrap();
+    let inst = TestInstance::new("in-use");
+    // A world started by hand, waiting for peers that never come.
+    let mut world = Command::new(bin)
+        .args(["world", w, "--instance", inst.id(), "--quiet"])
+        .stdout(Stdio::null())
+        .stderr(Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = Instant::now();
+    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0).iter().any(|n| n == "world") {
+        assert!(start.elapsed() < Duration::from_secs(60), "the world process did not join");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    let out = procs::output_within(
+        Command::new(bin).args(["sitl", w, "--instance", inst.id(), "--no-record"]),
+        Duration::from_secs(120),
+    );
+    let _ = world.kill();
+    let _ = world.wait();
+    let err = String::from_utf8_lossy(&out.stderr);
+    assert_eq!(out.status.code(), Some(2), "{err}");
+    assert!(err.contains(&format!("--instance {}: in use by running processes (world)", inst.id())), "{err}");
+}

@@ -151,7 +151,15 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     let instance = match &opts.instance {
         Some(id) => {
             let i = Instance::new(id).map_err(SitlError::Spawn)?;
-            // A previous run of this instance may have been killed: free what it left.
+            // A run of this instance still going is not ours to clobber; one killed earlier
+            // left only files, which are freed.
+            let alive = crate::transport::ipc::alive_nodes_of(&i);
+            if !alive.is_empty() {
+                return Err(SitlError::Spawn(format!(
+                    "--instance {id}: in use by running processes ({}); pick another id",
+                    alive.join(", ")
+                )));
+            }
             remove_instance(&i);
             i
         }
