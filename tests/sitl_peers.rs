@@ -105,7 +105,10 @@ fn processes_started_by_hand_need_the_world_first_and_the_last_one_out_leaves_no
 
     // An estimator with no world to join says so, rather than that the world went away.
     let lonely = TestInstance::new("lonely");
-    let out = Command::new(bin).args(["estimator", w, "--instance", lonely.id()]).output().unwrap();
+    let out = procs::output_within(
+        Command::new(bin).args(["estimator", w, "--instance", lonely.id()]),
+        Duration::from_secs(120),
+    );
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
@@ -117,11 +120,7 @@ fn processes_started_by_hand_need_the_world_first_and_the_last_one_out_leaves_no
     let spawn =
         |args: &[&str]| Command::new(bin).args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
     let mut world = spawn(&["world", w, "--instance", inst.id(), "--quiet"]);
-    let start = Instant::now();
-    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0).iter().any(|n| n == "world") {
-        assert!(start.elapsed() < Duration::from_secs(60), "the world process did not join");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    procs::wait_for_world_node(&inst, Duration::from_secs(60));
     let mut estimator = spawn(&["estimator", w, "--instance", inst.id()]);
     let mut controller = spawn(&["controller", w, "--instance", inst.id(), "--controller", "hold"]);
     for (name, child) in [("world", &mut world), ("estimator", &mut estimator), ("controller", &mut controller)] {
@@ -149,11 +148,7 @@ fn sitl_refuses_an_instance_id_that_running_processes_use() {
         .stderr(Stdio::null())
         .spawn()
         .unwrap();
-    let start = Instant::now();
-    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0).iter().any(|n| n == "world") {
-        assert!(start.elapsed() < Duration::from_secs(60), "the world process did not join");
-        std::thread::sleep(Duration::from_millis(10));
-    }
+    procs::wait_for_world_node(&inst, Duration::from_secs(60));
     let out = procs::output_within(
         Command::new(bin).args(["sitl", w, "--instance", inst.id(), "--no-record"]),
         Duration::from_secs(120),

@@ -106,3 +106,12 @@ pub fn output_within(cmd: &mut std::process::Command, limit: std::time::Duration
     };
     std::process::Output { status, stdout: out.join().unwrap(), stderr: err.join().unwrap() }
 }
+
+/// Waits until the instance's world process has joined (its node is alive), failing after `limit`.
+pub fn wait_for_world_node(inst: &TestInstance, limit: std::time::Duration) {
+    let start = std::time::Instant::now();
+    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0).iter().any(|n| n == "world") {
+        assert!(start.elapsed() < limit, "the world process did not join within {limit:?}");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
