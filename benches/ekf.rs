@@ -16,12 +16,20 @@ fn filter() -> Filter {
         bg: Vec3::zeros(),
         ba: Vec3::zeros(),
     };
-    Filter { x, cov: Cov::identity() * 0.01 }
+    Filter {
+        x,
+        cov: Cov::identity() * 0.01,
+    }
 }
 
 fn bench(c: &mut Criterion) {
     let g = Vec3::new(0.0, 0.0, -9.80665);
-    let noise = ProcessNoise { accel_density: 1e-3, gyro_density: 1e-4, accel_bias_walk: 1e-4, gyro_bias_walk: 1e-5 };
+    let noise = ProcessNoise {
+        accel_density: 1e-3,
+        gyro_density: 1e-4,
+        accel_bias_walk: 1e-4,
+        gyro_bias_walk: 1e-5,
+    };
     let d = ImuDelta {
         t_end_ns: 0,
         dt: 0.004,
@@ -44,7 +52,8 @@ fn bench(c: &mut Criterion) {
     });
     let mut f = filter();
     let mut h3 = SMatrix::<f64, 3, N>::zeros();
-    h3.fixed_view_mut::<3, 3>(0, TH).copy_from(&nalgebra::Matrix3::new(0.0, 0.4, 0.2, -0.4, 0.0, 0.0, -0.2, 0.0, 0.0));
+    h3.fixed_view_mut::<3, 3>(0, TH)
+        .copy_from(&nalgebra::Matrix3::new(0.0, 0.4, 0.2, -0.4, 0.0, 0.0, -0.2, 0.0, 0.0));
     let r3 = SMatrix::<f64, 3, 3>::identity() * 1.6e-5;
     grp.bench_function("predict+mag", |b| {
         b.iter(|| {
@@ -62,7 +71,12 @@ fn bench(c: &mut Criterion) {
     grp.bench_function("predict+gps", |b| {
         b.iter(|| {
             f.predict(&d, &g, &noise);
-            f.update(&SVector::<f64, 6>::new(0.01, -0.02, 0.01, 0.0, 0.01, 0.0), &h6, &r6, CHI2_9999[5])
+            f.update(
+                &SVector::<f64, 6>::new(0.01, -0.02, 0.01, 0.0, 0.01, 0.0),
+                &h6,
+                &r6,
+                CHI2_9999[5],
+            )
         })
     });
     // A whole control tick of the estimator process on recorded frames (buffers, horizon,

@@ -28,7 +28,12 @@ fn dt_for(n: usize) -> f64 {
 
 fn flip(dt_s: f64) -> FlipProblem {
     let v = load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad loads");
-    FlipSetup { dt_s, ..FlipSetup::default() }.build(&v, STANDARD_GRAVITY).expect("flip problem")
+    FlipSetup {
+        dt_s,
+        ..FlipSetup::default()
+    }
+    .build(&v, STANDARD_GRAVITY)
+    .expect("flip problem")
 }
 
 fn settings() -> IlqrSettings {
@@ -37,7 +42,9 @@ fn settings() -> IlqrSettings {
 
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("ilqr");
-    g.sample_size(20).measurement_time(Duration::from_secs(3)).warm_up_time(Duration::from_millis(500));
+    g.sample_size(20)
+        .measurement_time(Duration::from_secs(3))
+        .warm_up_time(Duration::from_millis(500));
 
     let p = flip(0.02);
     let x = QuadState {
@@ -51,13 +58,24 @@ fn bench(c: &mut Criterion) {
     g.bench_function("model_step", |b| b.iter(|| p.model.step(black_box(&x), black_box(&u))));
     let (mut a, mut bm) = (StateJacobian::zeros(), InputJacobian::zeros());
     g.bench_function("model_step_with_jacobians", |b| {
-        b.iter(|| p.model.step_with_jacobians(black_box(&x), black_box(&u), &mut a, &mut bm))
+        b.iter(|| {
+            p.model
+                .step_with_jacobians(black_box(&x), black_box(&u), &mut a, &mut bm)
+        })
     });
 
     for n in [50, 100] {
         let p = flip(dt_for(n));
         assert_eq!(p.horizon, n);
-        let mut one = Ilqr::new(p.model.clone(), n, IlqrSettings { max_iterations: 1, ..settings() }).expect("solver");
+        let mut one = Ilqr::new(
+            p.model.clone(),
+            n,
+            IlqrSettings {
+                max_iterations: 1,
+                ..settings()
+            },
+        )
+        .expect("solver");
         g.bench_function(BenchmarkId::new("flip_one_iteration", n), |b| {
             b.iter(|| {
                 one.set_controls(&p.warm_start).expect("warm start");
@@ -80,13 +98,21 @@ fn bench(c: &mut Criterion) {
         p.solve(&mut nominal, &p.x0).expect("nominal");
         let start = Vec3::new(2.0, -1.0, 7.0);
         let offset = start - p.x0.p_w;
-        let x0 = QuadState { p_w: start, v_w: Vec3::new(0.03, -0.05, 0.02), ..p.x0 };
-        let here = FlipSetup { dt_s: dt_for(n), start_p_w: start, ..FlipSetup::default() }
-            .build(
-                &load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad"),
-                STANDARD_GRAVITY,
-            )
-            .expect("flip problem");
+        let x0 = QuadState {
+            p_w: start,
+            v_w: Vec3::new(0.03, -0.05, 0.02),
+            ..p.x0
+        };
+        let here = FlipSetup {
+            dt_s: dt_for(n),
+            start_p_w: start,
+            ..FlipSetup::default()
+        }
+        .build(
+            &load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad"),
+            STANDARD_GRAVITY,
+        )
+        .expect("flip problem");
         let mut s = Ilqr::new(p.model.clone(), n, settings()).expect("solver");
         g.bench_function(BenchmarkId::new("flip_plan_from_nominal_policy", n), |b| {
             b.iter(|| {
@@ -96,7 +122,9 @@ fn bench(c: &mut Criterion) {
             })
         });
         let mut fresh = Ilqr::new(p.model.clone(), n, settings()).expect("solver");
-        fresh.set_controls(&nominal.policy_rollout(&here.model, &x0, &offset, 0, n)).expect("warm start");
+        fresh
+            .set_controls(&nominal.policy_rollout(&here.model, &x0, &offset, 0, n))
+            .expect("warm start");
         let r = fresh.solve(&x0, &here.cost).expect("solve");
         println!(
             "flip plan from the nominal policy, N={n}: {} iterations, J {:.1} (nominal {:.1})",

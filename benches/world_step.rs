@@ -10,9 +10,19 @@ use rotorsim::sim::Sim;
 use rotorsim::world::{Obstacle, VehicleSpec, WorldModel};
 
 fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
-    let model = load_vehicle(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).unwrap();
+    let model = load_vehicle(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/x_quad.urdf"
+    )))
+    .unwrap();
     let mut w = WorldModel::empty("bench", 0.001).unwrap();
-    w.vehicles.push(VehicleSpec::new("quad", model, Vec3::new(0.0, 0.0, z), STANDARD_GRAVITY, hover));
+    w.vehicles.push(VehicleSpec::new(
+        "quad",
+        model,
+        Vec3::new(0.0, 0.0, z),
+        STANDARD_GRAVITY,
+        hover,
+    ));
     for k in 0..obstacles {
         // A 10 × 10 grid of 1 m boxes, 4 m apart, the vehicle hovering in a free cell.
         let (i, j) = ((k % 10) as f64 - 4.5, (k / 10) as f64 - 4.5);
@@ -20,7 +30,9 @@ fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
             shape: PlacedShape {
                 name: format!("box{k}"),
                 pose: Transform::from_xyz_rpy([4.0 * i, 4.0 * j, 0.5], [0.0, 0.0, 0.0]),
-                geometry: Geometry::Box { half_extents: Vec3::repeat(0.5) },
+                geometry: Geometry::Box {
+                    half_extents: Vec3::repeat(0.5),
+                },
             },
             friction: 0.8,
             restitution: 0.0,
@@ -49,7 +61,9 @@ fn bench(c: &mut Criterion) {
             k += 1;
             if k.is_multiple_of(4) {
                 let s = (k as f64 * 0.01).sin();
-                tumbling.set_motor_commands(0, &[1200.0 + 500.0 * s, 1200.0 - 500.0 * s, 1100.0, 1300.0]).unwrap();
+                tumbling
+                    .set_motor_commands(0, &[1200.0 + 500.0 * s, 1200.0 - 500.0 * s, 1100.0, 1300.0])
+                    .unwrap();
             }
             tumbling.step()
         })

@@ -22,7 +22,9 @@ use rotorsim::world::WorldModel;
 
 fn arg(name: &str) -> Option<String> {
     let args: Vec<String> = std::env::args().collect();
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1).cloned())
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
 }
 
 fn percentile(sorted: &[f64], q: f64) -> f64 {
@@ -30,7 +32,9 @@ fn percentile(sorted: &[f64], q: f64) -> f64 {
 }
 
 fn main() {
-    let frames: u32 = arg("--frames").map(|f| f.parse().expect("--frames N")).unwrap_or(20_000);
+    let frames: u32 = arg("--frames")
+        .map(|f| f.parse().expect("--frames N"))
+        .unwrap_or(20_000);
     let world_path = arg("--world").unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/x500.toml").into());
     let world = WorldModel::load(std::path::Path::new(&world_path)).unwrap_or_else(|e| panic!("{e}"));
     let m = &world.vehicles[0].model;
@@ -50,7 +54,11 @@ fn main() {
                 Some(dir) => {
                     let dir = std::path::PathBuf::from(dir);
                     std::fs::create_dir_all(&dir).expect("--record directory");
-                    RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")), live: None }
+                    RecordPaths {
+                        log: Some(dir.join("log.csv")),
+                        mcap: Some(dir.join("recording.mcap")),
+                        live: None,
+                    }
                 }
                 None => RecordPaths::default(),
             };
@@ -66,7 +74,12 @@ fn main() {
     let start = Instant::now();
     for k in 0..frames {
         let pwm = if (1000..4000).contains(&k) { climb_pwm } else { 1000 };
-        let packet = ServoPacket { frame_rate_hz: 1000, frame_count: k, pwm: vec![pwm; 4] }.encode();
+        let packet = ServoPacket {
+            frame_rate_hz: 1000,
+            frame_count: k,
+            pwm: vec![pwm; 4],
+        }
+        .encode();
         let t0 = Instant::now();
         sock.send_to(&packet, addr).unwrap();
         let (n, _) = sock.recv_from(&mut buf).expect("reply");
@@ -95,7 +108,10 @@ fn main() {
             );
         }
         let v = &out.summary.vehicles[0];
-        println!("{}: altitude {:.3}..{:.3} m", v.name, v.min_altitude_m, v.max_altitude_m);
+        println!(
+            "{}: altitude {:.3}..{:.3} m",
+            v.name, v.min_altitude_m, v.max_altitude_m
+        );
         // The claim: 3 s at 5 % above hover PWM lifts the vehicle well clear of the ground.
         if v.max_altitude_m < v.min_altitude_m + 1.0 {
             eprintln!("the climb did not happen: altitude never rose 1 m above its minimum");

@@ -16,15 +16,28 @@ const W_CMD: f64 = 1180.0;
 const STEPS: u64 = 10_000;
 
 fn main() {
-    let model = load_vehicle(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf")))
-        .expect("bundled model");
-    let (m, kf, c) = (model.mass_kg, model.rotors[0].motor_constant, model.aero.linear_drag_b.z);
+    let model = load_vehicle(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/models/x_quad.urdf"
+    )))
+    .expect("bundled model");
+    let (m, kf, c) = (
+        model.mass_kg,
+        model.rotors[0].motor_constant,
+        model.aero.linear_drag_b.z,
+    );
     let mut times = Vec::new();
     let mut final_z = 0.0;
     for _ in 0..5 {
         let mut w = WorldModel::empty("peers", 0.001).unwrap();
         w.gravity_w = Vec3::new(0.0, 0.0, -G);
-        w.vehicles.push(VehicleSpec::new("quad", model.clone(), Vec3::new(0.0, 0.0, 5.0), G, true));
+        w.vehicles.push(VehicleSpec::new(
+            "quad",
+            model.clone(),
+            Vec3::new(0.0, 0.0, 5.0),
+            G,
+            true,
+        ));
         let mut sim = Sim::new(w).unwrap();
         sim.set_motor_commands(0, &[W_CMD; 4]).unwrap();
         let start = cpu_time();

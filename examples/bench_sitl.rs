@@ -12,7 +12,10 @@ use rotorsim::record::RunSummary;
 fn rotorsim_exe() -> PathBuf {
     // target/release/examples/bench_sitl -> target/release/rotorsim
     let me = std::env::current_exe().expect("own path");
-    me.parent().and_then(|p| p.parent()).map(|p| p.join("rotorsim")).expect("target dir")
+    me.parent()
+        .and_then(|p| p.parent())
+        .map(|p| p.join("rotorsim"))
+        .expect("target dir")
 }
 
 fn once(args: &[&str]) -> RunSummary {
@@ -22,7 +25,13 @@ fn once(args: &[&str]) -> RunSummary {
         .args(args)
         .arg(world)
         // The transport and lockstep cost, not the EKF's or the recorder's.
-        .args(["--estimator", "ground-truth", "--no-record", "--summary", summary.to_str().unwrap()])
+        .args([
+            "--estimator",
+            "ground-truth",
+            "--no-record",
+            "--summary",
+            summary.to_str().unwrap(),
+        ])
         .output()
         .expect("rotorsim runs (build it first: cargo build --release)");
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));

@@ -30,11 +30,20 @@ fn simulate(instance: &Instance) -> Result<(), String> {
     let est = std::thread::spawn(move || estimator_process(&w1, 0, EstimatorKind::Ekf, &i1).map_err(|e| e.to_string()));
     let ctl =
         std::thread::spawn(move || controller_process(&w2, 0, ControllerKind::Hold, &i2).map_err(|e| e.to_string()));
-    let opts = WorldOptions { log: None, mcap: None, summary: None, speed: None, foxglove: None };
+    let opts = WorldOptions {
+        log: None,
+        mcap: None,
+        summary: None,
+        speed: None,
+        foxglove: None,
+    };
     let summary = world_process(world, instance, &opts).map_err(|e| format!("world: {e}"))?;
     est.join().map_err(|_| "estimator thread panicked")??;
     ctl.join().map_err(|_| "controller thread panicked")??;
-    eprintln!("[sitl] {} ticks, {:.0}x real time", summary.ticks, summary.real_time_factor);
+    eprintln!(
+        "[sitl] {} ticks, {:.0}x real time",
+        summary.ticks, summary.real_time_factor
+    );
     Ok(())
 }
 
@@ -93,10 +102,19 @@ struct Ports {
 
 fn attach(instance: &Instance, vehicle: &str) -> Result<Ports, String> {
     let bus = Bus::open(instance, "external_subscriber", true).map_err(|e| e.to_string())?;
-    let imu = bus.subscriber::<VehicleImu>(vehicle, Topic::Imu).map_err(|e| e.to_string())?;
-    let clock = bus.subscriber::<Clock>(vehicle, Topic::Clock).map_err(|e| e.to_string())?;
+    let imu = bus
+        .subscriber::<VehicleImu>(vehicle, Topic::Imu)
+        .map_err(|e| e.to_string())?;
+    let clock = bus
+        .subscriber::<Clock>(vehicle, Topic::Clock)
+        .map_err(|e| e.to_string())?;
     let waiter = bus.waiter(vehicle, Wake::Estimator).map_err(|e| e.to_string())?;
-    Ok(Ports { _bus: bus, imu, clock, waiter })
+    Ok(Ports {
+        _bus: bus,
+        imu,
+        clock,
+        waiter,
+    })
 }
 
 /// Reads the IMU until the run's last tick (or Ctrl-C, or [`SILENCE`] without a sample or
@@ -123,7 +141,11 @@ fn subscribe(ports: &Ports) -> Result<ImuStats, String> {
             Woke::TimedOut if heard => last_heard = Instant::now(),
             Woke::TimedOut => {}
         }
-        let silent = if stats.samples == 0 { started.elapsed() > STARTUP_WAIT } else { last_heard.elapsed() > SILENCE };
+        let silent = if stats.samples == 0 {
+            started.elapsed() > STARTUP_WAIT
+        } else {
+            last_heard.elapsed() > SILENCE
+        };
         if end || silent {
             break;
         }
@@ -133,7 +155,9 @@ fn subscribe(ports: &Ports) -> Result<ImuStats, String> {
 
 fn arg(name: &str) -> Option<String> {
     let args: Vec<String> = std::env::args().collect();
-    args.iter().position(|a| a == name).and_then(|i| args.get(i + 1).cloned())
+    args.iter()
+        .position(|a| a == name)
+        .and_then(|i| args.get(i + 1).cloned())
 }
 
 fn main() -> std::process::ExitCode {

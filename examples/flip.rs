@@ -15,12 +15,17 @@ fn main() -> std::process::ExitCode {
         let world = WorldModel::load(&repo("worlds/default.toml")).map_err(|e| e.to_string())?;
         let mut timeline = Timeline::default();
         let mut peak_roll_rate = 0.0f64;
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default(), &mut |t| {
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Mission,
+            &RecordPaths::default(),
+            &mut |t| {
                 timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint);
                 peak_roll_rate = peak_roll_rate.max(t.frame.odometry.angular_velocity_rad_s[0].abs());
-            })
-            .map_err(|e| e.to_string())?;
+            },
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         timeline.print();
         println!("peak body roll rate {peak_roll_rate:.1} rad/s");

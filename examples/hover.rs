@@ -16,8 +16,12 @@ fn main() -> std::process::ExitCode {
         let closed_form = model.hover_speed(world.gravity_w.norm());
         let start = world.vehicles[0].pose.translation;
         let (mut speed_sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Hold, &RecordPaths::default(), &mut |t| {
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Hold,
+            &RecordPaths::default(),
+            &mut |t| {
                 // After the first 2 s (the filter converges, the integrators settle).
                 if seconds(t.frame) >= 2.0 {
                     let speeds = t.runner.sim().rotor_speeds(t.vehicle);
@@ -26,8 +30,9 @@ fn main() -> std::process::ExitCode {
                     let p = rotorsim::math::Vec3::from(t.frame.odometry.position_m);
                     worst = worst.max((p - start).norm());
                 }
-            })
-            .map_err(|e| e.to_string())?;
+            },
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         let mean = speed_sum / n.max(1) as f64;
         println!(

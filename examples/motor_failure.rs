@@ -21,8 +21,12 @@ fn main() -> std::process::ExitCode {
             .ok_or("the world has no motor_failure event")?;
         let mut peak_yaw_rate = 0.0f64;
         let mut impact = None;
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Hold, &RecordPaths::default(), &mut |t| {
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Hold,
+            &RecordPaths::default(),
+            &mut |t| {
                 peak_yaw_rate = peak_yaw_rate.max(t.frame.odometry.angular_velocity_rad_s[2].abs());
                 // Contacts that began during the last control period.
                 for c in t.runner.contacts() {
@@ -30,8 +34,9 @@ fn main() -> std::process::ExitCode {
                         impact = Some(((c.tick + 1) as f64 * t.runner.world().dt_s, c.impulse, c.point_w));
                     }
                 }
-            })
-            .map_err(|e| e.to_string())?;
+            },
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         println!("rotor failed at {failure_t:.2} s; peak yaw rate afterwards {peak_yaw_rate:.1} rad/s");
         let (t, impulse, p) = impact.ok_or("the vehicle never hit the ground")?;

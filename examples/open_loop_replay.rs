@@ -40,7 +40,13 @@ fn reference_altitude(
     let kf_sum: f64 = m.rotors.iter().map(|r| r.motor_constant).sum();
     let tau = m.rotors[0].time_constant_up_s;
     let c = m.aero.linear_drag_b.z;
-    let omega = |s: f64| if s < t_step { w0 } else { w1 + (w0 - w1) * (-(s - t_step) / tau).exp() };
+    let omega = |s: f64| {
+        if s < t_step {
+            w0
+        } else {
+            w1 + (w0 - w1) * (-(s - t_step) / tau).exp()
+        }
+    };
     let accel = |s: f64, v: f64| (kf_sum * omega(s).powi(2) - c * v) / m.mass_kg - g;
     let (mut z, mut v, mut s) = (z0, 0.0, 0.0);
     let h: f64 = 1e-4;
@@ -73,8 +79,14 @@ fn main() -> std::process::ExitCode {
         let mut out = Vec::new();
         let written = replay(&mut sim, 0, &rows, steps, &mut out).map_err(|e| e.to_string())?;
         let text = String::from_utf8(out).map_err(|e| e.to_string())?;
-        println!("replayed {} physics steps, {written} state rows (t,px,py,pz,...,r1..r4)", steps);
-        println!("{:>6} {:>12} {:>12} {:>10} {:>10}", "t (s)", "z replay (m)", "z ref (m)", "diff (m)", "r1 (rad/s)");
+        println!(
+            "replayed {} physics steps, {written} state rows (t,px,py,pz,...,r1..r4)",
+            steps
+        );
+        println!(
+            "{:>6} {:>12} {:>12} {:>10} {:>10}",
+            "t (s)", "z replay (m)", "z ref (m)", "diff (m)", "r1 (rad/s)"
+        );
         let mut worst = 0.0f64;
         for line in text.lines().skip(1) {
             let f: Vec<f64> = line.split(',').map(|x| x.parse().unwrap_or(f64::NAN)).collect();

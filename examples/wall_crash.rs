@@ -45,8 +45,12 @@ fn main() -> std::process::ExitCode {
         let world = WorldModel::from_str(WORLD, &repo("wall_crash.toml")).map_err(|e| e.to_string())?;
         let mut contacts = Vec::new();
         let mut speed_at_impact = None;
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default(), &mut |t| {
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Mission,
+            &RecordPaths::default(),
+            &mut |t| {
                 for c in t.runner.contacts() {
                     if c.other == "wall" && speed_at_impact.is_none() {
                         let v = t.frame.odometry.velocity_m_s;
@@ -54,8 +58,9 @@ fn main() -> std::process::ExitCode {
                     }
                     contacts.push(c.clone());
                 }
-            })
-            .map_err(|e| e.to_string())?;
+            },
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         for c in &contacts {
             println!(
@@ -71,10 +76,19 @@ fn main() -> std::process::ExitCode {
                 c.impulse
             );
         }
-        let wall = contacts.iter().find(|c| c.other == "wall").ok_or("the vehicle never touched the wall")?;
-        println!("speed just after the wall contact {:.2} m/s", speed_at_impact.unwrap_or(0.0));
+        let wall = contacts
+            .iter()
+            .find(|c| c.other == "wall")
+            .ok_or("the vehicle never touched the wall")?;
+        println!(
+            "speed just after the wall contact {:.2} m/s",
+            speed_at_impact.unwrap_or(0.0)
+        );
         if wall.normal_w[0] < 0.5 {
-            return Err(format!("the wall's contact normal should point east, got {:?}", wall.normal_w));
+            return Err(format!(
+                "the wall's contact normal should point east, got {:?}",
+                wall.normal_w
+            ));
         }
         let x = summary.vehicles[0].final_position_m[0];
         if x > 3.0 {

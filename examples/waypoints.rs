@@ -14,22 +14,35 @@ use rotorsim::world::WorldModel;
 fn main() -> std::process::ExitCode {
     main_with(|| {
         let world = WorldModel::load(&repo("worlds/waypoints.toml")).map_err(|e| e.to_string())?;
-        let waypoints: Vec<Vec3> = world.vehicles[0].mission.waypoints.iter().map(|w| Vec3::from(*w)).collect();
+        let waypoints: Vec<Vec3> = world.vehicles[0]
+            .mission
+            .waypoints
+            .iter()
+            .map(|w| Vec3::from(*w))
+            .collect();
         let mut closest = vec![f64::INFINITY; waypoints.len()];
         let mut timeline = Timeline::default();
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default(), &mut |t| {
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Mission,
+            &RecordPaths::default(),
+            &mut |t| {
                 timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint);
                 let p = Vec3::from(t.frame.odometry.position_m);
                 for (c, w) in closest.iter_mut().zip(&waypoints) {
                     *c = c.min((p - w).norm());
                 }
-            })
-            .map_err(|e| e.to_string())?;
+            },
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         timeline.print();
         for (i, (w, c)) in waypoints.iter().zip(&closest).enumerate() {
-            println!("waypoint {i} [{:.1}, {:.1}, {:.1}] m: closest approach {c:.3} m", w.x, w.y, w.z);
+            println!(
+                "waypoint {i} [{:.1}, {:.1}, {:.1}] m: closest approach {c:.3} m",
+                w.x, w.y, w.z
+            );
         }
         if closest.iter().any(|c| *c > 0.3) {
             return Err("a waypoint was missed by more than 0.3 m".into());

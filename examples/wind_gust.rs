@@ -26,8 +26,12 @@ fn main() -> std::process::ExitCode {
             .collect();
         let mut pushed = vec![0.0f64; gusts.len()];
         let mut peak_wind = 0.0f64;
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default(), &mut |t| {
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Mission,
+            &RecordPaths::default(),
+            &mut |t| {
                 let time = seconds(t.frame);
                 let p = Vec3::from(t.frame.odometry.position_m);
                 let target = Vec3::from(t.output.phase.target_m);
@@ -37,8 +41,9 @@ fn main() -> std::process::ExitCode {
                         pushed[k] = pushed[k].max((p - target).norm());
                     }
                 }
-            })
-            .map_err(|e| e.to_string())?;
+            },
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         println!("peak wind speed {peak_wind:.2} m/s");
         for (k, ((a, b), d)) in gusts.iter().zip(&pushed).enumerate() {

@@ -23,8 +23,14 @@ fn main() -> std::process::ExitCode {
         world.obstacles.push(Obstacle {
             shape: PlacedShape {
                 name: "pillar".into(),
-                pose: Transform { rotation: Quat::identity(), translation: Vec3::new(2.0, 2.0, 1.5) },
-                geometry: Geometry::Cylinder { radius: 0.3, half_length: 1.5 },
+                pose: Transform {
+                    rotation: Quat::identity(),
+                    translation: Vec3::new(2.0, 2.0, 1.5),
+                },
+                geometry: Geometry::Cylinder {
+                    radius: 0.3,
+                    half_length: 1.5,
+                },
             },
             friction: 0.8,
             restitution: 0.0,
@@ -41,11 +47,14 @@ fn main() -> std::process::ExitCode {
 
         println!("{}", rotorsim::summary::world_summary(&world));
         let mut timeline = Timeline::default();
-        let summary =
-            run_observed(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default(), &mut |t| {
-                timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint)
-            })
-            .map_err(|e| e.to_string())?;
+        let summary = run_observed(
+            world,
+            EstimatorKind::Ekf,
+            ControllerKind::Mission,
+            &RecordPaths::default(),
+            &mut |t| timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint),
+        )
+        .map_err(|e| e.to_string())?;
         print!("{summary}");
         timeline.print();
         let v = &summary.vehicles[0];

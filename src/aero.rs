@@ -23,8 +23,14 @@ mod tests {
 
     #[test]
     fn drag_opposes_motion_and_scales_as_documented() {
-        let aero = BodyAero { linear_drag_b: Vec3::new(0.1, 0.2, 0.3), angular_drag_b: Vec3::repeat(0.003) };
-        assert_eq!(body_drag_b(&aero, &Vec3::new(1.0, 1.0, -1.0)), Vec3::new(-0.1, -0.2, 0.3));
+        let aero = BodyAero {
+            linear_drag_b: Vec3::new(0.1, 0.2, 0.3),
+            angular_drag_b: Vec3::repeat(0.003),
+        };
+        assert_eq!(
+            body_drag_b(&aero, &Vec3::new(1.0, 1.0, -1.0)),
+            Vec3::new(-0.1, -0.2, 0.3)
+        );
         let m = angular_drag_b(&aero, &Vec3::new(3.0, 4.0, 0.0));
         assert!((m - Vec3::new(-0.003 * 5.0 * 3.0, -0.003 * 5.0 * 4.0, 0.0)).norm() < 1e-15);
     }

@@ -41,35 +41,115 @@ fn main() -> ExitCode {
         no_pin: false,
     });
     let result = match command {
-        Command::Sitl { world, components, instance, recording, pacing, live, no_pin } => {
-            let a = commands::SitlArgs { instance, pacing: &pacing, live: &live, no_pin };
+        Command::Sitl {
+            world,
+            components,
+            instance,
+            recording,
+            pacing,
+            live,
+            no_pin,
+        } => {
+            let a = commands::SitlArgs {
+                instance,
+                pacing: &pacing,
+                live: &live,
+                no_pin,
+            };
             commands::sitl(&world, &components, &recording, a, verbosity)
         }
-        Command::Run { world, components, recording } => commands::run(&world, &components, &recording, verbosity),
-        Command::World { world, instance, summary, log, mcap, pacing, live, pin_cpu } => {
+        Command::Run {
+            world,
+            components,
+            recording,
+        } => commands::run(&world, &components, &recording, verbosity),
+        Command::World {
+            world,
+            instance,
+            summary,
+            log,
+            mcap,
+            pacing,
+            live,
+            pin_cpu,
+        } => {
             let speed = live.speed(&pacing);
             let foxglove = live.foxglove;
-            let a = WorldArgs { world: &world, instance: instance.as_deref(), summary, log, mcap, speed, foxglove };
+            let a = WorldArgs {
+                world: &world,
+                instance: instance.as_deref(),
+                summary,
+                log,
+                mcap,
+                speed,
+                foxglove,
+            };
             commands::pin(pin_cpu).and_then(|()| commands::world_process(a, verbosity))
         }
-        Command::Estimator { world, vehicle, estimator, instance, pin_cpu } => commands::pin(pin_cpu)
+        Command::Estimator {
+            world,
+            vehicle,
+            estimator,
+            instance,
+            pin_cpu,
+        } => commands::pin(pin_cpu)
             .and_then(|()| commands::estimator(&world, vehicle.as_deref(), estimator, instance.as_deref())),
-        Command::Controller { world, vehicle, controller, instance, pin_cpu } => commands::pin(pin_cpu)
+        Command::Controller {
+            world,
+            vehicle,
+            controller,
+            instance,
+            pin_cpu,
+        } => commands::pin(pin_cpu)
             .and_then(|()| commands::controller(&world, vehicle.as_deref(), controller, instance.as_deref())),
         Command::Plot { run_dir } => commands::plot(&run_dir),
-        Command::Batch { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir, logs } => {
+        Command::Batch {
+            world,
+            runs,
+            seed,
+            controllers,
+            estimator,
+            mismatch,
+            gust,
+            jobs,
+            run_dir,
+            logs,
+        } => {
             // The parser holds --runs to 1..=1 000 000.
             let runs = runs as usize;
-            let a =
-                commands::BatchArgs { world, runs, seed, controllers, estimator, mismatch, gust, jobs, run_dir, logs };
+            let a = commands::BatchArgs {
+                world,
+                runs,
+                seed,
+                controllers,
+                estimator,
+                mismatch,
+                gust,
+                jobs,
+                run_dir,
+                logs,
+            };
             commands::batch(a, verbosity)
         }
         Command::Check { file } => commands::check(&file),
-        Command::Replay { world, commands: cmds, out, vehicle, duration } => {
-            commands::replay(&world, &cmds, &out, vehicle.as_deref(), duration)
-        }
+        Command::Replay {
+            world,
+            commands: cmds,
+            out,
+            vehicle,
+            duration,
+        } => commands::replay(&world, &cmds, &out, vehicle.as_deref(), duration),
         Command::Simulate { world } => commands::simulate(&world),
-        Command::Ardupilot { world, bind, timeout, vehicle, duration, print_params, recording, live } => {
+        Command::Ardupilot {
+            world,
+            bind,
+            timeout,
+            vehicle,
+            duration,
+            print_params,
+            recording,
+            live,
+        } => {
             let a = commands::ArdupilotArgs {
                 world,
                 bind,

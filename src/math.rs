@@ -43,7 +43,10 @@ impl Transform {
     };
 
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
-        Transform { rotation: quat_from_rpy(rpy), translation: Vec3::from(xyz) }
+        Transform {
+            rotation: quat_from_rpy(rpy),
+            translation: Vec3::from(xyz),
+        }
     }
 
     /// `self ∘ child`: first `child`, then `self` (frames compose parent → child).

@@ -44,15 +44,26 @@ pub struct CommandRow {
 /// Reads a command CSV for a vehicle with `rotors` rotors and physics step `dt_ns`.
 pub fn read_commands(path: &Path, rotors: usize, dt_ns: u64) -> Result<Vec<CommandRow>, ReplayError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ReplayError::Read { file: file.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ReplayError::Read {
+        file: file.clone(),
+        source,
+    })?;
     parse_commands(&text, &file, rotors, dt_ns)
 }
 
 pub fn parse_commands(text: &str, file: &str, rotors: usize, dt_ns: u64) -> Result<Vec<CommandRow>, ReplayError> {
-    let err = |line: u64, message: String| ReplayError::Format { file: file.to_string(), line, message };
-    let mut reader = csv::ReaderBuilder::new().trim(csv::Trim::All).from_reader(text.as_bytes());
+    let err = |line: u64, message: String| ReplayError::Format {
+        file: file.to_string(),
+        line,
+        message,
+    };
+    let mut reader = csv::ReaderBuilder::new()
+        .trim(csv::Trim::All)
+        .from_reader(text.as_bytes());
     let header = reader.headers().map_err(|e| err(1, e.to_string()))?.clone();
-    let expected: Vec<String> = std::iter::once("t".to_string()).chain((1..=rotors).map(|i| format!("w{i}"))).collect();
+    let expected: Vec<String> = std::iter::once("t".to_string())
+        .chain((1..=rotors).map(|i| format!("w{i}")))
+        .collect();
     if header.iter().collect::<Vec<_>>() != expected.iter().map(String::as_str).collect::<Vec<_>>() {
         return Err(err(
             1,
@@ -70,22 +81,32 @@ pub fn parse_commands(text: &str, file: &str, rotors: usize, dt_ns: u64) -> Resu
         let line = record.position().map(|p| p.line()).unwrap_or(0);
         let mut values = Vec::with_capacity(record.len());
         for (col, field) in record.iter().enumerate() {
-            let v: f64 =
-                field.parse().map_err(|_| err(line, format!("column {}: {field:?} is not a number", expected[col])))?;
+            let v: f64 = field
+                .parse()
+                .map_err(|_| err(line, format!("column {}: {field:?} is not a number", expected[col])))?;
             if !v.is_finite() {
                 return Err(err(line, format!("column {}: {field:?} is not finite", expected[col])));
             }
             values.push(v);
         }
         if let Some((col, v)) = values.iter().enumerate().skip(1).find(|(_, v)| **v < 0.0) {
-            return Err(err(line, format!("column {}: {v} rad/s: rotor speeds are not negative", expected[col])));
+            return Err(err(
+                line,
+                format!("column {}: {v} rad/s: rotor speeds are not negative", expected[col]),
+            ));
         }
         let t = values[0];
         if t < 0.0 || t < last_t {
-            return Err(err(line, format!("t = {t}: times must be non-negative and non-decreasing")));
+            return Err(err(
+                line,
+                format!("t = {t}: times must be non-negative and non-decreasing"),
+            ));
         }
         last_t = t;
-        rows.push(CommandRow { tick: step_at_or_after(dt_ns, t), speeds: values[1..].to_vec() });
+        rows.push(CommandRow {
+            tick: step_at_or_after(dt_ns, t),
+            speeds: values[1..].to_vec(),
+        });
     }
     Ok(rows)
 }
@@ -100,7 +121,10 @@ pub fn replay(
     out: &mut dyn Write,
 ) -> Result<u64, ReplayError> {
     let n = sim.rotor_speeds(vehicle).len();
-    let io = |source| ReplayError::Write { file: "output".into(), source };
+    let io = |source| ReplayError::Write {
+        file: "output".into(),
+        source,
+    };
     let mut header = String::from("t,px,py,pz,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz");
     for i in 1..=n {
         header.push_str(&format!(",r{i}"));
@@ -162,11 +186,16 @@ pub fn replay_files(
     steps: u64,
 ) -> Result<u64, ReplayError> {
     let rows = read_commands(commands, sim.rotor_speeds(vehicle).len(), sim.world().dt_ns)?;
-    let file = std::fs::File::create(out_path)
-        .map_err(|source| ReplayError::Write { file: out_path.display().to_string(), source })?;
+    let file = std::fs::File::create(out_path).map_err(|source| ReplayError::Write {
+        file: out_path.display().to_string(),
+        source,
+    })?;
     let mut w = std::io::BufWriter::new(file);
     replay(sim, vehicle, &rows, steps, &mut w).map_err(|e| match e {
-        ReplayError::Write { source, .. } => ReplayError::Write { file: out_path.display().to_string(), source },
+        ReplayError::Write { source, .. } => ReplayError::Write {
+            file: out_path.display().to_string(),
+            source,
+        },
         other => other,
     })
 }

@@ -83,11 +83,20 @@ impl Geometry {
 
 /// Loads a triangle mesh from an `.obj` or `.stl` file and scales it per axis.
 pub fn load_mesh(path: &Path, scale: Vec3) -> Result<Geometry, String> {
-    let ext = path.extension().and_then(|e| e.to_str()).map(|e| e.to_ascii_lowercase()).unwrap_or_default();
+    let ext = path
+        .extension()
+        .and_then(|e| e.to_str())
+        .map(|e| e.to_ascii_lowercase())
+        .unwrap_or_default();
     let (vertices, triangles) = match ext.as_str() {
         "obj" => load_obj(path)?,
         "stl" => load_stl(path)?,
-        other => return Err(format!("{}: unsupported mesh format {other:?} (use .obj or .stl)", path.display())),
+        other => {
+            return Err(format!(
+                "{}: unsupported mesh format {other:?} (use .obj or .stl)",
+                path.display()
+            ))
+        }
     };
     let vertices = vertices.into_iter().map(|v| v.component_mul(&scale)).collect();
     let mesh = Geometry::Mesh { vertices, triangles };
@@ -98,7 +107,11 @@ pub fn load_mesh(path: &Path, scale: Vec3) -> Result<Geometry, String> {
 type MeshData = (Vec<Vec3>, Vec<[u32; 3]>);
 
 fn load_obj(path: &Path) -> Result<MeshData, String> {
-    let options = tobj::LoadOptions { triangulate: true, single_index: true, ..Default::default() };
+    let options = tobj::LoadOptions {
+        triangulate: true,
+        single_index: true,
+        ..Default::default()
+    };
     let (models, _) =
         tobj::load_obj(path, &options).map_err(|e| format!("{}: cannot read OBJ: {e}", path.display()))?;
     let mut vertices = Vec::new();
@@ -106,8 +119,16 @@ fn load_obj(path: &Path) -> Result<MeshData, String> {
     for model in models {
         let base = vertices.len() as u32;
         let m = model.mesh;
-        vertices.extend(m.positions.chunks_exact(3).map(|p| Vec3::new(p[0] as f64, p[1] as f64, p[2] as f64)));
-        triangles.extend(m.indices.chunks_exact(3).map(|t| [base + t[0], base + t[1], base + t[2]]));
+        vertices.extend(
+            m.positions
+                .chunks_exact(3)
+                .map(|p| Vec3::new(p[0] as f64, p[1] as f64, p[2] as f64)),
+        );
+        triangles.extend(
+            m.indices
+                .chunks_exact(3)
+                .map(|t| [base + t[0], base + t[1], base + t[2]]),
+        );
     }
     Ok((vertices, triangles))
 }
@@ -115,8 +136,15 @@ fn load_obj(path: &Path) -> Result<MeshData, String> {
 fn load_stl(path: &Path) -> Result<MeshData, String> {
     let mut file = std::fs::File::open(path).map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
     let mesh = stl_io::read_stl(&mut file).map_err(|e| format!("{}: cannot read STL: {e}", path.display()))?;
-    let vertices = mesh.vertices.iter().map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64)).collect();
-    let triangles =
-        mesh.faces.iter().map(|f| [f.vertices[0] as u32, f.vertices[1] as u32, f.vertices[2] as u32]).collect();
+    let vertices = mesh
+        .vertices
+        .iter()
+        .map(|v| Vec3::new(v[0] as f64, v[1] as f64, v[2] as f64))
+        .collect();
+    let triangles = mesh
+        .faces
+        .iter()
+        .map(|f| [f.vertices[0] as u32, f.vertices[1] as u32, f.vertices[2] as u32])
+        .collect();
     Ok((vertices, triangles))
 }

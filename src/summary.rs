@@ -11,7 +11,11 @@ pub fn vehicle_summary(m: &VehicleModel, gravity: f64) -> String {
     let _ = writeln!(s, "vehicle {:?} ({})", m.name, m.source.display());
     let _ = writeln!(s, "  mass            {:.4} kg", m.mass_kg);
     let c = m.com_b;
-    let _ = writeln!(s, "  centre of mass  [{:.4}, {:.4}, {:.4}] m (base link frame)", c.x, c.y, c.z);
+    let _ = writeln!(
+        s,
+        "  centre of mass  [{:.4}, {:.4}, {:.4}] m (base link frame)",
+        c.x, c.y, c.z
+    );
     let i = m.inertia_b;
     let _ = writeln!(
         s,
@@ -95,7 +99,11 @@ pub fn world_summary(w: &WorldModel) -> String {
             let _ = writeln!(s, "  ground          none");
         }
     }
-    let _ = writeln!(s, "  wind            [{}, {}, {}] m/s", w.wind_w.x, w.wind_w.y, w.wind_w.z);
+    let _ = writeln!(
+        s,
+        "  wind            [{}, {}, {}] m/s",
+        w.wind_w.x, w.wind_w.y, w.wind_w.z
+    );
     let _ = writeln!(s, "  obstacles       {}", w.obstacles.len());
     for o in &w.obstacles {
         let p = o.shape.pose.translation;
@@ -113,14 +121,26 @@ pub fn world_summary(w: &WorldModel) -> String {
     for e in &w.events {
         // An event past the scenario's end never fires in `run`/`sitl` (only `ardupilot`,
         // which runs until stopped, reaches it): say so where the world is checked.
-        let late =
-            if e.tick >= w.duration_ticks { "  (after the scenario ends: fires only under `ardupilot`)" } else { "" };
-        let _ = writeln!(s, "    t = {:<8} {:?}{late}", crate::time::tick_seconds(w.dt_ns, e.tick), e.kind);
+        let late = if e.tick >= w.duration_ticks {
+            "  (after the scenario ends: fires only under `ardupilot`)"
+        } else {
+            ""
+        };
+        let _ = writeln!(
+            s,
+            "    t = {:<8} {:?}{late}",
+            crate::time::tick_seconds(w.dt_ns, e.tick),
+            e.kind
+        );
     }
     let g = w.gravity_w.norm();
     for v in &w.vehicles {
         let p = v.pose.translation;
-        let _ = writeln!(s, "  vehicle {:?} at [{}, {}, {}], rotors {:?} rad/s", v.name, p.x, p.y, p.z, v.rotor_speeds);
+        let _ = writeln!(
+            s,
+            "  vehicle {:?} at [{}, {}, {}], rotors {:?} rad/s",
+            v.name, p.x, p.y, p.z, v.rotor_speeds
+        );
         for line in vehicle_summary(&v.model, g).lines() {
             let _ = writeln!(s, "    {line}");
         }

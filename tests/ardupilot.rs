@@ -150,7 +150,11 @@ impl Client {
     fn new(bridge: SocketAddr) -> Client {
         let sock = UdpSocket::bind("127.0.0.1:0").unwrap();
         sock.set_read_timeout(Some(CLIENT_TIMEOUT)).unwrap();
-        Client { sock, bridge, rate: 1000 }
+        Client {
+            sock,
+            bridge,
+            rate: 1000,
+        }
     }
 
     fn send_raw(&self, bytes: &[u8]) {
@@ -220,7 +224,11 @@ fn start_with(w: WorldModel, timeout_s: f64, paths: RecordPaths) -> Running {
     let bridge = Bridge::new(w, opts, &paths).unwrap();
     let addr = bridge.local_addr();
     assert_ne!(addr.port(), 0);
-    Running { addr, stop, handle: std::thread::spawn(move || bridge.run()) }
+    Running {
+        addr,
+        stop,
+        handle: std::thread::spawn(move || bridge.run()),
+    }
 }
 
 fn start(w: WorldModel) -> Running {
@@ -230,7 +238,10 @@ fn start(w: WorldModel) -> Running {
 impl Running {
     fn finish(self) -> BridgeOutcome {
         self.stop.store(true, Ordering::SeqCst);
-        self.handle.join().expect("the bridge thread does not panic").expect("the bridge ends cleanly")
+        self.handle
+            .join()
+            .expect("the bridge thread does not panic")
+            .expect("the bridge ends cleanly")
     }
 }
 
@@ -254,19 +265,35 @@ fn a_reply_has_ardupilots_exact_framing_and_parses_with_its_reader() {
     let text = String::from_utf8(r1.clone()).unwrap();
     assert!(text.starts_with("\n{\"timestamp\":"), "{text:?}");
     assert!(text.ends_with("}\n"), "{text:?}");
-    assert_eq!(text.matches('\n').count(), 2, "a newline before and after the object only: {text:?}");
+    assert_eq!(
+        text.matches('\n').count(),
+        2,
+        "a newline before and after the object only: {text:?}"
+    );
     assert!(!text.contains([' ', '\t', '\r']), "no whitespace anywhere: {text:?}");
-    for key in ["\"imu\":{\"gyro\":[", ",\"accel_body\":[", "]},\"position\":[", ",\"velocity\":[", ",\"quaternion\":["]
-    {
+    for key in [
+        "\"imu\":{\"gyro\":[",
+        ",\"accel_body\":[",
+        "]},\"position\":[",
+        ",\"velocity\":[",
+        ",\"quaternion\":[",
+    ] {
         assert!(text.contains(key), "{key} in {text:?}");
     }
     // ArduPilot's reader finds every mandatory field with all components.
     let s = ardupilot_read(&r1).unwrap();
-    assert!((s.timestamp - 0.001).abs() < 1e-12, "one physics step of 1/1000 s: {}", s.timestamp);
+    assert!(
+        (s.timestamp - 0.001).abs() < 1e-12,
+        "one physics step of 1/1000 s: {}",
+        s.timestamp
+    );
     // It is also plain JSON with the same numbers (the text is not merely strstr-compatible).
     let v: serde_json::Value = serde_json::from_str(text.trim()).unwrap();
     assert_eq!(v["timestamp"].as_f64().unwrap(), s.timestamp);
-    assert_eq!(v["imu"]["accel_body"][2].as_f64().unwrap() as f32, s.accel_body[2] as f32);
+    assert_eq!(
+        v["imu"]["accel_body"][2].as_f64().unwrap() as f32,
+        s.accel_body[2] as f32
+    );
     assert_eq!(v["quaternion"].as_array().unwrap().len(), 4);
     // ArduPilot buffers what it receives and parses the last complete line: two replies in one
     // buffer read as the second.
@@ -296,19 +323,40 @@ fn at_rest_on_the_ground_the_imu_reads_minus_g_and_the_attitude_is_the_heading()
         let states: Vec<ApState> = (0..300).map(|k| c.step(k, &[1000; 4])).collect();
         let last = &states[200..];
         let mean = |f: &dyn Fn(&ApState) -> f64| last.iter().map(f).sum::<f64>() / last.len() as f64;
-        let accel = [mean(&|s| s.accel_body[0]), mean(&|s| s.accel_body[1]), mean(&|s| s.accel_body[2])];
-        assert!(accel[0].abs() < 0.05 && accel[1].abs() < 0.05, "yaw {yaw_enu}: accel {accel:?}");
-        assert!((accel[2] + G).abs() < 0.05, "specific force up = −g along FRD z: {accel:?}");
+        let accel = [
+            mean(&|s| s.accel_body[0]),
+            mean(&|s| s.accel_body[1]),
+            mean(&|s| s.accel_body[2]),
+        ];
+        assert!(
+            accel[0].abs() < 0.05 && accel[1].abs() < 0.05,
+            "yaw {yaw_enu}: accel {accel:?}"
+        );
+        assert!(
+            (accel[2] + G).abs() < 0.05,
+            "specific force up = −g along FRD z: {accel:?}"
+        );
         for s in last {
             assert!(s.gyro.iter().all(|g| g.abs() < 0.02), "at rest: gyro {:?}", s.gyro);
-            assert!(s.velocity.iter().all(|v| v.abs() < 0.01), "at rest: velocity {:?}", s.velocity);
-            assert!(s.position.iter().all(|p| p.abs() < 0.01), "at home: position {:?}", s.position);
+            assert!(
+                s.velocity.iter().all(|v| v.abs() < 0.01),
+                "at rest: velocity {:?}",
+                s.velocity
+            );
+            assert!(
+                s.position.iter().all(|p| p.abs() < 0.01),
+                "at home: position {:?}",
+                s.position
+            );
             let [roll, pitch, yaw] = euler(s.quaternion);
             assert!(roll.abs() < 0.01 && pitch.abs() < 0.01, "level: {roll} {pitch}");
             let expected = (90.0 - yaw_enu).rem_euclid(360.0);
             let got = yaw.to_degrees().rem_euclid(360.0);
             let diff = (got - expected + 180.0).rem_euclid(360.0) - 180.0;
-            assert!(diff.abs() < 0.05, "ENU yaw {yaw_enu} deg: NED yaw {got} deg, expected {expected}");
+            assert!(
+                diff.abs() < 0.05,
+                "ENU yaw {yaw_enu} deg: NED yaw {got} deg, expected {expected}"
+            );
         }
         b.finish();
     }
@@ -319,7 +367,11 @@ fn at_rest_on_the_ground_the_imu_reads_minus_g_and_the_attitude_is_the_heading()
 /// c = the body's linear drag along z. RK4 at 10 µs; returns (height gained, climb rate).
 fn vertical_prediction(m: &VehicleModel, w0: f64, wc: f64, t_end: f64) -> (f64, f64) {
     let kf: f64 = m.rotors.iter().map(|r| r.motor_constant).sum();
-    let tau = if wc >= w0 { m.rotors[0].time_constant_up_s } else { m.rotors[0].time_constant_down_s };
+    let tau = if wc >= w0 {
+        m.rotors[0].time_constant_up_s
+    } else {
+        m.rotors[0].time_constant_down_s
+    };
     let c = m.aero.linear_drag_b.z;
     let accel = |t: f64, v: f64| {
         let w = wc + (w0 - wc) * (-t / tau).exp();
@@ -361,9 +413,21 @@ fn equal_pwm_above_hover_climbs_at_the_rate_the_model_predicts() {
         let t = n as f64 * 0.001;
         assert!((s.timestamp - t).abs() < 1e-9);
         let (dz, vz) = vertical_prediction(&m, w_hover, wc, t);
-        assert!((-s.position[2] - dz).abs() < 1e-5, "t {t}: climbed {} m, predicted {dz}", -s.position[2]);
-        assert!((-s.velocity[2] - vz).abs() < 1e-5, "t {t}: climb rate {}, predicted {vz}", -s.velocity[2]);
-        assert!(s.position[0].abs() < 1e-6 && s.position[1].abs() < 1e-6, "straight up: {:?}", s.position);
+        assert!(
+            (-s.position[2] - dz).abs() < 1e-5,
+            "t {t}: climbed {} m, predicted {dz}",
+            -s.position[2]
+        );
+        assert!(
+            (-s.velocity[2] - vz).abs() < 1e-5,
+            "t {t}: climb rate {}, predicted {vz}",
+            -s.velocity[2]
+        );
+        assert!(
+            s.position[0].abs() < 1e-6 && s.position[1].abs() < 1e-6,
+            "straight up: {:?}",
+            s.position
+        );
         // The accelerometer reads thrust and drag over mass (specific force), along −FRD z.
         let kf: f64 = m.rotors.iter().map(|r| r.motor_constant).sum();
         let w = wc + (w_hover - wc) * (-t / m.rotors[0].time_constant_up_s).exp();
@@ -425,7 +489,11 @@ fn differential(model_file: &str, up: [usize; 2], delta: i32, frames: u32) -> (A
     b.finish();
     // Which rotor each servo drives, from the rotor table (ArduCopter quad X by position/spin).
     let map = MotorMap::new(&m, &AutopilotConfig::default()).unwrap();
-    let commanded = map.servo_of_rotor.iter().map(|&s| speed_of(pwm[s - 1], w_max)).collect();
+    let commanded = map
+        .servo_of_rotor
+        .iter()
+        .map(|&s| speed_of(pwm[s - 1], w_max))
+        .collect();
     (last.unwrap(), commanded, m)
 }
 
@@ -444,15 +512,27 @@ fn more_thrust_on_the_left_motors_rolls_right_as_arducopter_expects() {
             .iter()
             .zip(&commanded)
             .map(|(r, &wc)| {
-                let lag = if wc >= w0 { r.time_constant_up_s } else { r.time_constant_down_s };
+                let lag = if wc >= w0 {
+                    r.time_constant_up_s
+                } else {
+                    r.time_constant_down_s
+                };
                 (w0, wc, lag, (r.position_b.y - m.com_b.y) * r.motor_constant, 0.0)
             })
             .collect();
         // Not in the prediction: the x500's rotor drag on the hubs' velocity from the roll
         // itself (hubs 6 cm above the centre of mass), under 1 % here; IMU noise and bias.
         let p = rate_prediction(m.inertia_b[(0, 0)], m.aero.angular_drag_b.x, &rotors, 0.2);
-        assert!((s.gyro[0] - p).abs() < 0.03 * p + 0.02, "{model_file}: p = {} rad/s, predicted {p}", s.gyro[0]);
-        assert!(s.gyro[1].abs() < 0.05 * p && s.gyro[2].abs() < 0.05 * p, "{model_file}: pure roll: {:?}", s.gyro);
+        assert!(
+            (s.gyro[0] - p).abs() < 0.03 * p + 0.02,
+            "{model_file}: p = {} rad/s, predicted {p}",
+            s.gyro[0]
+        );
+        assert!(
+            s.gyro[1].abs() < 0.05 * p && s.gyro[2].abs() < 0.05 * p,
+            "{model_file}: pure roll: {:?}",
+            s.gyro
+        );
     }
 }
 
@@ -461,17 +541,33 @@ fn more_thrust_on_the_front_motors_pitches_nose_up() {
     // Servo 1 front-right, servo 3 front-left; nose up is positive FRD pitch.
     let (s, commanded, m) = differential("x_quad.urdf", [1, 3], 40, 200);
     let [_, pitch, _] = euler(s.quaternion);
-    assert!(s.gyro[1] > 0.3 && pitch > 0.0, "nose up: q = {}, pitch {pitch}", s.gyro[1]);
+    assert!(
+        s.gyro[1] > 0.3 && pitch > 0.0,
+        "nose up: q = {}, pitch {pitch}",
+        s.gyro[1]
+    );
     // FLU torque about y is −x T; FRD y is −FLU y, so the FRD pitch torque is +x T.
     let w0 = m.hover_speed(G);
     let rotors: Vec<_> = m
         .rotors
         .iter()
         .zip(&commanded)
-        .map(|(r, &wc)| (w0, wc, r.time_constant_up_s, (r.position_b.x - m.com_b.x) * r.motor_constant, 0.0))
+        .map(|(r, &wc)| {
+            (
+                w0,
+                wc,
+                r.time_constant_up_s,
+                (r.position_b.x - m.com_b.x) * r.motor_constant,
+                0.0,
+            )
+        })
         .collect();
     let q = rate_prediction(m.inertia_b[(1, 1)], m.aero.angular_drag_b.y, &rotors, 0.2);
-    assert!((s.gyro[1] - q).abs() < 0.03 * q + 0.02, "q = {} rad/s, predicted {q}", s.gyro[1]);
+    assert!(
+        (s.gyro[1] - q).abs() < 0.03 * q + 0.02,
+        "q = {} rad/s, predicted {q}",
+        s.gyro[1]
+    );
 }
 
 #[test]
@@ -488,11 +584,21 @@ fn more_speed_on_the_counter_clockwise_motors_yaws_right() {
         .zip(&commanded)
         .map(|(r, &wc)| {
             let d = r.spin.sign();
-            (w0, wc, r.time_constant_up_s, d * r.moment_constant * r.motor_constant, d * r.inertia_kg_m2)
+            (
+                w0,
+                wc,
+                r.time_constant_up_s,
+                d * r.moment_constant * r.motor_constant,
+                d * r.inertia_kg_m2,
+            )
         })
         .collect();
     let r = rate_prediction(m.inertia_b[(2, 2)], m.aero.angular_drag_b.z, &rotors, 0.2);
-    assert!((s.gyro[2] - r).abs() < 0.05 * r + 0.01, "r = {} rad/s, predicted {r}", s.gyro[2]);
+    assert!(
+        (s.gyro[2] - r).abs() < 0.05 * r + 0.01,
+        "r = {} rad/s, predicted {r}",
+        s.gyro[2]
+    );
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -516,7 +622,10 @@ fn a_repeated_frame_count_gets_the_identical_reply_and_does_not_step() {
     assert_eq!(first, third);
     let next = ardupilot_read(&c.exchange(11, &[pwm; 4])).unwrap();
     let before = ardupilot_read(&first).unwrap();
-    assert!((next.timestamp - before.timestamp - 0.001).abs() < 1e-12, "one step after the repeats");
+    assert!(
+        (next.timestamp - before.timestamp - 0.001).abs() < 1e-12,
+        "one step after the repeats"
+    );
     let out = b.finish();
     assert_eq!(out.report.resent, 2);
     assert_eq!(out.report.frames, 12);
@@ -534,14 +643,23 @@ fn a_frame_count_jump_or_restart_is_logged_and_served_as_the_next_frame() {
     let t_jump = c.step(100, &[1000; 4]).timestamp;
     assert!((t_jump - 0.006).abs() < 1e-12, "a jump is one frame, not 96: {t_jump}");
     let t_back = c.step(0, &[1000; 4]).timestamp;
-    assert!((t_back - 0.007).abs() < 1e-12, "after a restart the world goes on: {t_back}");
+    assert!(
+        (t_back - 0.007).abs() < 1e-12,
+        "after a restart the world goes on: {t_back}"
+    );
     let t_next = c.step(1, &[1000; 4]).timestamp;
     assert!((t_next - 0.008).abs() < 1e-12);
     let out = b.finish();
     assert_eq!((out.report.jumps, out.report.restarts, out.report.frames), (1, 1, 8));
     let log = out.report.messages.join("\n");
-    assert!(log.contains("frame_count jumped from 4 to 100 (95 frames never arrived)"), "{log}");
-    assert!(log.contains("frame_count went back from 100 to 0: ArduPilot restarted"), "{log}");
+    assert!(
+        log.contains("frame_count jumped from 4 to 100 (95 frames never arrived)"),
+        "{log}"
+    );
+    assert!(
+        log.contains("frame_count went back from 100 to 0: ArduPilot restarted"),
+        "{log}"
+    );
 }
 
 #[test]
@@ -569,7 +687,11 @@ fn garbage_short_and_wrong_magic_packets_get_no_reply_and_the_bridge_keeps_servi
     // would arrive before the reply to this valid frame.
     c.send_raw(&good);
     let s = ardupilot_read(&c.recv()).unwrap();
-    assert!((s.timestamp - 0.001).abs() < 1e-12, "the first reply is the valid frame's: {}", s.timestamp);
+    assert!(
+        (s.timestamp - 0.001).abs() < 1e-12,
+        "the first reply is the valid frame's: {}",
+        s.timestamp
+    );
     // And the bridge still serves in lockstep after them.
     assert!((c.step(1, &[1000; 4]).timestamp - 0.002).abs() < 1e-12);
     let out = b.finish();
@@ -592,7 +714,11 @@ fn garbage_short_and_wrong_magic_packets_get_no_reply_and_the_bridge_keeps_servi
 fn the_bridge_stops_cleanly_when_ardupilot_goes_away_and_the_logs_are_readable() {
     let dir = std::env::temp_dir().join(format!("rotorsim-ardupilot-gone-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let paths = RecordPaths { log: Some(dir.join("log.csv")), mcap: Some(dir.join("recording.mcap")), live: None };
+    let paths = RecordPaths {
+        log: Some(dir.join("log.csv")),
+        mcap: Some(dir.join("recording.mcap")),
+        live: None,
+    };
     // The timeout ends this test; that much silence cannot happen between lockstep exchanges.
     let b = start_with(on_ground(0.0), GONE_TIMEOUT_S as f64, paths);
     let c = Client::new(b.addr);
@@ -653,10 +779,16 @@ fn the_default_servo_mapping_follows_arducopter_quad_x_by_position_and_spin() {
     let mut m = model("x_quad.urdf");
     m.rotors[0].spin = Spin::Cw;
     let e = MotorMap::new(&m, &AutopilotConfig::default()).unwrap_err().to_string();
-    assert!(e.contains("turns cw") && e.contains("[vehicles.autopilot] channels"), "{e}");
+    assert!(
+        e.contains("turns cw") && e.contains("[vehicles.autopilot] channels"),
+        "{e}"
+    );
     let mut hexa = model("x_quad.urdf");
     hexa.rotors.truncate(3);
-    assert!(MotorMap::new(&hexa, &AutopilotConfig::default()).unwrap_err().to_string().contains("3 rotors"));
+    assert!(MotorMap::new(&hexa, &AutopilotConfig::default())
+        .unwrap_err()
+        .to_string()
+        .contains("3 rotors"));
 }
 
 #[test]
@@ -679,7 +811,11 @@ fn a_custom_channel_map_from_the_world_file_drives_the_named_servos() {
     let s = s.unwrap();
     // Hover within the PWM quantisation (1 µs ≈ 0.6 % of hover thrust): after 0.5 s the height
     // has changed by less than ½ · 0.01 g · t².
-    assert!(s.position[2].abs() < 0.5 * 0.01 * G * 0.25, "hovers on servos 5–8: D = {}", s.position[2]);
+    assert!(
+        s.position[2].abs() < 0.5 * 0.01 * G * 0.25,
+        "hovers on servos 5–8: D = {}",
+        s.position[2]
+    );
     // Servos 1..4 (what ArduCopter's default outputs would drive) do nothing.
     let mut wrong = [1000u16; 8];
     wrong[..4].fill(2000);
@@ -694,11 +830,26 @@ fn a_custom_channel_map_from_the_world_file_drives_the_named_servos() {
 #[test]
 fn bad_autopilot_sections_name_the_line_and_field() {
     let cases: &[(&str, &[&str])] = &[
-        ("channels = [1, 2, 3]", &[":9: vehicles[0].autopilot.channels", "has 3 values", "4 rotors"]),
-        ("channels = [1, 2, 3, 40]", &[":9: vehicles[0].autopilot.channels = 40", "1 to 32"]),
-        ("channels = [1, 2, 2, 4]", &[":9: vehicles[0].autopilot.channels = 2", "both rotor 1 and rotor 2"]),
-        ("pwm_min = 1500\npwm_max = 1200", &[":10: vehicles[0].autopilot.pwm_max = 1200", "greater than pwm_min"]),
-        ("pwm_max = 70000", &[":9: vehicles[0].autopilot.pwm_max = 70000", "0 to 65535"]),
+        (
+            "channels = [1, 2, 3]",
+            &[":9: vehicles[0].autopilot.channels", "has 3 values", "4 rotors"],
+        ),
+        (
+            "channels = [1, 2, 3, 40]",
+            &[":9: vehicles[0].autopilot.channels = 40", "1 to 32"],
+        ),
+        (
+            "channels = [1, 2, 2, 4]",
+            &[":9: vehicles[0].autopilot.channels = 2", "both rotor 1 and rotor 2"],
+        ),
+        (
+            "pwm_min = 1500\npwm_max = 1200",
+            &[":10: vehicles[0].autopilot.pwm_max = 1200", "greater than pwm_min"],
+        ),
+        (
+            "pwm_max = 70000",
+            &[":9: vehicles[0].autopilot.pwm_max = 70000", "0 to 65535"],
+        ),
         ("curve = \"cubic\"", &[":9:", "unknown variant `cubic`", "linear_speed"]),
         ("bind = \"localhost\"", &[":9: vehicles[0].autopilot.bind", "ip:port"]),
         ("port = 9002", &[":9:", "unknown field `port`"]),
@@ -707,7 +858,9 @@ fn bad_autopilot_sections_name_the_line_and_field() {
         let text = format!(
             "[physics]\ndt = 0.001\n\n[[vehicles]]\nname = \"quad\"\nmodel = \"../models/x_quad.urdf\"\n\n[vehicles.autopilot]\n{body}\n"
         );
-        let e = WorldModel::from_str(&text, &repo_path("tests/inline.toml")).unwrap_err().to_string();
+        let e = WorldModel::from_str(&text, &repo_path("tests/inline.toml"))
+            .unwrap_err()
+            .to_string();
         for n in *needles {
             assert!(e.contains(n), "{body}: {n:?} in {e:?}");
         }
@@ -744,10 +897,16 @@ fn the_bundled_parameter_files_are_the_estimates_for_the_bundled_models() {
         let a = (m.mass_kg * G / (4.0 * m.rotors[0].motor_constant)).sqrt() / m.rotors[0].max_speed_rad_s;
         let (smin, smax, e) = (value("MOT_SPIN_MIN"), value("MOT_SPIN_MAX"), value("MOT_THST_EXPO"));
         let r = (a - smin) / (smax - smin);
-        assert!((value("MOT_THST_HOVER") - ((1.0 - e) * r + e * r * r)).abs() < 1e-3, "{parm}");
+        assert!(
+            (value("MOT_THST_HOVER") - ((1.0 - e) * r + e * r * r)).abs() < 1e-3,
+            "{parm}"
+        );
         // The least-squares expo of φ(r) = (s + (1 − s) r)² is (1 − s)² − 2.5 s².
         assert!((e - ((1.0 - smin).powi(2) - 2.5 * smin * smin)).abs() < 1e-3);
-        assert!((0.125..0.6875).contains(&value("MOT_THST_HOVER")), "within ArduCopter's accepted range");
+        assert!(
+            (0.125..0.6875).contains(&value("MOT_THST_HOVER")),
+            "within ArduCopter's accepted range"
+        );
         assert_eq!(value("SIM_RATE_HZ"), 1000.0, "one frame per 1 ms physics step");
     }
 }
@@ -769,7 +928,13 @@ fn the_cli_serves_arducopter_and_writes_a_run_directory_like_run() {
     .unwrap();
     let run_dir = dir.join("run");
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["ardupilot", world_path.to_str().unwrap(), "--bind", "127.0.0.1:0", "--timeout"])
+        .args([
+            "ardupilot",
+            world_path.to_str().unwrap(),
+            "--bind",
+            "127.0.0.1:0",
+            "--timeout",
+        ])
         .arg(GONE_TIMEOUT_S.to_string())
         .arg("--run-dir")
         .arg(&run_dir)
@@ -781,7 +946,10 @@ fn the_cli_serves_arducopter_and_writes_a_run_directory_like_run() {
     let mut stdout = std::io::BufReader::new(child.stdout.take().unwrap());
     let addr: SocketAddr = loop {
         let mut line = String::new();
-        assert!(stdout.read_line(&mut line).unwrap() > 0, "the bridge printed its address");
+        assert!(
+            stdout.read_line(&mut line).unwrap() > 0,
+            "the bridge printed its address"
+        );
         if let Some(rest) = line.strip_prefix("listening on ") {
             break rest.split_whitespace().next().unwrap().parse().unwrap();
         }
@@ -795,8 +963,16 @@ fn the_cli_serves_arducopter_and_writes_a_run_directory_like_run() {
     let mut text = String::new();
     std::io::Read::read_to_string(&mut stdout, &mut text).unwrap();
     let out = child.wait_with_output().unwrap();
-    assert!(out.status.success(), "exit {:?}: {}", out.status, String::from_utf8_lossy(&out.stderr));
-    assert!(text.contains("ArduPilot link: 500 frames (500 physics steps)"), "{text}");
+    assert!(
+        out.status.success(),
+        "exit {:?}: {}",
+        out.status,
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        text.contains("ArduPilot link: 500 frames (500 physics steps)"),
+        "{text}"
+    );
     for f in ["summary.json", "log.csv", "recording.mcap", "ardupilot.json", "plots"] {
         assert!(run_dir.join(f).exists(), "{f} in the run directory");
     }

@@ -24,7 +24,10 @@ fn options(runs: usize) -> BatchOptions {
 }
 
 fn stats<'a>(r: &'a BatchReport, controller: &str) -> &'a rotorsim::sitl::batch::ControllerStats {
-    r.stats.iter().find(|s| s.controller == controller).expect("stats per controller")
+    r.stats
+        .iter()
+        .find(|s| s.controller == controller)
+        .expect("stats per controller")
 }
 
 #[test]
@@ -34,7 +37,13 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     let report = batch(&world, &opts, &|_, _| {});
     assert_eq!(report.runs.len(), 20, "10 variations × 2 controllers");
     for r in &report.runs {
-        assert!(r.error.is_none(), "run {} ({}) failed: {:?}", r.variation, r.controller, r.error);
+        assert!(
+            r.error.is_none(),
+            "run {} ({}) failed: {:?}",
+            r.variation,
+            r.controller,
+            r.error
+        );
     }
     let (ilqr, clover) = (stats(&report, "mission"), stats(&report, "clover"));
     assert_eq!(ilqr.completed_rate, 1.0, "every iLQR flip completes");
@@ -53,7 +62,13 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     let flips = |r: &BatchReport| {
         r.runs
             .iter()
-            .map(|x| (x.variation, x.controller.clone(), x.flip.as_ref().map(|f| f.over_rotation_deg)))
+            .map(|x| {
+                (
+                    x.variation,
+                    x.controller.clone(),
+                    x.flip.as_ref().map(|f| f.over_rotation_deg),
+                )
+            })
             .collect::<Vec<_>>()
     };
     assert_eq!(flips(&report), flips(&again));
@@ -71,8 +86,14 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
         let w = varied_world(&world, v).unwrap();
         let (sim, nominal) = (&w.vehicles[0].model, &w.vehicles[0].nominal);
         let unvaried = &world.vehicles[0].model;
-        assert!((sim.mass_kg / nominal.mass_kg - v.mass_scale).abs() < 1e-12, "the physics gets the mismatch");
-        assert!((sim.mass_kg / unvaried.mass_kg - v.mass_scale).abs() < 1e-12, "the mass scale reaches the physics");
+        assert!(
+            (sim.mass_kg / nominal.mass_kg - v.mass_scale).abs() < 1e-12,
+            "the physics gets the mismatch"
+        );
+        assert!(
+            (sim.mass_kg / unvaried.mass_kg - v.mass_scale).abs() < 1e-12,
+            "the mass scale reaches the physics"
+        );
         for i in 0..3 {
             let ratio = sim.inertia_b[(i, i)] / unvaried.inertia_b[(i, i)];
             assert!(
@@ -90,23 +111,47 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
                 "the motor-constant scale reaches the physics: kf × {ratio}, {v:?}"
             );
         }
-        assert_eq!(nominal, &world.vehicles[0].nominal, "the controller keeps the nominal model");
+        assert_eq!(
+            nominal, &world.vehicles[0].nominal,
+            "the controller keeps the nominal model"
+        );
         assert_eq!(w.events.len(), world.events.len() + 1, "one gust added");
-        let gusts = |w: &WorldModel| w.events.iter().filter(|e| matches!(e.kind, EventKind::Gust { .. })).count();
-        assert_eq!(gusts(&w), gusts(&world) + 1, "the added event is a gust: {:?}", w.events);
+        let gusts = |w: &WorldModel| {
+            w.events
+                .iter()
+                .filter(|e| matches!(e.kind, EventKind::Gust { .. }))
+                .count()
+        };
+        assert_eq!(
+            gusts(&w),
+            gusts(&world) + 1,
+            "the added event is a gust: {:?}",
+            w.events
+        );
         let gust_tick = rotorsim::time::step_at_or_after(w.dt_ns, v.gust_start_s);
         let added = w.events.iter().any(|e| {
             e.tick == gust_tick
                 && matches!(e.kind, EventKind::Gust { delta_w, .. } if delta_w == rotorsim::math::Vec3::from(v.gust_velocity_m_s))
         });
-        assert!(added, "a gust of {:?} at {} s: {:?}", v.gust_velocity_m_s, v.gust_start_s, w.events);
+        assert!(
+            added,
+            "a gust of {:?} at {} s: {:?}",
+            v.gust_velocity_m_s, v.gust_start_s, w.events
+        );
     }
     let other_seed = variations(&world, &BatchOptions { seed: 2, ..options(10) });
     for (a, b) in vars.iter().zip(&other_seed) {
-        assert_ne!(a.world_seed, b.world_seed, "another batch seed reseeds the sensor noise of run {}", a.index);
+        assert_ne!(
+            a.world_seed, b.world_seed,
+            "another batch seed reseeds the sensor noise of run {}",
+            a.index
+        );
     }
     for (name, scale) in [
-        ("mass", (|v: &rotorsim::sitl::batch::Variation| v.mass_scale) as fn(&_) -> f64),
+        (
+            "mass",
+            (|v: &rotorsim::sitl::batch::Variation| v.mass_scale) as fn(&_) -> f64,
+        ),
         ("inertia", |v| v.inertia_scale),
         ("motor constant", |v| v.motor_constant_scale),
     ] {
@@ -123,7 +168,11 @@ fn with_a_log_dir_every_run_leaves_its_log() {
     let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
     let dir = std::env::temp_dir().join(format!("rotorsim-batch-logs-{}", std::process::id()));
     std::fs::create_dir_all(&dir).unwrap();
-    let opts = BatchOptions { controllers: vec![ControllerKind::Mission], log_dir: Some(dir.clone()), ..options(2) };
+    let opts = BatchOptions {
+        controllers: vec![ControllerKind::Mission],
+        log_dir: Some(dir.clone()),
+        ..options(2)
+    };
     let report = batch(&world, &opts, &|_, _| {});
     let logs: Vec<String> = (0..2)
         .map(|i| std::fs::read_to_string(dir.join(format!("mission-{i}.csv"))))

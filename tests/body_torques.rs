@@ -33,7 +33,10 @@ fn angular_accel(speeds: [f64; 4], omega0: Vec3, model: rotorsim::model::Vehicle
 }
 
 fn assert_close(got: f64, want: f64, what: &str) {
-    assert!((got - want).abs() <= REL_TOL * want.abs(), "{what}: got {got}, want {want}");
+    assert!(
+        (got - want).abs() <= REL_TOL * want.abs(),
+        "{what}: got {got}, want {want}"
+    );
     assert_eq!(got.signum(), want.signum(), "{what}: sign");
 }
 
@@ -78,8 +81,12 @@ fn rotor_gyroscopic_torque_matches_minus_omega_cross_h() {
 #[test]
 fn spinning_up_rotors_conserves_angular_momentum() {
     // With (almost) no aerodynamic reaction torque, I ω_z + Σ J_r d_i ω_i stays 0.
-    let model =
-        ModelOverrides { moment_constant: Some(1e-12), ..Default::default() }.apply(&without_aero(&x_quad())).unwrap();
+    let model = ModelOverrides {
+        moment_constant: Some(1e-12),
+        ..Default::default()
+    }
+    .apply(&without_aero(&x_quad()))
+    .unwrap();
     let mut model = model;
     model.effects.rotor_gyroscopic = true;
     let mut w = world_with(model, Vec3::new(0.0, 0.0, 50.0), false, false);
@@ -94,5 +101,8 @@ fn spinning_up_rotors_conserves_angular_momentum() {
         // RK4 integrates the reaction −dh/dt with Simpson's rule: exact to ~1e-9 relative.
         assert!((body + h).abs() < 1e-8 * h.abs().max(1e-6), "I ω_z = {body}, h = {h}");
     }
-    assert!(sim.vehicle_state(0).omega_b.z < -0.1, "the body turns against the rotors");
+    assert!(
+        sim.vehicle_state(0).omega_b.z < -0.1,
+        "the body turns against the rotors"
+    );
 }

@@ -18,7 +18,12 @@ const CONTACT_PENETRATION_TOL_M: f64 = 1e-3;
 
 #[test]
 fn dropped_from_1_m_it_comes_to_rest_level_at_its_collider_height() {
-    let mut sim = sim_with(x_quad(), Vec3::new(0.0, 0.0, 1.0 + X_QUAD_STANDING_HEIGHT_M), false, true);
+    let mut sim = sim_with(
+        x_quad(),
+        Vec3::new(0.0, 0.0, 1.0 + X_QUAD_STANDING_HEIGHT_M),
+        false,
+        true,
+    );
     let mut touched = false;
     for _ in 0..3000 {
         sim.step();
@@ -26,7 +31,11 @@ fn dropped_from_1_m_it_comes_to_rest_level_at_its_collider_height() {
     }
     assert!(touched, "a contact event with the ground was reported");
     let s = sim.vehicle_state(0);
-    assert!((s.position_w.z - X_QUAD_STANDING_HEIGHT_M).abs() < LEVEL_TOL_M, "rest height {} m", s.position_w.z);
+    assert!(
+        (s.position_w.z - X_QUAD_STANDING_HEIGHT_M).abs() < LEVEL_TOL_M,
+        "rest height {} m",
+        s.position_w.z
+    );
     let tilt = (s.q_wb * Vec3::z()).angle(&Vec3::z()).to_degrees();
     assert!(tilt < 0.1, "level: tilt {tilt} deg");
     assert!(s.velocity_w.norm() < 1e-3 && s.omega_b.norm() < 1e-2, "at rest: {s:?}");
@@ -35,7 +44,12 @@ fn dropped_from_1_m_it_comes_to_rest_level_at_its_collider_height() {
 
 #[test]
 fn resting_with_motors_off_for_60_s_it_does_not_creep() {
-    let mut sim = sim_with(x_quad(), Vec3::new(0.0, 0.0, X_QUAD_STANDING_HEIGHT_M + 0.002), false, true);
+    let mut sim = sim_with(
+        x_quad(),
+        Vec3::new(0.0, 0.0, X_QUAD_STANDING_HEIGHT_M + 0.002),
+        false,
+        true,
+    );
     run(&mut sim, 2000); // settle
     let start = sim.vehicle_state(0).position_w;
     let mut max_move: f64 = 0.0;
@@ -73,7 +87,10 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
     let model = without_aero(&x_quad());
     // Level, the vehicle's front (the front rotor discs) is 0.17 m ahead of its origin.
     let level_front = front_x(&model.collision, &rotorsim::math::Transform::IDENTITY);
-    assert!((level_front - 0.17).abs() < 1e-3, "x_quad's front is {level_front} m ahead of its origin");
+    assert!(
+        (level_front - 0.17).abs() < 1e-3,
+        "x_quad's front is {level_front} m ahead of its origin"
+    );
     let collision = model.collision.clone();
     let mut w = world_with(model, Vec3::new(0.0, 0.0, 3.0), true, false);
     // A 5 cm thick wall whose near face is at x = 1 m.
@@ -81,7 +98,9 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
         shape: PlacedShape {
             name: "wall".into(),
             pose: rotorsim::math::Transform::from_xyz_rpy([1.025, 0.0, 3.0], [0.0, 0.0, 0.0]),
-            geometry: Geometry::Box { half_extents: Vec3::new(0.025, 2.0, 2.0) },
+            geometry: Geometry::Box {
+                half_extents: Vec3::new(0.025, 2.0, 2.0),
+            },
         },
         friction: 0.5,
         restitution: 0.0,
@@ -97,7 +116,10 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
         sim.step();
         events.extend(sim.contact_events().iter().cloned());
         let s = sim.vehicle_state(0);
-        let base = rotorsim::math::Transform { rotation: s.q_wb, translation: s.position_w };
+        let base = rotorsim::math::Transform {
+            rotation: s.q_wb,
+            translation: s.position_w,
+        };
         max_front = max_front.max(front_x(&collision, &base));
     }
     // Its collision shapes, wherever the vehicle is and however it turned, stay in front of the wall
@@ -107,8 +129,24 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
         "the vehicle's front never passes the wall face: max x = {max_front} m, {:.1} mm in",
         (max_front - 1.0) * 1e3
     );
-    assert!(sim.vehicle_state(0).velocity_w.x <= 1e-6, "stopped or bounced: v = {:?}", sim.vehicle_state(0).velocity_w);
-    let hit = events.iter().find(|e| e.other == "wall").expect("a contact event names the wall");
-    assert!(hit.impulse > 0.0 && hit.normal_w[0] > 0.9, "impulse {} normal {:?}", hit.impulse, hit.normal_w);
-    assert!((0.95..1.06).contains(&hit.point_w[0]), "contact point at the wall face: {:?}", hit.point_w);
+    assert!(
+        sim.vehicle_state(0).velocity_w.x <= 1e-6,
+        "stopped or bounced: v = {:?}",
+        sim.vehicle_state(0).velocity_w
+    );
+    let hit = events
+        .iter()
+        .find(|e| e.other == "wall")
+        .expect("a contact event names the wall");
+    assert!(
+        hit.impulse > 0.0 && hit.normal_w[0] > 0.9,
+        "impulse {} normal {:?}",
+        hit.impulse,
+        hit.normal_w
+    );
+    assert!(
+        (0.95..1.06).contains(&hit.point_w[0]),
+        "contact point at the wall face: {:?}",
+        hit.point_w
+    );
 }

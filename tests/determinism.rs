@@ -27,7 +27,9 @@ fn collision_scenario() -> Sim {
         shape: PlacedShape {
             name: "wall".into(),
             pose: Transform::from_xyz_rpy([1.5, 0.3, 1.5], [0.0, 0.0, 0.4]),
-            geometry: Geometry::Box { half_extents: Vec3::new(0.05, 2.0, 1.5) },
+            geometry: Geometry::Box {
+                half_extents: Vec3::new(0.05, 2.0, 1.5),
+            },
         },
         friction: 0.6,
         restitution: 0.2,
@@ -72,7 +74,10 @@ fn hash_of_run(mut sim: Sim, mut rng: Option<rand_chacha::ChaCha8Rng>) -> u64 {
 
 #[test]
 fn the_same_scenario_twice_is_bit_identical() {
-    assert_eq!(hash_of_run(collision_scenario(), None), hash_of_run(collision_scenario(), None));
+    assert_eq!(
+        hash_of_run(collision_scenario(), None),
+        hash_of_run(collision_scenario(), None)
+    );
     let (a, ra) = aggressive_scenario();
     let (b, rb) = aggressive_scenario();
     assert_eq!(hash_of_run(a, Some(ra)), hash_of_run(b, Some(rb)));
@@ -89,7 +94,11 @@ fn a_restored_snapshot_continues_bit_identically() {
         };
         // Mid-run (in the collision scenario: in the step it hits the wall).
         drive(&mut sim, &mut rng, SNAPSHOT_TICK);
-        assert_eq!(sim.in_contact(0), !aggressive, "in contact at the snapshot only in the collision scenario");
+        assert_eq!(
+            sim.in_contact(0),
+            !aggressive,
+            "in contact at the snapshot only in the collision scenario"
+        );
         let snap = sim.snapshot();
         let rng_at_snap = rng.clone();
         drive(&mut sim, &mut rng, 700);
@@ -100,7 +109,11 @@ fn a_restored_snapshot_continues_bit_identically() {
         sim.restore(&snap);
         let mut rng = rng_at_snap;
         assert_eq!(sim.tick(), SNAPSHOT_TICK);
-        assert_eq!(sim.in_contact(0), !aggressive, "the contact is restored with the snapshot");
+        assert_eq!(
+            sim.in_contact(0),
+            !aggressive,
+            "the contact is restored with the snapshot"
+        );
         drive(&mut sim, &mut rng, 700);
         let mut second = FNV_OFFSET;
         state_hash(&sim, &mut second);
@@ -121,13 +134,27 @@ fn the_collision_scenario_hits_the_wall_and_the_ground() {
         }
     }
     let first_wall = hit.iter().find(|h| h.1 == "wall").expect("hits the wall").0;
-    assert!(first_wall < SNAPSHOT_TICK, "the snapshot is taken after the wall contact began ({first_wall})");
+    assert!(
+        first_wall < SNAPSHOT_TICK,
+        "the snapshot is taken after the wall contact began ({first_wall})"
+    );
     // Still touching it at the snapshot: in contact in the step that ends there, and not with the
     // ground, which it has not reached yet.
-    assert_eq!(in_contact_at_snapshot, Some(true), "in contact at the snapshot (tick {SNAPSHOT_TICK}): {hit:?}");
+    assert_eq!(
+        in_contact_at_snapshot,
+        Some(true),
+        "in contact at the snapshot (tick {SNAPSHOT_TICK}): {hit:?}"
+    );
     let first_ground = hit.iter().find(|h| h.1 == "ground").map(|h| h.0);
-    assert!(first_ground.is_none_or(|t| t >= SNAPSHOT_TICK), "the contact at the snapshot is the wall: {hit:?}");
-    assert!(hit.iter().any(|h| h.1 == "ground"), "then falls to the ground: {hit:?} final {:?}", sim.vehicle_state(0));
+    assert!(
+        first_ground.is_none_or(|t| t >= SNAPSHOT_TICK),
+        "the contact at the snapshot is the wall: {hit:?}"
+    );
+    assert!(
+        hit.iter().any(|h| h.1 == "ground"),
+        "then falls to the ground: {hit:?} final {:?}",
+        sim.vehicle_state(0)
+    );
 }
 
 #[test]

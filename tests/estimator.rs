@@ -62,7 +62,13 @@ impl Flight {
     fn new(w: WorldModel, pilot: Pilot) -> Self {
         let model = w.vehicles[0].model.clone();
         let cascade = Cascade::new(&model, w.gravity_w.norm(), w.control_period_ns() as f64 * 1e-9);
-        Flight { runner: WorldRunner::new(w).unwrap(), cascade, pilot, rolled: 0.0, last_q: None }
+        Flight {
+            runner: WorldRunner::new(w).unwrap(),
+            cascade,
+            pilot,
+            rolled: 0.0,
+            last_q: None,
+        }
     }
 
     /// One tick: the frame the estimators see, then the pilot's command, then physics.
@@ -76,9 +82,14 @@ impl Flight {
         }
         self.last_q = Some(s.q_wb);
         let mix = match self.pilot {
-            Pilot::Hold(p) => {
-                self.cascade.position(&PositionSetpoint { position_w: p, velocity_ff_w: Vec3::zeros(), yaw: 0.0 }, &s)
-            }
+            Pilot::Hold(p) => self.cascade.position(
+                &PositionSetpoint {
+                    position_w: p,
+                    velocity_ff_w: Vec3::zeros(),
+                    yaw: 0.0,
+                },
+                &s,
+            ),
             Pilot::Circle { r, speed, z } => {
                 let w = speed / r;
                 let (c, sn) = ((w * t).cos(), (w * t).sin());
@@ -114,8 +125,14 @@ impl Flight {
                     self.runner.advance().unwrap();
                     return frame;
                 }
-                self.cascade
-                    .position(&PositionSetpoint { position_w: hold, velocity_ff_w: Vec3::zeros(), yaw: 0.0 }, &s)
+                self.cascade.position(
+                    &PositionSetpoint {
+                        position_w: hold,
+                        velocity_ff_w: Vec3::zeros(),
+                        yaw: 0.0,
+                    },
+                    &s,
+                )
             }
         };
         let cmd = ActuatorMotors::new(frame.clock.stamp, &mix.speeds, true);
@@ -131,11 +148,21 @@ impl Flight {
 
 fn ekf_for(w: &WorldModel) -> Ekf {
     let v = &w.vehicles[0];
-    Ekf::new(EkfConfig::new(&v.sensors, Some(&v.model), w.gravity_w, w.control_period_ns()))
+    Ekf::new(EkfConfig::new(
+        &v.sensors,
+        Some(&v.model),
+        w.gravity_w,
+        w.control_period_ns(),
+    ))
 }
 
 fn quat(o: &VehicleOdometry) -> Quat {
-    Quat::new_normalize(nalgebra::Quaternion::new(o.q_wxyz[0], o.q_wxyz[1], o.q_wxyz[2], o.q_wxyz[3]))
+    Quat::new_normalize(nalgebra::Quaternion::new(
+        o.q_wxyz[0],
+        o.q_wxyz[1],
+        o.q_wxyz[2],
+        o.q_wxyz[3],
+    ))
 }
 
 #[test]
@@ -148,7 +175,10 @@ fn the_ekf_aligns_at_rest_from_accelerometer_and_magnetometer() {
     for k in 0..250 {
         let frame = flight.runner.frame(0);
         let est = ekf.update(&frame);
-        flight.runner.apply(0, &ActuatorMotors::new(frame.clock.stamp, &[0.0; 4], false)).unwrap();
+        flight
+            .runner
+            .apply(0, &ActuatorMotors::new(frame.clock.stamp, &[0.0; 4], false))
+            .unwrap();
         flight.runner.advance().unwrap();
         if aligned_at.is_none() && est.health & health_bits::ALIGNED != 0 {
             aligned_at = Some(k);
@@ -160,8 +190,15 @@ fn the_ekf_aligns_at_rest_from_accelerometer_and_magnetometer() {
                 est.q_wxyz[2],
                 est.q_wxyz[3],
             )));
-            assert!(err.to_degrees() < 1.0, "attitude error after 1 s at rest: {} deg", err.to_degrees());
-            assert!(est.health & health_bits::VALID != 0, "valid once the first GPS fix arrived");
+            assert!(
+                err.to_degrees() < 1.0,
+                "attitude error after 1 s at rest: {} deg",
+                err.to_degrees()
+            );
+            assert!(
+                est.health & health_bits::VALID != 0,
+                "valid once the first GPS fix arrived"
+            );
             assert!(
                 Vec3::from(est.velocity_m_s).norm() < 0.05,
                 "zero-velocity updates hold it still: {:?}",
@@ -169,14 +206,25 @@ fn the_ekf_aligns_at_rest_from_accelerometer_and_magnetometer() {
             );
         }
     }
-    assert!(aligned_at.unwrap() <= 12, "aligned after the first 10 IMU intervals: tick {:?}", aligned_at);
+    assert!(
+        aligned_at.unwrap() <= 12,
+        "aligned after the first 10 IMU intervals: tick {:?}",
+        aligned_at
+    );
 }
 
 #[test]
 fn injected_gyro_and_vertical_accel_biases_are_learned() {
     let w = world("imu.gyro_turn_on_bias_sigma = 0.01\nimu.accel_turn_on_bias_sigma = 0.1\nimu.gyro_random_walk = 0.0\nimu.accel_random_walk = 0.0", 11, 5.0, true);
     let mut ekf = ekf_for(&w);
-    let mut flight = Flight::new(w, Pilot::Circle { r: 3.0, speed: 1.5, z: 5.0 });
+    let mut flight = Flight::new(
+        w,
+        Pilot::Circle {
+            r: 3.0,
+            speed: 1.5,
+            z: 5.0,
+        },
+    );
     let mut est = Default::default();
     for _ in 0..(250 * 30) {
         est = ekf.update(&flight.tick());
@@ -187,9 +235,19 @@ fn injected_gyro_and_vertical_accel_biases_are_learned() {
     eprintln!("true gyro bias {bg:?} est {ebg:?}; true accel bias {ba:?} est {eba:?}");
     assert!(bg.norm() > 0.005, "the injected bias is large");
     for k in 0..3 {
-        assert!((ebg[k] - bg[k]).abs() < 0.1 * bg.norm() + 2e-4, "gyro bias axis {k}: {} vs {}", ebg[k], bg[k]);
+        assert!(
+            (ebg[k] - bg[k]).abs() < 0.1 * bg.norm() + 2e-4,
+            "gyro bias axis {k}: {} vs {}",
+            ebg[k],
+            bg[k]
+        );
     }
-    assert!((eba.z - ba.z).abs() < 0.02, "vertical accel bias: {} vs {}", eba.z, ba.z);
+    assert!(
+        (eba.z - ba.z).abs() < 0.02,
+        "vertical accel bias: {} vs {}",
+        eba.z,
+        ba.z
+    );
 }
 
 /// Position and velocity RMS of an EKF flying the circle.
@@ -199,7 +257,14 @@ fn circle_errors(delayed: bool) -> (f64, f64) {
     let mut cfg = EkfConfig::new(&v.sensors, Some(&v.model), w.gravity_w, w.control_period_ns());
     cfg.delayed_fusion = delayed;
     let mut ekf = Ekf::new(cfg);
-    let mut flight = Flight::new(w, Pilot::Circle { r: 3.0, speed: 3.0, z: 5.0 });
+    let mut flight = Flight::new(
+        w,
+        Pilot::Circle {
+            r: 3.0,
+            speed: 3.0,
+            z: 5.0,
+        },
+    );
     let mut eval = Evaluator::new("quad", "ekf");
     for k in 0..(250 * 20) {
         let frame = flight.tick();
@@ -217,8 +282,14 @@ fn delayed_gps_fusion_beats_fusing_the_delayed_fix_as_if_current() {
     let (p_delayed, v_delayed) = circle_errors(true);
     let (p_naive, v_naive) = circle_errors(false);
     eprintln!("circle at 3 m/s: delayed-horizon RMS {p_delayed:.3} m / {v_delayed:.3} m/s; naive {p_naive:.3} m / {v_naive:.3} m/s");
-    assert!(p_naive > 1.5 * p_delayed, "position: naive {p_naive} vs delayed {p_delayed}");
-    assert!(v_naive > 1.5 * v_delayed, "velocity: naive {v_naive} vs delayed {v_delayed}");
+    assert!(
+        p_naive > 1.5 * p_delayed,
+        "position: naive {p_naive} vs delayed {p_delayed}"
+    );
+    assert!(
+        v_naive > 1.5 * v_delayed,
+        "velocity: naive {v_naive} vs delayed {v_delayed}"
+    );
     assert!(p_delayed < 0.1 && v_delayed < 0.1);
 }
 
@@ -226,7 +297,14 @@ fn delayed_gps_fusion_beats_fusing_the_delayed_fix_as_if_current() {
 fn attitude_stays_within_3_degrees_through_a_full_rate_360_degree_roll() {
     let w = world("", 5, 10.0, true);
     let mut ekf = ekf_for(&w);
-    let mut flight = Flight::new(w, Pilot::Flip { t0: 3.0, duration: 0.9, z: 10.0 });
+    let mut flight = Flight::new(
+        w,
+        Pilot::Flip {
+            t0: 3.0,
+            duration: 0.9,
+            z: 10.0,
+        },
+    );
     let (mut worst, mut sum_sq, mut n, mut peak_rate): (f64, f64, f64, f64) = (0.0, 0.0, 0.0, 0.0);
     for k in 0..(250 * 6) {
         let frame = flight.tick();
@@ -250,7 +328,10 @@ fn attitude_stays_within_3_degrees_through_a_full_rate_360_degree_roll() {
         "rolled {rolled:.0} deg, peak rate {peak_rate:.1} rad/s, attitude error RMS {:.3} deg, max {worst:.3} deg",
         (sum_sq / n).sqrt()
     );
-    assert!((340.0..400.0).contains(&rolled), "the manoeuvre is one full roll: {rolled} deg");
+    assert!(
+        (340.0..400.0).contains(&rolled),
+        "the manoeuvre is one full roll: {rolled} deg"
+    );
     assert!(peak_rate > 10.0, "peak rate {peak_rate}");
     assert!(worst < 3.0 && (sum_sq / n).sqrt() < 1.0);
 }
@@ -283,13 +364,20 @@ fn nan_and_impossible_samples_are_rejected_and_counted_never_propagated() {
         }
         let est = ekf.update(&f);
         assert!(
-            est.position_m.iter().chain(&est.q_wxyz).chain(&est.variance).all(|x| x.is_finite()),
+            est.position_m
+                .iter()
+                .chain(&est.q_wxyz)
+                .chain(&est.variance)
+                .all(|x| x.is_finite()),
             "tick {k}: {est:?}"
         );
         assert!(est.health & health_bits::VALID != 0);
     }
     let rejected = ekf.counters().rejected_samples - before;
-    assert!(corrupted.iter().all(|n| *n > 0), "every sensor must deliver a corrupted sample: {corrupted:?}");
+    assert!(
+        corrupted.iter().all(|n| *n > 0),
+        "every sensor must deliver a corrupted sample: {corrupted:?}"
+    );
     // Each corrupted sample counted once, none of the others.
     assert_eq!(
         rejected,
@@ -305,7 +393,13 @@ fn after_a_hard_landing_that_clips_the_accelerometer_the_filter_recovers_on_gps_
     // it still refuses the aiding sensors, reset to them — not sit on a wrong height forever.
     let w = world("", 21, 4.0, true);
     let mut ekf = ekf_for(&w);
-    let mut flight = Flight::new(w, Pilot::Drop { t0: 3.0, hold: Vec3::new(0.0, 0.0, 4.0) });
+    let mut flight = Flight::new(
+        w,
+        Pilot::Drop {
+            t0: 3.0,
+            hold: Vec3::new(0.0, 0.0, 4.0),
+        },
+    );
     let mut clipped = 0;
     let mut worst_late = 0.0f64;
     let mut degraded_late = 0;
@@ -321,8 +415,14 @@ fn after_a_hard_landing_that_clips_the_accelerometer_the_filter_recovers_on_gps_
             degraded_late += (est.health & health_bits::DEGRADED != 0) as u32;
         }
     }
-    assert!(clipped > 0, "the impact must saturate the accelerometer for this test to mean anything");
-    assert!(worst_late < 0.5, "position error at rest after the crash: {worst_late} m");
+    assert!(
+        clipped > 0,
+        "the impact must saturate the accelerometer for this test to mean anything"
+    );
+    assert!(
+        worst_late < 0.5,
+        "position error at rest after the crash: {worst_late} m"
+    );
     assert_eq!(degraded_late, 0, "ticks still flagged degraded long after the impact");
 }
 
@@ -333,7 +433,13 @@ fn the_published_variance_covers_a_clipped_impact_at_once_and_stays_consistent()
     // widen it in the tick the clipped sample arrives, not a fusion delay (120 ms) later.
     let w = world("", 21, 4.0, true);
     let mut ekf = ekf_for(&w);
-    let mut flight = Flight::new(w, Pilot::Drop { t0: 3.0, hold: Vec3::new(0.0, 0.0, 4.0) });
+    let mut flight = Flight::new(
+        w,
+        Pilot::Drop {
+            t0: 3.0,
+            hold: Vec3::new(0.0, 0.0, 4.0),
+        },
+    );
     let mut eval = Evaluator::new("quad", "ekf");
     let mut first_clipped = None;
     for k in 0..2500 {
@@ -350,7 +456,10 @@ fn the_published_variance_covers_a_clipped_impact_at_once_and_stays_consistent()
             );
         }
     }
-    assert!(first_clipped.is_some(), "the impact must saturate the accelerometer for this test to mean anything");
+    assert!(
+        first_clipped.is_some(),
+        "the impact must saturate the accelerometer for this test to mean anything"
+    );
     // 15 error states: a consistent diagonal gives about 15 (the horizon's variance gave 50–80
     // here, all of it from the ticks after the impact).
     let nees = eval.report().average_nees;
@@ -368,7 +477,14 @@ fn nees_is_consistent_over_20_seeded_runs() {
     for seed in 0..runs {
         let w = world("", 100 + seed, 5.0, true);
         let mut ekf = ekf_for(&w);
-        let mut flight = Flight::new(w, Pilot::Circle { r: 3.0, speed: 1.5, z: 5.0 });
+        let mut flight = Flight::new(
+            w,
+            Pilot::Circle {
+                r: 3.0,
+                speed: 1.5,
+                z: 5.0,
+            },
+        );
         let mut truth_at = std::collections::HashMap::new();
         for k in 0..ticks {
             let frame = flight.tick();
@@ -377,16 +493,24 @@ fn nees_is_consistent_over_20_seeded_runs() {
             if k < 250 * 4 {
                 continue; // after convergence from the initial uncertainty
             }
-            let Some((t, x, cov)) = ekf.horizon() else { continue };
-            let Some((truth, (ba, bg))) = truth_at.get(&t) else { continue };
+            let Some((t, x, cov)) = ekf.horizon() else {
+                continue;
+            };
+            let Some((truth, (ba, bg))) = truth_at.get(&t) else {
+                continue;
+            };
             let e = error_at_horizon(truth, &x, *ba, *bg);
             let nees = (e.transpose() * cov.try_inverse().unwrap() * e)[(0, 0)];
             per_tick[k] += nees;
             counted[k] += 1;
         }
     }
-    let averages: Vec<f64> =
-        per_tick.iter().zip(&counted).filter(|(_, c)| **c == runs as u32).map(|(s, c)| s / *c as f64).collect();
+    let averages: Vec<f64> = per_tick
+        .iter()
+        .zip(&counted)
+        .filter(|(_, c)| **c == runs as u32)
+        .map(|(s, c)| s / *c as f64)
+        .collect();
     let mean = averages.iter().sum::<f64>() / averages.len() as f64;
     let inside = averages.iter().filter(|a| (12.64..=17.54).contains(*a)).count() as f64 / averages.len() as f64;
     eprintln!(
@@ -399,7 +523,11 @@ fn nees_is_consistent_over_20_seeded_runs() {
     // filter is a little overconfident at the horizon, and neighbouring ticks are correlated,
     // so the fraction inside varies more than for independent draws).
     assert!((13.5..=16.5).contains(&mean), "average NEES {mean}");
-    assert!(inside >= 0.7, "only {:.0} % of ticks inside the 95 % bounds", inside * 100.0);
+    assert!(
+        inside >= 0.7,
+        "only {:.0} % of ticks inside the 95 % bounds",
+        inside * 100.0
+    );
 }
 
 fn error_at_horizon(truth: &VehicleOdometry, x: &Nominal, ba: Vec3, bg: Vec3) -> nalgebra::SVector<f64, N> {

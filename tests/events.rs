@@ -61,14 +61,21 @@ rotor = 2
     run(&mut sim, 100);
     let w0 = sim.rotor_speeds(0)[2];
     run(&mut sim, 20);
-    assert!((sim.rotor_speeds(0)[2] - w0 * (-1.0f64).exp()).abs() < 1e-6, "τ = 0.02 s spin-down");
+    assert!(
+        (sim.rotor_speeds(0)[2] - w0 * (-1.0f64).exp()).abs() < 1e-6,
+        "τ = 0.02 s spin-down"
+    );
     assert_eq!(sim.rotor_failed(0), &[false, false, true, false]);
     run(&mut sim, 200);
     let s = sim.vehicle_state(0);
     assert!(s.velocity_w.z < -0.1, "falls: {:?}", s.velocity_w);
     // Rotor 2 is front-left CW: losing it leaves the CCW reaction (−z yaw) and lifts the
     // front-left corner less (roll right: −x, pitch nose down: +y).
-    assert!(s.omega_b.z < 0.0 && s.omega_b.x < 0.0 && s.omega_b.y > 0.0, "{:?}", s.omega_b);
+    assert!(
+        s.omega_b.z < 0.0 && s.omega_b.x < 0.0 && s.omega_b.y > 0.0,
+        "{:?}",
+        s.omega_b
+    );
 }
 
 #[test]

@@ -6,7 +6,11 @@ use std::path::PathBuf;
 use std::process::Command;
 
 fn example(name: &str) -> PathBuf {
-    let deps = std::env::current_exe().expect("test executable").parent().expect("deps dir").to_path_buf();
+    let deps = std::env::current_exe()
+        .expect("test executable")
+        .parent()
+        .expect("deps dir")
+        .to_path_buf();
     let exe = deps.parent().expect("profile dir").join("examples").join(name);
     assert!(exe.exists(), "{} not built (cargo test builds examples)", exe.display());
     exe
@@ -28,7 +32,11 @@ fn run(name: &str, args: &[&str]) -> String {
 /// The number after `key` in `text`.
 fn number_after(text: &str, key: &str) -> f64 {
     let at = text.find(key).unwrap_or_else(|| panic!("`{key}` missing in:\n{text}")) + key.len();
-    let s: String = text[at..].trim_start().chars().take_while(|c| c.is_ascii_digit() || "+-.e".contains(*c)).collect();
+    let s: String = text[at..]
+        .trim_start()
+        .chars()
+        .take_while(|c| c.is_ascii_digit() || "+-.e".contains(*c))
+        .collect();
     s.parse().unwrap_or_else(|_| panic!("no number after `{key}`: {s:?}"))
 }
 
@@ -76,7 +84,10 @@ fn motor_failure_ends_on_the_ground() {
 #[test]
 fn open_loop_replay_matches_the_reference_model() {
     let out = run("open_loop_replay", &[]);
-    assert!(number_after(&out, "worst altitude difference to the reference model:") < 1e-6, "{out}");
+    assert!(
+        number_after(&out, "worst altitude difference to the reference model:") < 1e-6,
+        "{out}"
+    );
 }
 
 #[test]
@@ -95,8 +106,15 @@ fn external_subscriber_reads_the_imu_over_shared_memory() {
     // reader, so on a loaded machine it may lose samples (and counts them): the test asks for
     // samples, in order, never more than were published, and not for a share of them.
     assert!(samples >= 2.0, "IMU samples arrive: {out}");
-    assert_eq!(number_after(&out, "out of order:"), 0.0, "sample timestamps only increase: {out}");
-    assert!(0.0 < first_s && first_s < last_s && last_s <= 5.0, "sample times within the 5 s run: {out}");
+    assert_eq!(
+        number_after(&out, "out of order:"),
+        0.0,
+        "sample timestamps only increase: {out}"
+    );
+    assert!(
+        0.0 < first_s && first_s < last_s && last_s <= 5.0,
+        "sample times within the 5 s run: {out}"
+    );
     assert!(samples + missed <= 1250.0, "{out}");
     let f = number_after(&out, "|f| =");
     assert!((f - 9.81).abs() < 0.1, "{out}");
@@ -107,9 +125,16 @@ fn ardupilot_client_climbs_and_lands_through_the_json_bridge() {
     let out = run("ardupilot_client", &["--frames", "8000"]);
     assert!(out.contains("8000 frames"), "{out}");
     // The final reply: back at rest on the ground, specific force (0, 0, -g) in FRD.
-    let reply = out.lines().find(|l| l.starts_with("last reply:")).expect("last reply line");
+    let reply = out
+        .lines()
+        .find(|l| l.starts_with("last reply:"))
+        .expect("last reply line");
     assert!(reply.contains("\"timestamp\":8.0,"), "{out}");
-    let accel = reply.split("\"accel_body\":[").nth(1).and_then(|r| r.split(']').next()).expect("accel_body");
+    let accel = reply
+        .split("\"accel_body\":[")
+        .nth(1)
+        .and_then(|r| r.split(']').next())
+        .expect("accel_body");
     let z: f64 = accel.split(',').nth(2).unwrap().parse().unwrap();
     assert!((z + 9.81).abs() < 0.05, "{out}");
 }

@@ -38,7 +38,13 @@ fn blessing() -> bool {
 /// The flip report of the default world flown in one process.
 fn in_process_flip() -> serde_json::Value {
     let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
-    let s = run_in_process(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default()).unwrap();
+    let s = run_in_process(
+        world,
+        EstimatorKind::Ekf,
+        ControllerKind::Mission,
+        &RecordPaths::default(),
+    )
+    .unwrap();
     deterministic(s.flip.first().expect("a flip report"))
 }
 
@@ -48,11 +54,23 @@ fn sitl_summary(tag: &str) -> RunSummary {
     let world = patient_world("worlds/default.toml", &dir);
     let summary = dir.join("summary.json");
     let out = Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["sitl", world.to_str().unwrap(), "--instance", inst.id(), "--quiet", "--no-record", "--summary"])
+        .args([
+            "sitl",
+            world.to_str().unwrap(),
+            "--instance",
+            inst.id(),
+            "--quiet",
+            "--no-record",
+            "--summary",
+        ])
         .arg(&summary)
         .output()
         .unwrap();
-    assert!(out.status.success(), "sitl failed: {}", String::from_utf8_lossy(&out.stderr));
+    assert!(
+        out.status.success(),
+        "sitl failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
     serde_json::from_str(&std::fs::read_to_string(&summary).unwrap()).unwrap()
 }
 
@@ -63,7 +81,11 @@ fn the_default_flip_in_lockstep_sitl_on_the_ekf_meets_acceptance_and_lands() {
     let f = s.flip.first().expect("a flip report");
     assert!(f.completed, "{f:?}");
     assert!(f.altitude_loss_m <= 0.5, "altitude loss {} m", f.altitude_loss_m);
-    assert!(f.max_horizontal_deviation_m <= 0.15, "horizontal deviation {} m", f.max_horizontal_deviation_m);
+    assert!(
+        f.max_horizontal_deviation_m <= 0.15,
+        "horizontal deviation {} m",
+        f.max_horizontal_deviation_m
+    );
     assert!(f.over_rotation_deg <= 10.0, "over-rotation {} deg", f.over_rotation_deg);
     assert!(f.time_to_upright_s <= 0.5, "upright after {} s", f.time_to_upright_s);
     // Then it lands: at rest on its legs at the end.
@@ -73,13 +95,21 @@ fn the_default_flip_in_lockstep_sitl_on_the_ekf_meets_acceptance_and_lands() {
     // The estimator through the whole scenario (takeoff, flip, landing), against ground truth.
     let e = s.estimator.first().expect("an estimator report");
     assert_eq!(e.estimator, "ekf");
-    assert!(e.attitude_deg.rms <= 1.0 && e.attitude_deg.max <= 3.0, "attitude error {:?}", e.attitude_deg);
+    assert!(
+        e.attitude_deg.rms <= 1.0 && e.attitude_deg.max <= 3.0,
+        "attitude error {:?}",
+        e.attitude_deg
+    );
     assert!(e.velocity_m_s.rms <= 0.1, "velocity error {:?}", e.velocity_m_s);
     assert!(e.position_m.rms <= 0.1, "position error {:?}", e.position_m);
     // Across processes the flip is the one flown in a single process and checked in (while
     // blessing, the checked-in file is being rewritten: compare with a run in this process).
     if blessing() {
-        assert_eq!(deterministic(f), in_process_flip(), "the SITL flip differs from the one flown in one process");
+        assert_eq!(
+            deterministic(f),
+            in_process_flip(),
+            "the SITL flip differs from the one flown in one process"
+        );
     } else {
         let checked_in: serde_json::Value =
             serde_json::from_str(&std::fs::read_to_string(repo_path(CHECKED_IN)).unwrap()).unwrap();
@@ -102,5 +132,8 @@ fn a_fixed_seed_gives_the_checked_in_flip_report() {
         return;
     }
     let checked_in: serde_json::Value = serde_json::from_str(&std::fs::read_to_string(&path).unwrap()).unwrap();
-    assert_eq!(first, checked_in, "the flip changed; if on purpose, bless it and review the diff");
+    assert_eq!(
+        first, checked_in,
+        "the flip changed; if on purpose, bless it and review the diff"
+    );
 }

@@ -23,7 +23,10 @@ fn x_quad_holds_altitude_at_the_analytic_hover_speed_for_10_s() {
     }
     assert!(max_dz < HOVER_TOLERANCE_M, "max |dz| = {max_dz} m");
     let s = sim.vehicle_state(0);
-    assert!(s.position_w.xy().norm() < 1e-9 && s.omega_b.norm() < 1e-9, "no drift or rotation: {s:?}");
+    assert!(
+        s.position_w.xy().norm() < 1e-9 && s.omega_b.norm() < 1e-9,
+        "no drift or rotation: {s:?}"
+    );
 }
 
 #[test]

@@ -64,12 +64,28 @@ fn vehicle(name: &str) -> VehicleModel {
 }
 
 fn random_state(rng: &mut ChaCha8Rng, w_max: f64) -> QuadState {
-    let axis = Vec3::new(rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0), rng.random_range(-1.0..1.0));
+    let axis = Vec3::new(
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+        rng.random_range(-1.0..1.0),
+    );
     QuadState {
-        p_w: Vec3::new(rng.random_range(-5.0..5.0), rng.random_range(-5.0..5.0), rng.random_range(0.0..10.0)),
-        v_w: Vec3::new(rng.random_range(-8.0..8.0), rng.random_range(-8.0..8.0), rng.random_range(-8.0..8.0)),
+        p_w: Vec3::new(
+            rng.random_range(-5.0..5.0),
+            rng.random_range(-5.0..5.0),
+            rng.random_range(0.0..10.0),
+        ),
+        v_w: Vec3::new(
+            rng.random_range(-8.0..8.0),
+            rng.random_range(-8.0..8.0),
+            rng.random_range(-8.0..8.0),
+        ),
         q_wb: Quat::from_scaled_axis(axis.normalize() * rng.random_range(0.0..3.1)),
-        omega_b: Vec3::new(rng.random_range(-25.0..25.0), rng.random_range(-25.0..25.0), rng.random_range(-10.0..10.0)),
+        omega_b: Vec3::new(
+            rng.random_range(-25.0..25.0),
+            rng.random_range(-25.0..25.0),
+            rng.random_range(-10.0..10.0),
+        ),
         rotor_speed: Control::from_fn(|_, _| rng.random_range(0.05..0.95) * w_max),
     }
 }
@@ -125,10 +141,19 @@ fn analytic_jacobians_match_central_differences_at_high_rates_and_large_tilt() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let thesis = QuadModel::thesis_plus(&ThesisParams::default(), 0.02).unwrap();
     let models = [
-        ("x_quad", QuadModel::from_vehicle(&vehicle("x_quad.urdf"), STANDARD_GRAVITY, 0.02).unwrap()),
+        (
+            "x_quad",
+            QuadModel::from_vehicle(&vehicle("x_quad.urdf"), STANDARD_GRAVITY, 0.02).unwrap(),
+        ),
         // Unequal up/down lag, no body drag, heavier rotors.
-        ("x500", QuadModel::from_vehicle(&vehicle("x500.urdf"), STANDARD_GRAVITY, 0.02).unwrap()),
-        ("x_quad 40 ms", QuadModel::from_vehicle(&vehicle("x_quad.urdf"), STANDARD_GRAVITY, 0.04).unwrap()),
+        (
+            "x500",
+            QuadModel::from_vehicle(&vehicle("x500.urdf"), STANDARD_GRAVITY, 0.02).unwrap(),
+        ),
+        (
+            "x_quad 40 ms",
+            QuadModel::from_vehicle(&vehicle("x_quad.urdf"), STANDARD_GRAVITY, 0.04).unwrap(),
+        ),
         (
             "x_quad euler",
             QuadModel::from_vehicle(&vehicle("x_quad.urdf"), STANDARD_GRAVITY, 0.02)
@@ -148,7 +173,10 @@ fn analytic_jacobians_match_central_differences_at_high_rates_and_large_tilt() {
             worst = (worst.0.max(ea), worst.1.max(eb));
         }
         println!("{name}: worst relative error A {:.1e}, B {:.1e}", worst.0, worst.1);
-        assert!(worst.0 < JACOBIAN_REL_TOL && worst.1 < JACOBIAN_REL_TOL, "{name}: {worst:?}");
+        assert!(
+            worst.0 < JACOBIAN_REL_TOL && worst.1 < JACOBIAN_REL_TOL,
+            "{name}: {worst:?}"
+        );
     }
 }
 
@@ -162,9 +190,17 @@ fn controller_model_matches_the_world_integrator_over_one_step_at_flip_rates() {
         external_force_w: Vec3::zeros(),
     };
     let world_step = |x: &QuadState, u: &Control| -> (BodyState, Control) {
-        let lags: Vec<MotorLag> =
-            v.rotors.iter().map(|r| MotorLag::new(r.time_constant_up_s, r.time_constant_down_s, 0.001)).collect();
-        let mut b = BodyState { p_com_w: x.p_w, v_com_w: x.v_w, q_wb: x.q_wb, omega_b: x.omega_b };
+        let lags: Vec<MotorLag> = v
+            .rotors
+            .iter()
+            .map(|r| MotorLag::new(r.time_constant_up_s, r.time_constant_down_s, 0.001))
+            .collect();
+        let mut b = BodyState {
+            p_com_w: x.p_w,
+            v_com_w: x.v_w,
+            q_wb: x.q_wb,
+            omega_b: x.omega_b,
+        };
         let mut w = x.rotor_speed;
         for _ in 0..20 {
             let steps: Vec<_> = (0..4).map(|i| lags[i].step(w[i], u[i])).collect();
@@ -174,13 +210,18 @@ fn controller_model_matches_the_world_integrator_over_one_step_at_flip_rates() {
         (b, w)
     };
     for (integrator, must_pass) in [(Integrator::Accurate, true), (Integrator::ExplicitEuler, false)] {
-        let m = QuadModel::from_vehicle(&v, STANDARD_GRAVITY, 0.02).unwrap().with_integrator(integrator);
+        let m = QuadModel::from_vehicle(&v, STANDARD_GRAVITY, 0.02)
+            .unwrap()
+            .with_integrator(integrator);
         let mut rng = ChaCha8Rng::seed_from_u64(3);
         let mut worst = [0.0f64; 4];
         for _ in 0..200 {
             let mut x = random_state(&mut rng, 2100.0);
-            x.omega_b =
-                Vec3::new(rng.random_range(-25.0..25.0), rng.random_range(-3.0..3.0), rng.random_range(-3.0..3.0));
+            x.omega_b = Vec3::new(
+                rng.random_range(-25.0..25.0),
+                rng.random_range(-3.0..3.0),
+                rng.random_range(-3.0..3.0),
+            );
             let u = Control::from_fn(|_, _| rng.random_range(0.0..2100.0));
             let y = m.step(&x, &u);
             let (b, w) = world_step(&x, &u);
@@ -227,8 +268,9 @@ fn error_state_retract_and_local_are_inverse_and_ignore_the_quaternion_sign() {
 
 #[test]
 fn unwrapped_roll_counts_a_full_turn_where_euler_roll_wraps() {
-    let qs: Vec<Quat> =
-        (0..=40).map(|k| so3::exp(&Vec3::new(std::f64::consts::TAU * k as f64 / 40.0, 0.0, 0.0))).collect();
+    let qs: Vec<Quat> = (0..=40)
+        .map(|k| so3::exp(&Vec3::new(std::f64::consts::TAU * k as f64 / 40.0, 0.0, 0.0)))
+        .collect();
     let roll = attitude::unwrapped_roll(qs.iter());
     assert!((roll[40] - std::f64::consts::TAU).abs() < 1e-9, "{}", roll[40]);
     assert!(attitude::euler_roll(&qs[40]).abs() < 1e-9);
@@ -248,7 +290,14 @@ fn model_is_only_built_for_quadrotors_with_sane_parameters() {
         QuadModel::from_vehicle(&v, STANDARD_GRAVITY, 0.0),
         Err(ControllerModelError::BadParameter { .. })
     ));
-    assert!(QuadModel::thesis_plus(&ThesisParams { kf: f64::NAN, ..ThesisParams::default() }, 0.02).is_err());
+    assert!(QuadModel::thesis_plus(
+        &ThesisParams {
+            kf: f64::NAN,
+            ..ThesisParams::default()
+        },
+        0.02
+    )
+    .is_err());
     // The model's own hover: weight over the summed kf, SPEC.md §3 ≈ 1166 rad/s.
     let m = QuadModel::from_vehicle(&v, STANDARD_GRAVITY, 0.02).unwrap();
     assert!((m.hover_speed() - 1166.0).abs() < 1.0, "{}", m.hover_speed());
@@ -259,27 +308,57 @@ fn model_is_only_built_for_quadrotors_with_sane_parameters() {
 
 #[test]
 fn thesis_cost_as_written_reproduces_the_issue_finding() {
-    let settings = IlqrSettings { cost_tolerance: 1e-8, max_iterations: 200, ..IlqrSettings::default() };
+    let settings = IlqrSettings {
+        cost_tolerance: 1e-8,
+        max_iterations: 200,
+        ..IlqrSettings::default()
+    };
     let base = ThesisSetup::default().run(settings).unwrap();
-    let r100 = ThesisSetup { r_scale: 0.01, ..ThesisSetup::default() }.run(settings).unwrap();
+    let r100 = ThesisSetup {
+        r_scale: 0.01,
+        ..ThesisSetup::default()
+    }
+    .run(settings)
+    .unwrap();
     // The same problem on our accurate integrator instead of the thesis's explicit Euler.
-    let accurate = ThesisSetup { integrator: Integrator::Accurate, ..ThesisSetup::default() }.run(settings).unwrap();
-    for (name, r) in [("as written", &base), ("R/100", &r100), ("as written, accurate integrator", &accurate)] {
+    let accurate = ThesisSetup {
+        integrator: Integrator::Accurate,
+        ..ThesisSetup::default()
+    }
+    .run(settings)
+    .unwrap();
+    for (name, r) in [
+        ("as written", &base),
+        ("R/100", &r100),
+        ("as written, accurate integrator", &accurate),
+    ] {
         println!(
             "thesis {name}: {} iterations ({:?}), J = {:.1}, roll reached {:.1}°, altitude loss {:.3} m",
             r.iterations, r.report.status, r.cost, r.roll_reached_deg, r.altitude_loss_m
         );
         assert!(r.report.status.converged(), "{name}: {:?}", r.report.status);
     }
-    assert!((base.cost - THESIS_J).abs() < THESIS_J_REL_TOL * THESIS_J, "J = {}", base.cost);
-    assert!((THESIS_ROLL_DEG.0..THESIS_ROLL_DEG.1).contains(&base.roll_reached_deg), "{}", base.roll_reached_deg);
+    assert!(
+        (base.cost - THESIS_J).abs() < THESIS_J_REL_TOL * THESIS_J,
+        "J = {}",
+        base.cost
+    );
+    assert!(
+        (THESIS_ROLL_DEG.0..THESIS_ROLL_DEG.1).contains(&base.roll_reached_deg),
+        "{}",
+        base.roll_reached_deg
+    );
     assert!(
         (THESIS_R100_ROLL_DEG.0..THESIS_R100_ROLL_DEG.1).contains(&r100.roll_reached_deg),
         "{}",
         r100.roll_reached_deg
     );
     // The finding does not hinge on the integrator.
-    assert!((accurate.cost - THESIS_J).abs() < THESIS_J_REL_TOL * THESIS_J, "J = {}", accurate.cost);
+    assert!(
+        (accurate.cost - THESIS_J).abs() < THESIS_J_REL_TOL * THESIS_J,
+        "J = {}",
+        accurate.cost
+    );
     assert!((THESIS_ROLL_DEG.0..THESIS_ROLL_DEG.1).contains(&accurate.roll_reached_deg));
     // Neither comes close to a flip.
     assert!(base.roll_reached_deg < 180.0 && r100.roll_reached_deg < 360.0);
@@ -307,17 +386,29 @@ fn check_flip(name: &str, plan: &FlipPlan, model: &QuadModel, x0: &QuadState) {
     );
     // It turns all the way round (the unwrapped roll passes 360°) and ends at 360° ± the tilt bound
     // (a perfect plan ends at exactly 360°, so "≥ 360° at the end" alone would be a coin toss).
-    assert!(plan.max_roll_deg >= FLIP_MIN_ROLL_DEG, "{name}: peak roll {}", plan.max_roll_deg);
+    assert!(
+        plan.max_roll_deg >= FLIP_MIN_ROLL_DEG,
+        "{name}: peak roll {}",
+        plan.max_roll_deg
+    );
     assert!(
         (plan.total_roll_deg - FLIP_MIN_ROLL_DEG).abs() < FLIP_MAX_FINAL_TILT_DEG,
         "{name}: {}",
         plan.total_roll_deg
     );
-    assert!(plan.final_tilt_deg < FLIP_MAX_FINAL_TILT_DEG, "{name}: tilt {}", plan.final_tilt_deg);
+    assert!(
+        plan.final_tilt_deg < FLIP_MAX_FINAL_TILT_DEG,
+        "{name}: tilt {}",
+        plan.final_tilt_deg
+    );
     assert!(plan.final_rate_rad_s < FLIP_MAX_FINAL_RATE_RAD_S, "{name}");
     assert!(plan.final_speed_m_s < FLIP_MAX_FINAL_SPEED_M_S, "{name}");
     assert!(plan.final_position_error_m < FLIP_MAX_FINAL_POSITION_ERROR_M, "{name}");
-    assert!(plan.altitude_loss_m < FLIP_MAX_ALTITUDE_LOSS_M, "{name}: loss {}", plan.altitude_loss_m);
+    assert!(
+        plan.altitude_loss_m < FLIP_MAX_ALTITUDE_LOSS_M,
+        "{name}: loss {}",
+        plan.altitude_loss_m
+    );
     assert!(
         plan.max_horizontal_deviation_m < FLIP_MAX_HORIZONTAL_DEVIATION_M,
         "{name}: drift {}",
@@ -325,7 +416,10 @@ fn check_flip(name: &str, plan: &FlipPlan, model: &QuadModel, x0: &QuadState) {
     );
     let w_max = model.max_speed();
     for u in &plan.controls {
-        assert!((0..4).all(|i| u[i] >= 0.0 && u[i] <= w_max[i]), "{name}: control {u:?} outside the box");
+        assert!(
+            (0..4).all(|i| u[i] >= 0.0 && u[i] <= w_max[i]),
+            "{name}: control {u:?} outside the box"
+        );
     }
     // The plan is what the model does with those controls, open loop.
     let mut x = *x0;
@@ -339,11 +433,19 @@ fn check_flip(name: &str, plan: &FlipPlan, model: &QuadModel, x0: &QuadState) {
 fn flip_plan_rolls_a_full_turn_and_ends_upright_at_rest_near_the_start() {
     let v = vehicle("x_quad.urdf");
     for dt in [0.02, 0.04] {
-        let setup = FlipSetup { dt_s: dt, ..FlipSetup::default() };
+        let setup = FlipSetup {
+            dt_s: dt,
+            ..FlipSetup::default()
+        };
         let p = setup.build(&v, STANDARD_GRAVITY).unwrap();
         let plan = setup.plan(&v, STANDARD_GRAVITY, IlqrSettings::default()).unwrap();
         assert!(plan.report.status.converged(), "{:?}", plan.report.status);
-        check_flip(&format!("N = {} (dt = {} ms)", p.horizon, dt * 1e3), &plan, &p.model, &p.x0);
+        check_flip(
+            &format!("N = {} (dt = {} ms)", p.horizon, dt * 1e3),
+            &plan,
+            &p.model,
+            &p.x0,
+        );
     }
 }
 
@@ -359,10 +461,18 @@ fn flip_plan_flown_in_the_world_dynamics_open_loop_stays_close() {
         wind_w: Vec3::zeros(),
         external_force_w: Vec3::zeros(),
     };
-    let lags: Vec<MotorLag> =
-        v.rotors.iter().map(|r| MotorLag::new(r.time_constant_up_s, r.time_constant_down_s, 0.001)).collect();
+    let lags: Vec<MotorLag> = v
+        .rotors
+        .iter()
+        .map(|r| MotorLag::new(r.time_constant_up_s, r.time_constant_down_s, 0.001))
+        .collect();
     let x0 = plan.states[0];
-    let mut b = BodyState { p_com_w: x0.p_w, v_com_w: x0.v_w, q_wb: x0.q_wb, omega_b: x0.omega_b };
+    let mut b = BodyState {
+        p_com_w: x0.p_w,
+        v_com_w: x0.v_w,
+        q_wb: x0.q_wb,
+        omega_b: x0.omega_b,
+    };
     let mut w = x0.rotor_speed;
     for u in &plan.controls {
         for _ in 0..20 {
@@ -385,7 +495,9 @@ fn warm_started_resolve_after_a_shift_converges_in_a_few_iterations() {
     let mut solver = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
     p.solve(&mut solver, &p.x0).unwrap();
     // The MPC flies the plan: its cost tracks the planned trajectory (`IlqrFlip` does the same).
-    let mut cost = setup.tracking_cost(solver.states(), solver.controls(), p.model.hover_control()).unwrap();
+    let mut cost = setup
+        .tracking_cost(solver.states(), solver.controls(), p.model.hover_control())
+        .unwrap();
     // Receding horizon: the vehicle moved one step along the plan, slightly disturbed.
     let mut iterations = Vec::new();
     for step in 1..=10 {
@@ -395,13 +507,19 @@ fn warm_started_resolve_after_a_shift_converges_in_a_few_iterations() {
         solver.shift(1);
         cost.set_offset(step);
         let r = solver.solve(&x, &cost).unwrap();
-        println!("re-solve {step}: {} iterations, J {:.3} (initial {:.3})", r.iterations, r.cost, r.initial_cost);
+        println!(
+            "re-solve {step}: {} iterations, J {:.3} (initial {:.3})",
+            r.iterations, r.cost, r.initial_cost
+        );
         iterations.push(r.iterations);
     }
     iterations.sort();
     let (median, worst) = (iterations[iterations.len() / 2], iterations[iterations.len() - 1]);
     println!("warm-started re-solves: median {median}, at most {worst} iterations");
-    assert!(median <= MPC_MEDIAN_ITERATIONS && worst <= MPC_MAX_ITERATIONS, "{iterations:?}");
+    assert!(
+        median <= MPC_MEDIAN_ITERATIONS && worst <= MPC_MAX_ITERATIONS,
+        "{iterations:?}"
+    );
 }
 
 #[test]
@@ -447,20 +565,44 @@ fn solves_are_bit_for_bit_deterministic() {
 #[test]
 fn solver_refuses_bad_input_with_a_clear_error() {
     let m = QuadModel::from_vehicle(&vehicle("x_quad.urdf"), STANDARD_GRAVITY, 0.02).unwrap();
-    assert!(matches!(Ilqr::new(m.clone(), 0, IlqrSettings::default()), Err(IlqrError::ZeroHorizon)));
     assert!(matches!(
-        Ilqr::new(m.clone(), 10, IlqrSettings { mu_factor: 1.0, ..IlqrSettings::default() }),
+        Ilqr::new(m.clone(), 0, IlqrSettings::default()),
+        Err(IlqrError::ZeroHorizon)
+    ));
+    assert!(matches!(
+        Ilqr::new(
+            m.clone(),
+            10,
+            IlqrSettings {
+                mu_factor: 1.0,
+                ..IlqrSettings::default()
+            }
+        ),
         Err(IlqrError::BadSettings(_))
     ));
     let mut s = Ilqr::new(m.clone(), 10, IlqrSettings::default()).unwrap();
-    assert!(matches!(s.set_controls(&[m.hover_control(); 3]), Err(IlqrError::ControlsLength { expected: 10, got: 3 })));
-    assert!(matches!(s.set_constant_controls(Control::repeat(f64::NAN)), Err(IlqrError::NonFiniteControl)));
-    assert!(matches!(s.set_control_bounds(Control::repeat(10.0), Control::repeat(5.0)), Err(IlqrError::BadBounds)));
-    let p = FlipSetup::default().build(&vehicle("x_quad.urdf"), STANDARD_GRAVITY).unwrap();
+    assert!(matches!(
+        s.set_controls(&[m.hover_control(); 3]),
+        Err(IlqrError::ControlsLength { expected: 10, got: 3 })
+    ));
+    assert!(matches!(
+        s.set_constant_controls(Control::repeat(f64::NAN)),
+        Err(IlqrError::NonFiniteControl)
+    ));
+    assert!(matches!(
+        s.set_control_bounds(Control::repeat(10.0), Control::repeat(5.0)),
+        Err(IlqrError::BadBounds)
+    ));
+    let p = FlipSetup::default()
+        .build(&vehicle("x_quad.urdf"), STANDARD_GRAVITY)
+        .unwrap();
     let mut bad = p.x0;
     bad.v_w.x = f64::INFINITY;
     assert!(matches!(s.solve(&bad, &p.cost), Err(IlqrError::NonFiniteState)));
-    assert!(FlipSetup { flip_s: 0.0, ..FlipSetup::default() }
-        .build(&vehicle("x_quad.urdf"), STANDARD_GRAVITY)
-        .is_err());
+    assert!(FlipSetup {
+        flip_s: 0.0,
+        ..FlipSetup::default()
+    }
+    .build(&vehicle("x_quad.urdf"), STANDARD_GRAVITY)
+    .is_err());
 }

@@ -23,9 +23,14 @@ type Client = WebSocket<MaybeTlsStream<TcpStream>>;
 
 fn connect(addr: std::net::SocketAddr) -> Client {
     let mut request = format!("ws://{addr}").into_client_request().unwrap();
-    request.headers_mut().insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
+    request
+        .headers_mut()
+        .insert("Sec-WebSocket-Protocol", "foxglove.sdk.v1".parse().unwrap());
     let (mut ws, response) = tungstenite::connect(request).expect("the live view accepts a Foxglove client");
-    assert_eq!(response.headers().get("sec-websocket-protocol").unwrap(), "foxglove.sdk.v1");
+    assert_eq!(
+        response.headers().get("sec-websocket-protocol").unwrap(),
+        "foxglove.sdk.v1"
+    );
     if let MaybeTlsStream::Plain(s) = ws.get_mut() {
         s.set_read_timeout(Some(Duration::from_secs(10))).unwrap();
     }
@@ -90,7 +95,11 @@ fn subscribed(view: &LiveView) -> Client {
     let mut ws = connect(view.address());
     let advertised = until_op(&mut ws, "advertise");
     let channel = |topic: &str| {
-        let c = advertised["channels"].as_array().unwrap().iter().find(|c| c["topic"] == topic);
+        let c = advertised["channels"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .find(|c| c["topic"] == topic);
         c.unwrap_or_else(|| panic!("{topic} advertised: {advertised}")).clone()
     };
     let (tf, scene) = (channel("/tf"), channel("/scene"));
@@ -152,7 +161,11 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
 #[test]
 fn a_moved_obstacle_is_redrawn_where_it_is() {
     let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
-    let door = world.obstacles.iter().position(|o| o.shape.name == "door").expect("the door");
+    let door = world
+        .obstacles
+        .iter()
+        .position(|o| o.shape.name == "door")
+        .expect("the door");
     assert!(world.obstacles[door].movable);
     let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
     let mut ws = subscribed(&view);
@@ -169,7 +182,10 @@ fn a_moved_obstacle_is_redrawn_where_it_is() {
             break payload;
         }
     };
-    assert!(!drawn_at(&first, at(1)), "the door is drawn where the world has it before it moves");
+    assert!(
+        !drawn_at(&first, at(1)),
+        "the door is drawn where the world has it before it moves"
+    );
     // (k, wall time since `scene_sent`) of each new door pose seen in a scene message.
     let mut seen: Vec<(u64, Duration)> = Vec::new();
     let mut scenes = 0;
@@ -196,7 +212,10 @@ fn a_moved_obstacle_is_redrawn_where_it_is() {
             }
         }
     }
-    assert!(seen.len() >= 3, "the door drawn at its new places: {seen:?} ({scenes} scene messages)");
+    assert!(
+        seen.len() >= 3,
+        "the door drawn at its new places: {seen:?} ({scenes} scene messages)"
+    );
     assert!(
         seen[2].1 < SCENE_PERIOD,
         "scenes go out with the poses while the door moves, not every {SCENE_PERIOD:?}: \
@@ -211,7 +230,14 @@ fn a_sitl_run_with_a_live_view_runs_to_the_end() {
     let world = procs::patient_world("worlds/hover.toml", &dir);
     let out = rotorsim()
         .args(["sitl", world.to_str().unwrap(), "--instance", inst.id(), "--no-record"])
-        .args(["--foxglove", "127.0.0.1:0", "--speed", "100", "--estimator", "ground-truth"])
+        .args([
+            "--foxglove",
+            "127.0.0.1:0",
+            "--speed",
+            "100",
+            "--estimator",
+            "ground-truth",
+        ])
         .output()
         .unwrap();
     let stdout = String::from_utf8_lossy(&out.stdout);
@@ -219,5 +245,8 @@ fn a_sitl_run_with_a_live_view_runs_to_the_end() {
     assert!(stdout.contains("Foxglove live view"), "{stdout}");
     assert!(stdout.contains("2501 ticks"), "{stdout}");
     // Port 0 is resolved to the port actually served, which is the one printed.
-    assert!(!stdout.contains("ws://127.0.0.1:0 "), "the printed address names a real port: {stdout}");
+    assert!(
+        !stdout.contains("ws://127.0.0.1:0 "),
+        "the printed address names a real port: {stdout}"
+    );
 }

@@ -41,10 +41,19 @@ fn the_x_quad_matches_spec_section_3() {
     for r in &m.rotors {
         assert!((r.position_b.xy().norm() - 0.15).abs() < 1e-9, "arm 0.15 m");
         let angle = r.position_b.y.atan2(r.position_b.x).to_degrees().abs();
-        assert!((angle - 45.0).abs() < 1e-6 || (angle - 135.0).abs() < 1e-6, "X layout: {angle}");
+        assert!(
+            (angle - 45.0).abs() < 1e-6 || (angle - 135.0).abs() < 1e-6,
+            "X layout: {angle}"
+        );
         assert_eq!(r.motor_constant, 1.48e-6);
-        assert!((r.moment_constant * r.motor_constant - 9.4e-8).abs() < 1e-14, "km = 9.4e-8");
-        assert_eq!((r.time_constant_up_s, r.time_constant_down_s, r.max_speed_rad_s), (0.02, 0.02, 2100.0));
+        assert!(
+            (r.moment_constant * r.motor_constant - 9.4e-8).abs() < 1e-14,
+            "km = 9.4e-8"
+        );
+        assert_eq!(
+            (r.time_constant_up_s, r.time_constant_down_s, r.max_speed_rad_s),
+            (0.02, 0.02, 2100.0)
+        );
         assert_eq!(r.inertia_kg_m2, 6.56e-6);
     }
     assert_eq!(m.aero.linear_drag_b, Vec3::repeat(0.1));
@@ -62,7 +71,10 @@ fn the_x500_carries_px4_parameters() {
         assert_eq!(r.moment_constant, 0.016);
         assert_eq!((r.time_constant_up_s, r.time_constant_down_s), (0.0125, 0.025));
         assert_eq!(r.max_speed_rad_s, 1000.0);
-        assert_eq!((r.rotor_drag_coefficient, r.rolling_moment_coefficient), (8.06428e-05, 1e-06));
+        assert_eq!(
+            (r.rotor_drag_coefficient, r.rolling_moment_coefficient),
+            (8.06428e-05, 1e-06)
+        );
     }
 }
 

@@ -34,7 +34,10 @@ fn motor_step_response_reaches_63_percent_at_tau_up_and_tau_down() {
         assert!((sim.rotor_speeds(0)[0] - expected).abs() < 1e-9 * target, "step {k}");
     }
     let t_up = crossing_up.expect("reached 63.2 %");
-    assert!((t_up - tau_up).abs() <= DT, "63.2 % going up at {t_up} s, τ_up = {tau_up} s");
+    assert!(
+        (t_up - tau_up).abs() <= DT,
+        "63.2 % going up at {t_up} s, τ_up = {tau_up} s"
+    );
 
     let start = sim.rotor_speeds(0)[0];
     sim.set_motor_commands(0, &[0.0; 4]).unwrap();
@@ -46,7 +49,10 @@ fn motor_step_response_reaches_63_percent_at_tau_up_and_tau_down() {
         }
     }
     let t_down = crossing_down.expect("fell by 63.2 %");
-    assert!((t_down - tau_down).abs() <= DT, "63.2 % going down at {t_down} s, τ_down = {tau_down} s");
+    assert!(
+        (t_down - tau_down).abs() <= DT,
+        "63.2 % going down at {t_down} s, τ_down = {tau_down} s"
+    );
 }
 
 #[test]
@@ -56,7 +62,11 @@ fn commands_are_clamped_to_the_rotor_speed_range() {
     assert_eq!(sim.motor_commands(0), &[2100.0, 0.0, 1000.0, 2100.0]);
     assert!(sim.set_motor_commands(0, &[f64::NAN, 0.0, 0.0, 0.0]).is_err());
     assert!(sim.set_motor_commands(0, &[1.0, 2.0]).is_err());
-    assert_eq!(sim.motor_commands(0), &[2100.0, 0.0, 1000.0, 2100.0], "a refused command changes nothing");
+    assert_eq!(
+        sim.motor_commands(0),
+        &[2100.0, 0.0, 1000.0, 2100.0],
+        "a refused command changes nothing"
+    );
 }
 
 #[test]
@@ -73,7 +83,10 @@ fn free_fall_without_drag_matches_half_g_t_squared() {
             "t = {t}: fell {fall} m, expected {expected} m"
         );
         let v = sim.vehicle_state(0).velocity_w.z;
-        assert!((v + STANDARD_GRAVITY * t).abs() <= FREE_FALL_REL_TOL * STANDARD_GRAVITY * t, "t = {t}: v = {v}");
+        assert!(
+            (v + STANDARD_GRAVITY * t).abs() <= FREE_FALL_REL_TOL * STANDARD_GRAVITY * t,
+            "t = {t}: v = {v}"
+        );
     }
 }
 
@@ -83,7 +96,10 @@ fn free_fall_with_linear_drag_matches_the_analytic_solution() {
     let m = x_quad().mass_kg;
     let model = ModelOverrides {
         linear_drag: Some([c; 3]),
-        effects: Some(EffectOverrides { body_drag: Some(true), ..Default::default() }),
+        effects: Some(EffectOverrides {
+            body_drag: Some(true),
+            ..Default::default()
+        }),
         ..Default::default()
     }
     .apply(&without_aero(&x_quad()))

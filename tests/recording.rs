@@ -14,7 +14,12 @@ fn a_run_writes_its_directory_and_the_recording_reads_back_as_the_run() {
     let dir = TempDir::new("recording");
     let run_dir = dir.join("run");
     let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["run", repo_path("worlds/hover.toml").to_str().unwrap(), "--run-dir", run_dir.to_str().unwrap()])
+        .args([
+            "run",
+            repo_path("worlds/hover.toml").to_str().unwrap(),
+            "--run-dir",
+            run_dir.to_str().unwrap(),
+        ])
         .output()
         .unwrap();
     assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
@@ -22,7 +27,10 @@ fn a_run_writes_its_directory_and_the_recording_reads_back_as_the_run() {
     for f in ["summary.json", "log.csv", "recording.mcap"] {
         assert!(run_dir.join(f).is_file(), "{f}");
     }
-    let plots: Vec<_> = std::fs::read_dir(run_dir.join("plots")).unwrap().map(|e| e.unwrap().path()).collect();
+    let plots: Vec<_> = std::fs::read_dir(run_dir.join("plots"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .collect();
     assert!(plots.len() >= 5, "{plots:?}");
     for p in &plots {
         let bytes = std::fs::read(p).unwrap();
@@ -30,14 +38,21 @@ fn a_run_writes_its_directory_and_the_recording_reads_back_as_the_run() {
     }
 
     let messages = read_messages(&run_dir.join("recording.mcap")).unwrap();
-    let odometry: Vec<&serde_json::Value> =
-        messages.iter().filter(|m| m.0 == "/quad/vehicle_odometry").map(|m| &m.2).collect();
+    let odometry: Vec<&serde_json::Value> = messages
+        .iter()
+        .filter(|m| m.0 == "/quad/vehicle_odometry")
+        .map(|m| &m.2)
+        .collect();
     let log = std::fs::read_to_string(run_dir.join("log.csv")).unwrap();
     let rows: Vec<Vec<&str>> = log.lines().skip(1).map(|l| l.split(',').collect()).collect();
     assert_eq!(odometry.len(), rows.len(), "one odometry message per logged tick");
     for (o, r) in odometry.iter().zip(&rows) {
         let z: f64 = r[5].parse().unwrap();
-        assert_eq!(o["position_m"][2].as_f64().unwrap(), z, "the recording holds the logged state exactly");
+        assert_eq!(
+            o["position_m"][2].as_f64().unwrap(),
+            z,
+            "the recording holds the logged state exactly"
+        );
         assert_eq!(o["stamp"]["tick"].as_u64().unwrap().to_string(), r[0]);
     }
     for topic in [
@@ -62,9 +77,26 @@ fn a_run_writes_its_directory_and_the_recording_reads_back_as_the_run() {
 
 #[test]
 fn every_subcommand_has_help() {
-    for cmd in ["sitl", "run", "world", "estimator", "controller", "plot", "check", "replay", "simulate", "messages"] {
-        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args([cmd, "--help"]).output().unwrap();
+    for cmd in [
+        "sitl",
+        "run",
+        "world",
+        "estimator",
+        "controller",
+        "plot",
+        "check",
+        "replay",
+        "simulate",
+        "messages",
+    ] {
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+            .args([cmd, "--help"])
+            .output()
+            .unwrap();
         assert!(out.status.success(), "{cmd} --help");
-        assert!(String::from_utf8_lossy(&out.stdout).contains("Usage"), "{cmd} --help prints usage");
+        assert!(
+            String::from_utf8_lossy(&out.stdout).contains("Usage"),
+            "{cmd} --help prints usage"
+        );
     }
 }

@@ -55,7 +55,11 @@ fn deriv(m: &VehicleModel, i_inv: &Mat3, s: &State, cmd: &[f64]) -> Deriv {
         tau += arm.cross(&fi)
             - r.axis_b * (d * r.moment_constant * thrust)
             - v_perp * (d * w.abs() * r.rolling_moment_coefficient);
-        let tau_lag = if cmd[k] > w { r.time_constant_up_s } else { r.time_constant_down_s };
+        let tau_lag = if cmd[k] > w {
+            r.time_constant_up_s
+        } else {
+            r.time_constant_down_s
+        };
         let wd = (cmd[k] - w) / tau_lag;
         rotor_dot.push(wd);
         h += r.axis_b * (r.inertia_kg_m2 * d * w);
@@ -66,7 +70,13 @@ fn deriv(m: &VehicleModel, i_inv: &Mat3, s: &State, cmd: &[f64]) -> Deriv {
     let w_dot = i_inv * (tau - s.w.cross(&(m.inertia_b * s.w + h)) - h_dot);
     let v_dot = q * f / m.mass_kg + Vec3::new(0.0, 0.0, -STANDARD_GRAVITY);
     let q_dot = s.q * Quaternion::new(0.0, s.w.x, s.w.y, s.w.z) * 0.5;
-    Deriv { p: s.v, v: v_dot, q: q_dot, w: w_dot, rotors: rotor_dot }
+    Deriv {
+        p: s.v,
+        v: v_dot,
+        q: q_dot,
+        w: w_dot,
+        rotors: rotor_dot,
+    }
 }
 
 fn add(s: &State, d: &Deriv, h: f64) -> State {
@@ -149,7 +159,10 @@ fn world_matches_an_rk4_reference_through_2_s_of_aggressive_commands_x_quad() {
     eprintln!(
         "x_quad: max position error {p:.3e} m, max attitude error {att:.3e} deg, turned through {rotated:.0} deg"
     );
-    assert!(rotated > 90.0, "the commands are aggressive enough to tumble the vehicle");
+    assert!(
+        rotated > 90.0,
+        "the commands are aggressive enough to tumble the vehicle"
+    );
     assert!(p < POSITION_TOL_M, "position error {p} m");
     assert!(att < ATTITUDE_TOL_DEG, "attitude error {att} deg");
 }
@@ -160,7 +173,10 @@ fn world_matches_an_rk4_reference_through_2_s_of_aggressive_commands_x500_with_r
     assert!(model.rotors[0].rotor_drag_coefficient > 0.0 && model.rotors[0].rolling_moment_coefficient > 0.0);
     let (p, att, rotated) = compare(model, 11);
     eprintln!("x500: max position error {p:.3e} m, max attitude error {att:.3e} deg, turned through {rotated:.0} deg");
-    assert!(rotated > 90.0, "the commands are aggressive enough to tumble the vehicle");
+    assert!(
+        rotated > 90.0,
+        "the commands are aggressive enough to tumble the vehicle"
+    );
     assert!(p < POSITION_TOL_M, "position error {p} m");
     assert!(att < ATTITUDE_TOL_DEG, "attitude error {att} deg");
 }

@@ -62,7 +62,10 @@ fn imu_at_rest_measures_plus_g_up() {
     assert_eq!(imu.samples, 4);
     let f = Vec3::from(imu.delta_velocity_m_s) / dt;
     assert!((f.z - STANDARD_GRAVITY).abs() < 0.05, "specific force z = {}", f.z);
-    assert!(f.xy().norm() < 0.05 && Vec3::from(imu.delta_angle_rad).norm() / dt < 0.02, "{imu:?}");
+    assert!(
+        f.xy().norm() < 0.05 && Vec3::from(imu.delta_angle_rad).norm() / dt < 0.02,
+        "{imu:?}"
+    );
 }
 
 #[test]
@@ -90,7 +93,10 @@ fn white_noise_allan_deviation_at_1_s_matches_the_density() {
         xs.push(m.accel_m_s2[0]);
     }
     let adev = allan_deviation(&xs, 1000);
-    assert!((adev - density).abs() < 0.1 * density, "ADEV(1 s) = {adev}, N = {density}");
+    assert!(
+        (adev - density).abs() < 0.1 * density,
+        "ADEV(1 s) = {adev}, N = {density}"
+    );
 }
 
 #[test]
@@ -102,8 +108,12 @@ fn bias_random_walk_and_gauss_markov_statistics_match() {
         bias_correlation_time: f64::INFINITY,
         turn_on_bias_sigma: 0.0,
     };
-    let gm =
-        ChannelNoise { noise_density: 0.0, random_walk: 0.002, bias_correlation_time: 5.0, turn_on_bias_sigma: 0.0 };
+    let gm = ChannelNoise {
+        noise_density: 0.0,
+        random_walk: 0.002,
+        bias_correlation_time: 5.0,
+        turn_on_bias_sigma: 0.0,
+    };
     let (runs, steps) = (400, 3000); // 30 s each
     let (mut var_rw, mut var_gm) = (0.0, 0.0);
     for seed in 0..runs {
@@ -123,13 +133,24 @@ fn bias_random_walk_and_gauss_markov_statistics_match() {
     let want_rw = 0.002f64.powi(2) * t;
     // After 6 correlation times the Gauss–Markov bias is stationary.
     let want_gm = 0.002f64.powi(2) * 5.0 / 2.0 * (1.0 - (-2.0 * t / 5.0f64).exp());
-    assert!((var_rw / want_rw - 1.0).abs() < 0.12, "random walk variance {var_rw} vs {want_rw}");
-    assert!((var_gm / want_gm - 1.0).abs() < 0.12, "Gauss-Markov variance {var_gm} vs {want_gm}");
+    assert!(
+        (var_rw / want_rw - 1.0).abs() < 0.12,
+        "random walk variance {var_rw} vs {want_rw}"
+    );
+    assert!(
+        (var_gm / want_gm - 1.0).abs() < 0.12,
+        "Gauss-Markov variance {var_gm} vs {want_gm}"
+    );
 }
 
 /// ISA (troposphere) pressure at geopotential altitude h: 101325 (1 − 2.25577e-5 h)^5.25588 Pa,
 /// (h m, p Pa), from the standard atmosphere tables.
-const ISA_PRESSURES: [(f64, f64); 4] = [(0.0, 101_325.0), (1000.0, 89_874.6), (5000.0, 54_019.9), (11_000.0, 22_632.0)];
+const ISA_PRESSURES: [(f64, f64); 4] = [
+    (0.0, 101_325.0),
+    (1000.0, 89_874.6),
+    (5000.0, 54_019.9),
+    (11_000.0, 22_632.0),
+];
 /// The SPEC.md §5 formula rounds ISA's 44330.77 m and 5.25588 to 44330 m and 5.255, which puts
 /// it 1.6 Pa above the table at 1000 m and 5.1 Pa at 5000 m (0.7 m of altitude); an exponent off
 /// by 0.1 % moves it 10 Pa at 1000 m and 32 Pa at 5000 m.
@@ -139,7 +160,10 @@ const ISA_TOL_PA: f64 = 6.0;
 fn baro_altitude_inverts_the_isa_formula() {
     for (h, p) in ISA_PRESSURES {
         let got = pressure_at(h);
-        assert!((got - p).abs() < ISA_TOL_PA, "ISA pressure at {h} m: {got} Pa, the standard atmosphere has {p} Pa");
+        assert!(
+            (got - p).abs() < ISA_TOL_PA,
+            "ISA pressure at {h} m: {got} Pa, the standard atmosphere has {p} Pa"
+        );
     }
     let mut runner = WorldRunner::new(resting_world("baro.noise = 0.0")).unwrap();
     let home = SensorConfig::default().home.altitude_m;
@@ -194,7 +218,10 @@ fn the_same_seed_gives_identical_samples_and_sensors_do_not_share_streams() {
     // The same scene with another world seed: other noise, every sample of it (the physics is
     // the same, so only the noise can differ).
     let other = imu_trace_of(resting_world_seeded(6, ""));
-    assert!(a.iter().zip(&other).all(|(x, y)| x != y), "a sample kept its value under another seed");
+    assert!(
+        a.iter().zip(&other).all(|(x, y)| x != y),
+        "a sample kept its value under another seed"
+    );
 }
 
 #[test]

@@ -45,8 +45,16 @@ fn sitl_log_of(world: &std::path::Path, tag: &str, dir: &TempDir) -> String {
         ])
         .output()
         .unwrap();
-    assert!(out.status.success(), "sitl failed: {}", String::from_utf8_lossy(&out.stderr));
-    assert!(inst.shm_files().is_empty(), "shared memory left behind: {:?}", inst.shm_files());
+    assert!(
+        out.status.success(),
+        "sitl failed: {}",
+        String::from_utf8_lossy(&out.stderr)
+    );
+    assert!(
+        inst.shm_files().is_empty(),
+        "shared memory left behind: {:?}",
+        inst.shm_files()
+    );
     std::fs::read_to_string(log).unwrap()
 }
 
@@ -62,9 +70,15 @@ fn sitl_hover_holds_5_m_and_is_byte_identical_across_runs_and_with_run() {
     assert!(first == second, "two SITL runs differ");
     let run_log = dir.join("run.csv");
     let world = patient_world("worlds/hover.toml", &dir);
-    let out = rotorsim().args(["run", world.to_str().unwrap(), "--log", run_log.to_str().unwrap()]).output().unwrap();
+    let out = rotorsim()
+        .args(["run", world.to_str().unwrap(), "--log", run_log.to_str().unwrap()])
+        .output()
+        .unwrap();
     assert!(out.status.success());
-    assert!(std::fs::read_to_string(run_log).unwrap() == first, "run and sitl differ");
+    assert!(
+        std::fs::read_to_string(run_log).unwrap() == first,
+        "run and sitl differ"
+    );
 }
 
 /// Starts a long paced run, SIGKILLs one of its processes, and checks how sitl ends.
@@ -78,7 +92,11 @@ fn kill_one(role: &str, tag: &str) {
         .unwrap()
         .replace("duration = 10.0", "duration = 120.0")
         .replace("command_timeout = 1.0", "command_timeout = 60.0");
-    std::fs::write(&world, text.replace("../models/", &format!("{}/", repo_path("models").display()))).unwrap();
+    std::fs::write(
+        &world,
+        text.replace("../models/", &format!("{}/", repo_path("models").display())),
+    )
+    .unwrap();
     let mut sitl = rotorsim()
         .args([
             "sitl",
@@ -113,7 +131,10 @@ fn kill_one(role: &str, tag: &str) {
         if let Some(s) = sitl.try_wait().unwrap() {
             break s;
         }
-        assert!(killed_at.elapsed() < Duration::from_secs(30), "sitl did not stop after {role} was killed");
+        assert!(
+            killed_at.elapsed() < Duration::from_secs(30),
+            "sitl did not stop after {role} was killed"
+        );
         std::thread::sleep(Duration::from_millis(5));
     };
     let reaction = killed_at.elapsed();
@@ -126,15 +147,32 @@ fn kill_one(role: &str, tag: &str) {
         last.contains(&format!("{role}:quad")) && last.contains(&victim.to_string()) && last.contains("SIGKILL"),
         "names the process: {last:?}"
     );
-    eprintln!("{role} killed: sitl stopped {:.0} ms later: {last}", reaction.as_secs_f64() * 1e3);
-    assert!(inst.shm_files().is_empty(), "shared memory left behind: {:?}", inst.shm_files());
-    assert!(find_processes(&["--instance", inst.id()]).is_empty(), "no process of the instance survives");
+    eprintln!(
+        "{role} killed: sitl stopped {:.0} ms later: {last}",
+        reaction.as_secs_f64() * 1e3
+    );
+    assert!(
+        inst.shm_files().is_empty(),
+        "shared memory left behind: {:?}",
+        inst.shm_files()
+    );
+    assert!(
+        find_processes(&["--instance", inst.id()]).is_empty(),
+        "no process of the instance survives"
+    );
     // The log written so far is readable: a header and complete rows.
     let text = std::fs::read_to_string(&log).unwrap();
     let columns = text.lines().next().unwrap().split(',').count();
-    let complete: Vec<&str> = text.lines().skip(1).filter(|l| l.split(',').count() == columns).collect();
+    let complete: Vec<&str> = text
+        .lines()
+        .skip(1)
+        .filter(|l| l.split(',').count() == columns)
+        .collect();
     assert!(complete.len() > 30, "log rows survive: {}", complete.len());
-    assert!(text.lines().skip(1).all(|l| l.split(',').count() == columns), "every flushed row is whole");
+    assert!(
+        text.lines().skip(1).all(|l| l.split(',').count() == columns),
+        "every flushed row is whole"
+    );
 }
 
 #[test]
@@ -174,22 +212,47 @@ fn two_instances_at_once_do_not_interfere() {
     let dir = TempDir::new("sitl-two");
     let alone_a = sitl_log_of(&hover_with_seed(seed_a, &dir), "twc", &dir);
     let alone_b = sitl_log_of(&hover_with_seed(seed_b, &dir), "twd", &dir);
-    assert!(alone_a != alone_b, "seeds {seed_a} and {seed_b} give different logs, or cross-talk could not show");
-    assert_eq!(altitudes(&alone_a).len(), 2501, "the solo run of seed {seed_a} ran to the end");
-    assert_eq!(altitudes(&alone_b).len(), 2501, "the solo run of seed {seed_b} ran to the end");
-    assert!(a == alone_a, "the concurrent run of seed {seed_a} gives the log it gives alone");
-    assert!(b == alone_b, "the concurrent run of seed {seed_b} gives the log it gives alone");
+    assert!(
+        alone_a != alone_b,
+        "seeds {seed_a} and {seed_b} give different logs, or cross-talk could not show"
+    );
+    assert_eq!(
+        altitudes(&alone_a).len(),
+        2501,
+        "the solo run of seed {seed_a} ran to the end"
+    );
+    assert_eq!(
+        altitudes(&alone_b).len(),
+        2501,
+        "the solo run of seed {seed_b} ran to the end"
+    );
+    assert!(
+        a == alone_a,
+        "the concurrent run of seed {seed_a} gives the log it gives alone"
+    );
+    assert!(
+        b == alone_b,
+        "the concurrent run of seed {seed_b} gives the log it gives alone"
+    );
 }
 
 /// The tick column of the complete rows of a run log (none if it is not there yet).
 fn logged_ticks(log: &std::path::Path) -> Vec<u64> {
     let text = std::fs::read_to_string(log).unwrap_or_default();
     let mut lines = text.lines();
-    let Some(header) = lines.next() else { return Vec::new() };
+    let Some(header) = lines.next() else {
+        return Vec::new();
+    };
     let columns = header.split(',').count();
-    assert_eq!(header.split(',').next(), Some("tick"), "the log's first column is the tick: {header}");
+    assert_eq!(
+        header.split(',').next(),
+        Some("tick"),
+        "the log's first column is the tick: {header}"
+    );
     let complete = lines.filter(|l| l.split(',').count() == columns);
-    complete.map(|l| l.split(',').next().unwrap().parse().unwrap()).collect()
+    complete
+        .map(|l| l.split(',').next().unwrap().parse().unwrap())
+        .collect()
 }
 
 /// The command timeout of the stall test, s: long enough that a healthy controller descheduled
@@ -203,13 +266,29 @@ fn a_stalled_controller_is_reported_late_by_the_world_after_the_command_timeout(
     let world = dir.join("long.toml");
     let log = dir.join("log.csv");
     let text = std::fs::read_to_string(repo_path("worlds/hover.toml")).unwrap();
-    assert!(text.contains("command_timeout = 1.0"), "worlds/hover.toml sets sitl.command_timeout = 1.0");
-    let text = text
-        .replace("duration = 10.0", "duration = 120.0")
-        .replace("command_timeout = 1.0", &format!("command_timeout = {STALL_TIMEOUT_S:.1}"));
-    std::fs::write(&world, text.replace("../models/", &format!("{}/", repo_path("models").display()))).unwrap();
+    assert!(
+        text.contains("command_timeout = 1.0"),
+        "worlds/hover.toml sets sitl.command_timeout = 1.0"
+    );
+    let text = text.replace("duration = 10.0", "duration = 120.0").replace(
+        "command_timeout = 1.0",
+        &format!("command_timeout = {STALL_TIMEOUT_S:.1}"),
+    );
+    std::fs::write(
+        &world,
+        text.replace("../models/", &format!("{}/", repo_path("models").display())),
+    )
+    .unwrap();
     let mut sitl = rotorsim()
-        .args(["sitl", world.to_str().unwrap(), "--instance", inst.id(), "--speed", "1", "--no-record"])
+        .args([
+            "sitl",
+            world.to_str().unwrap(),
+            "--instance",
+            inst.id(),
+            "--speed",
+            "1",
+            "--no-record",
+        ])
         .args(["--log", log.to_str().unwrap()])
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -258,7 +337,11 @@ fn a_stalled_controller_is_reported_late_by_the_world_after_the_command_timeout(
         reported > tick_before_stop,
         "tick {reported} reported, tick {tick_before_stop} was logged before the stop"
     );
-    assert_eq!(reported, last_logged + step, "the reported tick follows the last one completed ({last_logged})");
+    assert_eq!(
+        reported,
+        last_logged + step,
+        "the reported tick follows the last one completed ({last_logged})"
+    );
     // Reported late: no sooner than the timeout after the stop (less the one control period the
     // world may already have been waiting for).
     assert!(
@@ -270,6 +353,9 @@ fn a_stalled_controller_is_reported_late_by_the_world_after_the_command_timeout(
         "controller stopped at tick >= {tick_before_stop}: tick {reported} reported {:.2} s later: {last}",
         reaction.as_secs_f64()
     );
-    assert!(find_processes(&["--instance", inst.id()]).is_empty(), "the stopped controller was killed too");
+    assert!(
+        find_processes(&["--instance", inst.id()]).is_empty(),
+        "the stopped controller was killed too"
+    );
     assert!(inst.shm_files().is_empty());
 }

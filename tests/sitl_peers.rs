@@ -55,7 +55,14 @@ fn a_nan_command_from_your_own_controller_stops_the_world_with_a_clear_error_and
     let log = dir.join("log.csv");
     let bin = env!("CARGO_BIN_EXE_rotorsim");
     let mut world = Command::new(bin)
-        .args(["world", world_file.to_str().unwrap(), "--instance", inst.id(), "--quiet", "--log"])
+        .args([
+            "world",
+            world_file.to_str().unwrap(),
+            "--instance",
+            inst.id(),
+            "--quiet",
+            "--log",
+        ])
         .arg(&log)
         .stdout(Stdio::null())
         .stderr(Stdio::piped())
@@ -69,7 +76,10 @@ fn a_nan_command_from_your_own_controller_stops_the_world_with_a_clear_error_and
         .unwrap();
 
     let model = WorldModel::load(&world_file).unwrap();
-    let controller = NanAt { inner: make_controller(ControllerKind::Hold, &model, 0).unwrap(), bad_tick: 200 };
+    let controller = NanAt {
+        inner: make_controller(ControllerKind::Hold, &model, 0).unwrap(),
+        bad_tick: 200,
+    };
     let served = serve_controller(&model, 0, Box::new(controller), &inst.0);
     assert!(served.is_err(), "the world goes away after refusing the command");
 
@@ -79,7 +89,10 @@ fn a_nan_command_from_your_own_controller_stops_the_world_with_a_clear_error_and
     world.stderr.take().unwrap().read_to_string(&mut err).unwrap();
     assert_eq!(status.code(), Some(1), "a failed run, not a crash: {err}");
     let line = err.lines().last().unwrap_or("");
-    assert!(line.contains("quad") && line.contains("rotor 1") && line.contains("NaN"), "{line:?}");
+    assert!(
+        line.contains("quad") && line.contains("rotor 1") && line.contains("NaN"),
+        "{line:?}"
+    );
     assert!(!err.contains("panicked") && !err.contains("RUST_BACKTRACE"), "{err}");
     let _ = wait_with_limit(&mut estimator, Duration::from_secs(60));
 
@@ -92,7 +105,10 @@ fn a_nan_command_from_your_own_controller_stops_the_world_with_a_clear_error_and
     for r in &rows {
         assert_eq!(r.split(',').count(), columns, "a torn row: {r}");
     }
-    let ticks: Vec<u64> = rows.iter().map(|r| r.split(',').next().unwrap().parse().unwrap()).collect();
+    let ticks: Vec<u64> = rows
+        .iter()
+        .map(|r| r.split(',').next().unwrap().parse().unwrap())
+        .collect();
     assert_eq!(ticks[..200], (0..200).collect::<Vec<u64>>()[..]);
 }
 
@@ -112,18 +128,35 @@ fn processes_started_by_hand_need_the_world_first_and_the_last_one_out_leaves_no
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "{err}");
-    assert!(err.contains("no world process in this instance") && err.contains("rotorsim world"), "{err}");
-    assert!(lonely.shm_files().is_empty() && !lonely.0.root().exists(), "{:?}", lonely.shm_files());
+    assert!(
+        err.contains("no world process in this instance") && err.contains("rotorsim world"),
+        "{err}"
+    );
+    assert!(
+        lonely.shm_files().is_empty() && !lonely.0.root().exists(),
+        "{:?}",
+        lonely.shm_files()
+    );
 
     // World first, then its peers, each a process of its own: all finish, nothing stays.
     let inst = TestInstance::new("by-hand");
-    let spawn =
-        |args: &[&str]| Command::new(bin).args(args).stdout(Stdio::null()).stderr(Stdio::piped()).spawn().unwrap();
+    let spawn = |args: &[&str]| {
+        Command::new(bin)
+            .args(args)
+            .stdout(Stdio::null())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap()
+    };
     let mut world = spawn(&["world", w, "--instance", inst.id(), "--quiet"]);
     procs::wait_for_world_node(&inst, Duration::from_secs(60));
     let mut estimator = spawn(&["estimator", w, "--instance", inst.id()]);
     let mut controller = spawn(&["controller", w, "--instance", inst.id(), "--controller", "hold"]);
-    for (name, child) in [("world", &mut world), ("estimator", &mut estimator), ("controller", &mut controller)] {
+    for (name, child) in [
+        ("world", &mut world),
+        ("estimator", &mut estimator),
+        ("controller", &mut controller),
+    ] {
         let status = wait_with_limit(child, Duration::from_secs(120));
         let mut err = String::new();
         use std::io::Read;
@@ -157,5 +190,11 @@ fn sitl_refuses_an_instance_id_that_running_processes_use() {
     let _ = world.wait();
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(out.status.code(), Some(2), "{err}");
-    assert!(err.contains(&format!("--instance {}: in use by running processes (world)", inst.id())), "{err}");
+    assert!(
+        err.contains(&format!(
+            "--instance {}: in use by running processes (world)",
+            inst.id()
+        )),
+        "{err}"
+    );
 }

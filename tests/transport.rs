@@ -21,7 +21,14 @@ fn messages_arrive_in_order_and_intact() {
     let publisher = a.publisher::<ActuatorMotors>("quad", Topic::Motors).unwrap();
     assert_eq!(publisher.subscribers(), 1);
     for k in 0..10u64 {
-        let m = ActuatorMotors::new(Stamp { tick: k, time_ns: k * 4_000_000 }, &[k as f64, 2.0, 3.0, 4.0], true);
+        let m = ActuatorMotors::new(
+            Stamp {
+                tick: k,
+                time_ns: k * 4_000_000,
+            },
+            &[k as f64, 2.0, 3.0, 4.0],
+            true,
+        );
         publisher.send(&m).unwrap();
     }
     for k in 0..10u64 {
@@ -64,7 +71,13 @@ fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
     let inst = TestInstance::new("tpd");
     // A world process waiting for peers that never come.
     let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["world", common::repo_path("worlds/hover.toml").to_str().unwrap(), "--instance", inst.id(), "--quiet"])
+        .args([
+            "world",
+            common::repo_path("worlds/hover.toml").to_str().unwrap(),
+            "--instance",
+            inst.id(),
+            "--quiet",
+        ])
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
@@ -78,7 +91,10 @@ fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
     child.kill().unwrap();
     child.wait().unwrap();
     let dead = bus.dead_nodes();
-    assert!(dead.iter().any(|d| d.name == "world" && d.pid == child.id()), "{dead:?}");
+    assert!(
+        dead.iter().any(|d| d.name == "world" && d.pid == child.id()),
+        "{dead:?}"
+    );
     bus.cleanup_dead_nodes();
     assert!(bus.dead_nodes().is_empty());
     drop(bus);

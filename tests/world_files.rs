@@ -104,8 +104,16 @@ velocity = [0.0, 0.0, 0.0]
     let summary = rotorsim::summary::world_summary(&w);
     let lines: Vec<&str> = summary.lines().filter(|l| l.contains("SetWind")).collect();
     assert_eq!(lines.len(), 2, "{summary}");
-    assert!(!lines[0].contains("after the scenario ends"), "t = 1 s fires: {}", lines[0]);
-    assert!(lines[1].contains("after the scenario ends"), "t = 2 s is the end: {}", lines[1]);
+    assert!(
+        !lines[0].contains("after the scenario ends"),
+        "t = 1 s fires: {}",
+        lines[0]
+    );
+    assert!(
+        lines[1].contains("after the scenario ends"),
+        "t = 2 s is the end: {}",
+        lines[1]
+    );
     // And so it is: at the end the first event's wind still blows.
     let mut sim = Sim::new(w).unwrap();
     while !sim.finished() {

@@ -23,33 +23,55 @@ fn the_x500_takes_off_holds_flies_its_waypoints_and_lands() {
     let mut phases = Vec::new();
     let mut hold_error = 0.0f64;
     let mut max_z = f64::NEG_INFINITY;
-    let summary = run_observed(world, EstimatorKind::Ekf, ControllerKind::Mission, &RecordPaths::default(), &mut |t| {
-        let phase = t.output.phase.phase;
-        if phases.last() != Some(&phase) {
-            phases.push(phase);
-        }
-        let p = Vec3::from(t.frame.odometry.position_m);
-        max_z = max_z.max(p.z);
-        for (c, w) in closest.iter_mut().zip(&waypoints) {
-            *c = c.min((p - w).norm());
-        }
-        // The hold after takeoff (before the first waypoint): at the takeoff point.
-        if phase == phase_ids::HOLD && !phases.contains(&phase_ids::WAYPOINT) {
-            hold_error = hold_error.max((p - Vec3::new(start.x, start.y, takeoff_z)).norm());
-        }
-    })
+    let summary = run_observed(
+        world,
+        EstimatorKind::Ekf,
+        ControllerKind::Mission,
+        &RecordPaths::default(),
+        &mut |t| {
+            let phase = t.output.phase.phase;
+            if phases.last() != Some(&phase) {
+                phases.push(phase);
+            }
+            let p = Vec3::from(t.frame.odometry.position_m);
+            max_z = max_z.max(p.z);
+            for (c, w) in closest.iter_mut().zip(&waypoints) {
+                *c = c.min((p - w).norm());
+            }
+            // The hold after takeoff (before the first waypoint): at the takeoff point.
+            if phase == phase_ids::HOLD && !phases.contains(&phase_ids::WAYPOINT) {
+                hold_error = hold_error.max((p - Vec3::new(start.x, start.y, takeoff_z)).norm());
+            }
+        },
+    )
     .unwrap();
-    for want in [phase_ids::TAKEOFF, phase_ids::HOLD, phase_ids::WAYPOINT, phase_ids::LAND, phase_ids::DISARMED] {
-        assert!(phases.contains(&want), "phase {} never reached: {phases:?}", phase_ids::name(want));
+    for want in [
+        phase_ids::TAKEOFF,
+        phase_ids::HOLD,
+        phase_ids::WAYPOINT,
+        phase_ids::LAND,
+        phase_ids::DISARMED,
+    ] {
+        assert!(
+            phases.contains(&want),
+            "phase {} never reached: {phases:?}",
+            phase_ids::name(want)
+        );
     }
     assert!(hold_error < 0.3, "hold after takeoff off by {hold_error} m");
     assert!(closest.iter().all(|c| *c < 0.3), "waypoint approaches {closest:?}");
     let top = waypoints.iter().map(|w| w.z).fold(takeoff_z, f64::max);
-    assert!(max_z < top + 0.3, "overshoot: {max_z} m against a highest target of {top} m");
+    assert!(
+        max_z < top + 0.3,
+        "overshoot: {max_z} m against a highest target of {top} m"
+    );
     let v = &summary.vehicles[0];
     let last = waypoints.last().unwrap();
     let speed = Vec3::from(v.final_velocity_m_s).norm();
-    assert!((v.final_position_m[2] - start.z).abs() < 0.05 && speed < 0.05, "not landed: {v:?}");
+    assert!(
+        (v.final_position_m[2] - start.z).abs() < 0.05 && speed < 0.05,
+        "not landed: {v:?}"
+    );
     assert!(
         (Vec3::from(v.final_position_m).xy() - last.xy()).norm() < 0.3,
         "landed away from the last waypoint: {v:?}"

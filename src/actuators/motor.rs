@@ -29,24 +29,36 @@ impl MotorStep {
 impl MotorLag {
     pub fn new(tau_up_s: f64, tau_down_s: f64, dt_s: f64) -> Self {
         let consts = |tau: f64| (tau, (-0.5 * dt_s / tau).exp(), (-dt_s / tau).exp());
-        MotorLag { up: consts(tau_up_s), down: consts(tau_down_s) }
+        MotorLag {
+            up: consts(tau_up_s),
+            down: consts(tau_down_s),
+        }
     }
 
     /// A motor that follows its command at once (the `motor_lag` effect switched off): the
     /// speed jumps at the start of the step.
     pub fn instant() -> Self {
-        MotorLag { up: (0.0, 0.0, 0.0), down: (0.0, 0.0, 0.0) }
+        MotorLag {
+            up: (0.0, 0.0, 0.0),
+            down: (0.0, 0.0, 0.0),
+        }
     }
 
     /// One step from `speed` with command `cmd` (both rad/s).
     pub fn step(&self, speed: f64, cmd: f64) -> MotorStep {
         let (tau, alpha_half, alpha) = if cmd > speed { self.up } else { self.down };
         if tau == 0.0 {
-            return MotorStep { speed: [cmd; 3], accel: [0.0; 3] };
+            return MotorStep {
+                speed: [cmd; 3],
+                accel: [0.0; 3],
+            };
         }
         let u = speed - cmd;
         let s = [speed, cmd + u * alpha_half, cmd + u * alpha];
-        MotorStep { speed: s, accel: s.map(|w| (cmd - w) / tau) }
+        MotorStep {
+            speed: s,
+            accel: s.map(|w| (cmd - w) / tau),
+        }
     }
 }
 

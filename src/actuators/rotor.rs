@@ -50,7 +50,11 @@ pub fn rotor_wrench(rotor: &Rotor, effects: &Effects, speed: f64, v_air_b: &Vec3
 /// acceleration is −dh/dt (SPEC.md §4).
 #[inline]
 pub fn rotor_angular_momentum_b(rotors: &[Rotor], speeds: impl Iterator<Item = f64>) -> Vec3 {
-    rotors.iter().zip(speeds).map(|(r, w)| r.axis_b * (r.inertia_kg_m2 * r.spin.sign() * w)).sum()
+    rotors
+        .iter()
+        .zip(speeds)
+        .map(|(r, w)| r.axis_b * (r.inertia_kg_m2 * r.spin.sign() * w))
+        .sum()
 }
 
 #[cfg(test)]
@@ -92,15 +96,24 @@ mod tests {
         let fx = Effects::default();
         let w = rotor_wrench(&rotor(Spin::Ccw), &fx, 1000.0, &Vec3::new(2.0, 0.0, 3.0));
         assert!((w.force_b.x - (-1000.0 * 1e-4 * 2.0)).abs() < 1e-12);
-        assert!((w.force_b.z - 1.5).abs() < 1e-12, "axial air changes nothing without the loss effect");
+        assert!(
+            (w.force_b.z - 1.5).abs() < 1e-12,
+            "axial air changes nothing without the loss effect"
+        );
         assert!((w.moment_b.x - (-1000.0 * 1e-6 * 2.0)).abs() < 1e-15);
     }
 
     #[test]
     fn axial_inflow_loss_follows_gazebo() {
-        let fx = Effects { axial_thrust_loss_speed: Some(25.0), ..Effects::default() };
+        let fx = Effects {
+            axial_thrust_loss_speed: Some(25.0),
+            ..Effects::default()
+        };
         let w = rotor_wrench(&rotor(Spin::Ccw), &fx, 1000.0, &Vec3::new(0.0, 0.0, 5.0));
         assert!((w.force_b.z - 1.5 * 0.8).abs() < 1e-12);
-        assert!((w.moment_b.z + 0.09).abs() < 1e-12, "reaction torque uses unreduced thrust");
+        assert!(
+            (w.moment_b.z + 0.09).abs() < 1e-12,
+            "reaction torque uses unreduced thrust"
+        );
     }
 }

@@ -93,7 +93,10 @@ pub struct Components {
 
 impl Default for Components {
     fn default() -> Self {
-        Components { estimator: EstimatorKind::Ekf, controller: ControllerKind::Mission }
+        Components {
+            estimator: EstimatorKind::Ekf,
+            controller: ControllerKind::Mission,
+        }
     }
 }
 

@@ -67,7 +67,10 @@ pub fn check(file: &Path) -> Outcome {
             print!("{}", world_summary(&w));
         }
         _ => {
-            return Err(Failure::BadInput(format!("{}: expected a .urdf model or a .toml world file", file.display())))
+            return Err(Failure::BadInput(format!(
+                "{}: expected a .urdf model or a .toml world file",
+                file.display()
+            )))
         }
     }
     println!("ok");
@@ -164,7 +167,10 @@ fn check_output_file(path: &Path, flag: &str) -> Result<(), Failure> {
     if path.is_dir() {
         return bad("is a directory, not a file".into());
     }
-    let parent = path.parent().filter(|p| !p.as_os_str().is_empty()).unwrap_or(Path::new("."));
+    let parent = path
+        .parent()
+        .filter(|p| !p.as_os_str().is_empty())
+        .unwrap_or(Path::new("."));
     if !parent.is_dir() {
         return bad(format!("directory {} does not exist", parent.display()));
     }
@@ -182,7 +188,11 @@ fn create_run_dir(asked: Option<&Path>, scenario: &str) -> Result<RunDir, Failur
 /// The run directory (if recording) and the record paths for it.
 fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
     // The run directory first: --log and --summary may point into it.
-    let dir = if rec.no_record { None } else { Some(create_run_dir(rec.run_dir.as_deref(), scenario)?) };
+    let dir = if rec.no_record {
+        None
+    } else {
+        Some(create_run_dir(rec.run_dir.as_deref(), scenario)?)
+    };
     let checked = [(&rec.summary, "--summary"), (&rec.log, "--log")]
         .into_iter()
         .try_for_each(|(p, flag)| p.as_deref().map_or(Ok(()), |p| check_output_file(p, flag)));
@@ -193,10 +203,20 @@ fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, R
         return Err(e);
     }
     let Some(dir) = dir else {
-        return Ok((None, RecordPaths { log: rec.log.clone(), ..Default::default() }, rec.summary.clone()));
+        return Ok((
+            None,
+            RecordPaths {
+                log: rec.log.clone(),
+                ..Default::default()
+            },
+            rec.summary.clone(),
+        ));
     };
-    let paths =
-        RecordPaths { log: Some(rec.log.clone().unwrap_or_else(|| dir.log())), mcap: Some(dir.mcap()), live: None };
+    let paths = RecordPaths {
+        log: Some(rec.log.clone().unwrap_or_else(|| dir.log())),
+        mcap: Some(dir.mcap()),
+        live: None,
+    };
     let summary = Some(dir.summary());
     Ok((Some(dir), paths, summary))
 }
@@ -206,7 +226,8 @@ fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recording, verbosi
         s.write(p).map_err(|e| Failure::Run(format!("{}: {e}", p.display())))?;
     }
     if let Some(d) = dir {
-        s.write(&d.summary()).map_err(|e| Failure::Run(format!("{}: {e}", d.summary().display())))?;
+        s.write(&d.summary())
+            .map_err(|e| Failure::Run(format!("{}: {e}", d.summary().display())))?;
         if let Some(log) = &rec.log {
             // The log went where the user asked; the plots read it from there.
             let _ = std::fs::copy(log, d.log());
@@ -243,7 +264,12 @@ pub struct SitlArgs<'a> {
 }
 
 pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosity: Verbosity) -> Outcome {
-    let SitlArgs { instance, pacing, live, no_pin } = a;
+    let SitlArgs {
+        instance,
+        pacing,
+        live,
+        no_pin,
+    } = a;
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
     let (dir, paths, summary) = recording_paths(rec, &w.name)?;
@@ -310,8 +336,13 @@ pub struct WorldArgs<'a> {
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
     let i = instance(a.instance)?;
-    let opts =
-        processes::WorldOptions { log: a.log, mcap: a.mcap, summary: a.summary, speed: a.speed, foxglove: a.foxglove };
+    let opts = processes::WorldOptions {
+        log: a.log,
+        mcap: a.mcap,
+        summary: a.summary,
+        speed: a.speed,
+        foxglove: a.foxglove,
+    };
     let s = processes::world_process(w, &i, &opts).map_err(|e| Failure::Run(format!("world: {e}")))?;
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
@@ -320,11 +351,15 @@ pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
 }
 
 pub fn estimator(world: &Path, vehicle: Option<&str>, kind: EstimatorKind, inst: Option<&str>) -> Outcome {
-    peer(world, vehicle, inst, None, |w, v, i| processes::estimator_process(w, v, kind, i))
+    peer(world, vehicle, inst, None, |w, v, i| {
+        processes::estimator_process(w, v, kind, i)
+    })
 }
 
 pub fn controller(world: &Path, vehicle: Option<&str>, kind: ControllerKind, inst: Option<&str>) -> Outcome {
-    peer(world, vehicle, inst, Some(kind), |w, v, i| processes::controller_process(w, v, kind, i))
+    peer(world, vehicle, inst, Some(kind), |w, v, i| {
+        processes::controller_process(w, v, kind, i)
+    })
 }
 
 /// An estimator or controller process (`controller`: the kind to check against the vehicle).
@@ -351,11 +386,17 @@ fn peer(
 
 pub fn plot(dir: &Path) -> Outcome {
     if !dir.join("log.csv").is_file() {
-        return Err(Failure::BadInput(format!("{}: not a run directory (no log.csv)", dir.display())));
+        return Err(Failure::BadInput(format!(
+            "{}: not a run directory (no log.csv)",
+            dir.display()
+        )));
     }
     let made = rotorsim::record::plot::plot_run(dir).map_err(Failure::Run)?;
     if made.is_empty() {
-        return Err(Failure::BadInput(format!("{}: log.csv has no rows, nothing to plot", dir.display())));
+        return Err(Failure::BadInput(format!(
+            "{}: log.csv has no rows, nothing to plot",
+            dir.display()
+        )));
     }
     for p in made {
         println!("{}", p.display());
@@ -388,12 +429,16 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
         )));
     }
     if a.controllers.contains(&ControllerKind::Hold) {
-        return Err(Failure::BadInput("--controllers: `hold` flies no flip (use mission and/or clover)".into()));
+        return Err(Failure::BadInput(
+            "--controllers: `hold` flies no flip (use mission and/or clover)".into(),
+        ));
     }
     for &kind in &a.controllers {
         check_controller(&a.world, &w, kind, 0..w.vehicles.len())?;
     }
-    let jobs = a.jobs.unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    let jobs = a
+        .jobs
+        .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
     let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-batch", w.name))?;
     let log_dir = if a.logs {
         let d = dir.path.join("runs");
@@ -426,7 +471,12 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     bar.finish_and_clear();
     print!("{}", table(&report));
     for r in report.runs.iter().filter(|r| r.error.is_some()) {
-        println!("run {} ({}): {}", r.variation, r.controller, r.error.as_deref().unwrap_or(""));
+        println!(
+            "run {} ({}): {}",
+            r.variation,
+            r.controller,
+            r.error.as_deref().unwrap_or("")
+        );
     }
     let path = dir.path.join("batch.json");
     let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.to_string()))?;
@@ -451,9 +501,9 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
     let w = load_world(&a.world)?;
     let file = a.world.display();
     let vehicle = match &a.vehicle {
-        Some(name) => {
-            w.vehicle_index(name).ok_or_else(|| Failure::BadInput(format!("{file}: no vehicle named {name:?}")))?
-        }
+        Some(name) => w
+            .vehicle_index(name)
+            .ok_or_else(|| Failure::BadInput(format!("{file}: no vehicle named {name:?}")))?,
         None => 0,
     };
     if a.print_params {

@@ -25,7 +25,11 @@ pub struct CascadeGains {
 
 impl CascadeGains {
     pub fn from_model(model: &VehicleModel) -> Self {
-        let tau = model.rotors.iter().map(|r| r.time_constant_up_s.max(r.time_constant_down_s)).fold(0.0, f64::max);
+        let tau = model
+            .rotors
+            .iter()
+            .map(|r| r.time_constant_up_s.max(r.time_constant_down_s))
+            .fold(0.0, f64::max);
         // The rate loop stays a factor 2.5 below the motor lag's corner frequency.
         let rate = 0.4 / tau.max(1e-3);
         CascadeGains {

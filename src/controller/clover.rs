@@ -38,11 +38,21 @@ pub fn peak_roll_acceleration(model: &VehicleModel) -> f64 {
 
 impl CloverFlip {
     pub fn new(model: &VehicleModel, gravity: f64, dt: f64) -> Self {
-        let max_thrust: f64 = model.rotors.iter().map(|r| r.motor_constant * r.max_speed_rad_s.powi(2)).sum();
+        let max_thrust: f64 = model
+            .rotors
+            .iter()
+            .map(|r| r.motor_constant * r.max_speed_rad_s.powi(2))
+            .sum();
         let cascade = Cascade::new(model, gravity, dt);
         let rate = cascade.gains.max_rate;
         let half_turn = (2.0 * std::f64::consts::PI / peak_roll_acceleration(model)).sqrt();
-        CloverFlip { cascade, max_thrust, start: 0.0, accelerate: (0.25, 0.9), rotate: (half_turn, rate, 0.3) }
+        CloverFlip {
+            cascade,
+            max_thrust,
+            start: 0.0,
+            accelerate: (0.25, 0.9),
+            rotate: (half_turn, rate, 0.3),
+        }
     }
 }
 

@@ -34,7 +34,11 @@ pub struct RollEffectiveness {
 impl RollEffectiveness {
     /// `tick_model` must step one control period.
     pub fn new(tick_model: QuadModel) -> Self {
-        RollEffectiveness { tick_model, previous: None, sums: (0.0, 0.0) }
+        RollEffectiveness {
+            tick_model,
+            previous: None,
+            sums: (0.0, 0.0),
+        }
     }
 
     pub fn reset(&mut self) {

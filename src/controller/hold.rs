@@ -31,7 +31,11 @@ impl PositionHold {
     pub fn new(model: &VehicleModel, gravity: f64, control_dt: f64, target_w: Vec3, yaw: f64) -> Self {
         PositionHold {
             cascade: Cascade::new(model, gravity, control_dt),
-            setpoint: PositionSetpoint { position_w: target_w, velocity_ff_w: Vec3::zeros(), yaw },
+            setpoint: PositionSetpoint {
+                position_w: target_w,
+                velocity_ff_w: Vec3::zeros(),
+                yaw,
+            },
             hover_speed: model.hover_speed(gravity),
             rotors: model.rotors.len(),
         }
@@ -57,7 +61,10 @@ impl Controller for PositionHold {
         let mix = self.cascade.position(&self.setpoint, &flight_state(e));
         ControlOutput {
             motors: ActuatorMotors::new(e.stamp, &mix.speeds, true),
-            phase: FlightPhase { flags: mix.saturated as u32, ..phase },
+            phase: FlightPhase {
+                flags: mix.saturated as u32,
+                ..phase
+            },
         }
     }
 }

@@ -67,7 +67,11 @@ fn planned_roll(states: &[QuadState]) -> f64 {
     };
     let mut counter = RollCounter::default();
     counter.reset(&first.q_wb);
-    states.iter().skip(1).map(|x| counter.update(&x.q_wb)).fold(0.0, f64::max)
+    states
+        .iter()
+        .skip(1)
+        .map(|x| counter.update(&x.q_wb))
+        .fold(0.0, f64::max)
 }
 
 pub struct IlqrFlip {
@@ -104,7 +108,10 @@ pub struct IlqrFlip {
 impl IlqrFlip {
     /// A flip of roll duration `flip_s` for `vehicle` at control period `control_dt`.
     pub fn new(vehicle: &VehicleModel, gravity: f64, control_dt: f64, flip_s: f64) -> Result<Self, IlqrError> {
-        let setup = FlipSetup { flip_s, ..FlipSetup::default() };
+        let setup = FlipSetup {
+            flip_s,
+            ..FlipSetup::default()
+        };
         let ticks_per_stage = (setup.dt_s / control_dt).round().max(1.0) as u64;
         let hover = vehicle.hover_speed(gravity);
         let tau: Vec<f64> = vehicle.rotors.iter().map(|r| r.time_constant_up_s).collect();
@@ -185,7 +192,10 @@ impl IlqrFlip {
         let setup = self.active;
         let built = setup.build(vehicle, self.gravity).and_then(|p| {
             let mut solver = Ilqr::new(p.model.clone(), p.horizon, self.settings)?;
-            let x0 = QuadState { rotor_speed: self.rotors, ..self.state(s) };
+            let x0 = QuadState {
+                rotor_speed: self.rotors,
+                ..self.state(s)
+            };
             // The nominal flip's policy flown from here (the stages already flown dropped) starts
             // the solve in the basin of a plain roll; the full continuation solve is the fallback.
             let warm = self.warm_start(&p.model, &x0, setup.start_p_w, p.horizon);
@@ -224,7 +234,10 @@ impl IlqrFlip {
         let mut corrected = self.vehicle.clone();
         corrected.inertia_b /= eff;
         let previous = (self.active, self.solver.take(), self.cost.take());
-        self.active = FlipSetup { climb_s: climb_left, ..self.active };
+        self.active = FlipSetup {
+            climb_s: climb_left,
+            ..self.active
+        };
         self.plan(s, &corrected);
         if self.solver.is_none() {
             // No acceptable plan on the corrected model: keep flying the first one.
@@ -245,7 +258,10 @@ impl FlipExecutor for IlqrFlip {
         self.effectiveness.reset();
         self.odometry_p_w = s.position_w;
         self.last_velocity_w = s.velocity_w;
-        self.active = FlipSetup { start_p_w: s.position_w, ..self.setup };
+        self.active = FlipSetup {
+            start_p_w: s.position_w,
+            ..self.setup
+        };
         let vehicle = self.vehicle.clone();
         self.plan(s, &vehicle);
     }
@@ -329,7 +345,10 @@ mod tests {
         (0..=steps)
             .map(|k| {
                 let q = Quat::from_axis_angle(&Vec3::x_axis(), total_rad * k as f64 / steps as f64);
-                QuadState { q_wb: q, ..QuadState::at_rest(Vec3::zeros(), 0.0) }
+                QuadState {
+                    q_wb: q,
+                    ..QuadState::at_rest(Vec3::zeros(), 0.0)
+                }
             })
             .collect()
     }
@@ -379,7 +398,10 @@ mod tests {
     fn a_jump_of_the_estimated_position_does_not_move_the_flip() {
         let steady = commands_with_position_shift(Vec3::zeros());
         let jumped = commands_with_position_shift(Vec3::new(0.1, -0.1, 0.0));
-        assert!(steady.iter().flatten().any(|w| (w - steady[0][0]).abs() > 100.0), "the flip is under way");
+        assert!(
+            steady.iter().flatten().any(|w| (w - steady[0][0]).abs() > 100.0),
+            "the flip is under way"
+        );
         assert_eq!(steady, jumped);
     }
 
@@ -390,17 +412,26 @@ mod tests {
     fn the_nominal_policy_warm_starts_a_plan_from_another_state_in_a_quarter_of_the_iterations() {
         let vehicle = vehicle();
         let flip = IlqrFlip::new(&vehicle, 9.80665, 0.004, 1.1).unwrap();
-        for (start, dv, climb_flown) in
-            [(Vec3::new(3.0, -2.0, 8.0), Vec3::new(0.05, -0.1, 0.0), 0.0), (Vec3::zeros(), Vec3::zeros(), 0.3)]
-        {
-            let setup = FlipSetup { start_p_w: start, climb_s: flip.setup.climb_s - climb_flown, ..flip.setup };
+        for (start, dv, climb_flown) in [
+            (Vec3::new(3.0, -2.0, 8.0), Vec3::new(0.05, -0.1, 0.0), 0.0),
+            (Vec3::zeros(), Vec3::zeros(), 0.3),
+        ] {
+            let setup = FlipSetup {
+                start_p_w: start,
+                climb_s: flip.setup.climb_s - climb_flown,
+                ..flip.setup
+            };
             let p = setup.build(&vehicle, 9.80665).unwrap();
             // Where the vehicle is when this plan is made: at rest, or having flown the nominal's
             // first stages.
             let nominal = flip.nominal.as_ref().expect("the nominal flip solves");
             let skip = nominal.horizon() - p.horizon;
             let flown = nominal.states()[skip];
-            let x0 = QuadState { p_w: flown.p_w - flip.setup.start_p_w + start, v_w: flown.v_w + dv, ..flown };
+            let x0 = QuadState {
+                p_w: flown.p_w - flip.setup.start_p_w + start,
+                v_w: flown.v_w + dv,
+                ..flown
+            };
             let warm = flip.warm_start(&p.model, &x0, start, p.horizon);
             assert_eq!(warm.len(), p.horizon);
             let mut solver = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
@@ -408,8 +439,18 @@ mod tests {
             let r = solver.solve(&x0, &p.cost).unwrap();
             let mut cold = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
             let c = p.solve(&mut cold, &x0).unwrap();
-            assert!(4 * r.iterations <= c.iterations, "{} iterations warm, {} cold", r.iterations, c.iterations);
-            assert!(r.cost < 1.1 * nominal.cost(), "J {} vs nominal {}", r.cost, nominal.cost());
+            assert!(
+                4 * r.iterations <= c.iterations,
+                "{} iterations warm, {} cold",
+                r.iterations,
+                c.iterations
+            );
+            assert!(
+                r.cost < 1.1 * nominal.cost(),
+                "J {} vs nominal {}",
+                r.cost,
+                nominal.cost()
+            );
             assert!((planned_roll(solver.states()) - 2.0 * std::f64::consts::PI).abs() < 0.2);
         }
     }

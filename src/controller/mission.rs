@@ -97,7 +97,9 @@ impl Mission {
         plan.reverse();
         let phase = match cfg.takeoff_altitude {
             Some(_) => Phase::Takeoff,
-            None => Phase::Hold { until_stable_for: cfg.hold_s },
+            None => Phase::Hold {
+                until_stable_for: cfg.hold_s,
+            },
         };
         let target = match cfg.takeoff_altitude {
             Some(h) => start + Vec3::new(0.0, 0.0, h),
@@ -119,7 +121,11 @@ impl Mission {
             roll: RollCounter::default(),
             hover_speed: model.hover_speed(gravity),
             rotors: model.rotors.len(),
-            max_speed: model.rotors.iter().map(|r| r.max_speed_rad_s).fold(f64::INFINITY, f64::min),
+            max_speed: model
+                .rotors
+                .iter()
+                .map(|r| r.max_speed_rad_s)
+                .fold(f64::INFINITY, f64::min),
             ground_z: cfg.takeoff_altitude.map(|_| start.z),
         }
     }
@@ -132,7 +138,12 @@ impl Mission {
                 Phase::Waypoint(i)
             }
             Some(Step::Flip) => {
-                let z = self.cfg.flip.as_ref().and_then(|f| f.altitude).unwrap_or(s.position_w.z + 2.0);
+                let z = self
+                    .cfg
+                    .flip
+                    .as_ref()
+                    .and_then(|f| f.altitude)
+                    .unwrap_or(s.position_w.z + 2.0);
                 self.target = Vec3::new(s.position_w.x, s.position_w.y, z);
                 Phase::FlipPrepare
             }
@@ -143,7 +154,9 @@ impl Mission {
             }
             None => {
                 self.target = s.position_w;
-                Phase::Hold { until_stable_for: f64::INFINITY }
+                Phase::Hold {
+                    until_stable_for: f64::INFINITY,
+                }
             }
         };
     }
@@ -155,8 +168,14 @@ impl Mission {
     }
 
     fn hold(&mut self, s: &FlightState) -> super::mixer::Mix {
-        self.cascade
-            .position(&PositionSetpoint { position_w: self.target, velocity_ff_w: Vec3::zeros(), yaw: self.yaw }, s)
+        self.cascade.position(
+            &PositionSetpoint {
+                position_w: self.target,
+                velocity_ff_w: Vec3::zeros(),
+                yaw: self.yaw,
+            },
+            s,
+        )
     }
 
     fn phase_id(&self) -> (u32, u32) {
@@ -177,13 +196,20 @@ impl Controller for Mission {
     fn update(&mut self, e: &VehicleStateEstimate) -> ControlOutput {
         let stamp = e.stamp;
         self.t = stamp.time_ns as f64 * 1e-9;
-        let mut phase_msg = FlightPhase { stamp, ..Default::default() };
+        let mut phase_msg = FlightPhase {
+            stamp,
+            ..Default::default()
+        };
         if e.health & health_bits::VALID == 0 && self.phase != Phase::Disarmed {
             self.cascade.reset();
             let (p, w) = self.phase_id();
             phase_msg.phase = p;
             phase_msg.waypoint = w;
-            let idle = if self.ground_z.is_some() && self.phase == Phase::Takeoff { 0.0 } else { self.hover_speed };
+            let idle = if self.ground_z.is_some() && self.phase == Phase::Takeoff {
+                0.0
+            } else {
+                self.hover_speed
+            };
             return ControlOutput {
                 motors: ActuatorMotors::new(stamp, &vec![idle; self.rotors], true),
                 phase: phase_msg,
@@ -195,12 +221,18 @@ impl Controller for Mission {
         let mix = match self.phase {
             Phase::Takeoff => {
                 if (s.position_w.z - self.target.z).abs() < ALTITUDE_TOLERANCE_M && s.velocity_w.norm() < SLOW_M_S {
-                    self.phase = Phase::Hold { until_stable_for: self.cfg.hold_s };
+                    self.phase = Phase::Hold {
+                        until_stable_for: self.cfg.hold_s,
+                    };
                 }
                 self.hold(&s)
             }
             Phase::Hold { until_stable_for } => {
-                self.stable_for = if self.stable(&s) { self.stable_for + self.dt } else { 0.0 };
+                self.stable_for = if self.stable(&s) {
+                    self.stable_for + self.dt
+                } else {
+                    0.0
+                };
                 if self.stable_for >= until_stable_for {
                     self.next_step(&s);
                 }
@@ -208,13 +240,18 @@ impl Controller for Mission {
             }
             Phase::Waypoint(_) => {
                 if (s.position_w - self.target).norm() < self.cfg.acceptance_radius && s.velocity_w.norm() < SLOW_M_S {
-                    self.phase = Phase::Hold { until_stable_for: self.cfg.hold_s };
+                    self.phase = Phase::Hold {
+                        until_stable_for: self.cfg.hold_s,
+                    };
                 }
                 self.hold(&s)
             }
             Phase::FlipPrepare => {
-                self.stable_for =
-                    if self.stable(&s) && tilt(&s.q_wb) < UPRIGHT_TILT_RAD { self.stable_for + self.dt } else { 0.0 };
+                self.stable_for = if self.stable(&s) && tilt(&s.q_wb) < UPRIGHT_TILT_RAD {
+                    self.stable_for + self.dt
+                } else {
+                    0.0
+                };
                 if self.stable_for >= 0.5 {
                     if let Some(f) = self.flip.as_mut() {
                         f.begin(&s, self.t);
@@ -235,10 +272,15 @@ impl Controller for Mission {
                 }
                 let timed_out = self.t - started > self.flip_duration + FLIP_TIMEOUT_MARGIN_S;
                 if step.rotation_complete || timed_out {
-                    self.phase = Phase::Recovery { flying: !step.done && !timed_out };
+                    self.phase = Phase::Recovery {
+                        flying: !step.done && !timed_out,
+                    };
                     self.cascade.reset();
                 }
-                super::mixer::Mix { speeds: step.speeds, saturated: step.saturated }
+                super::mixer::Mix {
+                    speeds: step.speeds,
+                    saturated: step.saturated,
+                }
             }
             Phase::Recovery { flying: true } => {
                 let f = self.flip.as_mut().expect("a flip step has an executor");
@@ -250,11 +292,16 @@ impl Controller for Mission {
                     && s.velocity_w.norm() < SLOW_M_S
                 {
                     self.target = s.position_w;
-                    self.phase = Phase::Hold { until_stable_for: self.cfg.hold_s };
+                    self.phase = Phase::Hold {
+                        until_stable_for: self.cfg.hold_s,
+                    };
                 } else if step.done {
                     self.phase = Phase::Recovery { flying: false };
                 }
-                super::mixer::Mix { speeds: step.speeds, saturated: step.saturated }
+                super::mixer::Mix {
+                    speeds: step.speeds,
+                    saturated: step.saturated,
+                }
             }
             Phase::Recovery { flying: false } => {
                 // Level out and brake where we are; the altitude target is kept.
@@ -262,9 +309,15 @@ impl Controller for Mission {
                 self.target.y = s.position_w.y;
                 if tilt(&s.q_wb) < UPRIGHT_TILT_RAD && s.omega_b.norm() < UPRIGHT_RATE_RAD_S {
                     self.target = s.position_w;
-                    self.phase = Phase::Hold { until_stable_for: self.cfg.hold_s };
+                    self.phase = Phase::Hold {
+                        until_stable_for: self.cfg.hold_s,
+                    };
                 }
-                let sp = PositionSetpoint { position_w: self.target, velocity_ff_w: Vec3::zeros(), yaw: self.yaw };
+                let sp = PositionSetpoint {
+                    position_w: self.target,
+                    velocity_ff_w: Vec3::zeros(),
+                    yaw: self.yaw,
+                };
                 self.cascade.velocity(
                     &Vec3::new(0.0, 0.0, (sp.position_w.z - s.position_w.z).clamp(-1.0, 1.0)),
                     self.yaw,
@@ -278,7 +331,11 @@ impl Controller for Mission {
                     (self.target.y - s.position_w.y) * 0.5,
                     -LAND_SPEED_M_S,
                 );
-                self.still_for = if s.velocity_w.z.abs() < 0.1 { self.still_for + self.dt } else { 0.0 };
+                self.still_for = if s.velocity_w.z.abs() < 0.1 {
+                    self.still_for + self.dt
+                } else {
+                    0.0
+                };
                 if self.still_for >= TOUCHDOWN_S {
                     self.phase = Phase::Disarmed;
                 }
@@ -286,17 +343,26 @@ impl Controller for Mission {
             }
             Phase::Disarmed => {
                 armed = false;
-                super::mixer::Mix { speeds: vec![0.0; self.rotors], saturated: false }
+                super::mixer::Mix {
+                    speeds: vec![0.0; self.rotors],
+                    saturated: false,
+                }
             }
         };
         let (p, w) = self.phase_id();
         phase_msg.phase = p;
         phase_msg.waypoint = w;
         phase_msg.target_m = self.target.into();
-        phase_msg.cumulative_roll_rad =
-            if matches!(self.phase, Phase::Flip { .. } | Phase::Recovery { .. }) { rolled } else { 0.0 };
+        phase_msg.cumulative_roll_rad = if matches!(self.phase, Phase::Flip { .. } | Phase::Recovery { .. }) {
+            rolled
+        } else {
+            0.0
+        };
         let saturated = mix.saturated || mix.speeds.iter().any(|w| *w <= 0.0 || *w >= self.max_speed);
         phase_msg.flags = saturated as u32;
-        ControlOutput { motors: ActuatorMotors::new(stamp, &mix.speeds, armed), phase: phase_msg }
+        ControlOutput {
+            motors: ActuatorMotors::new(stamp, &mix.speeds, armed),
+            phase: phase_msg,
+        }
     }
 }

@@ -29,7 +29,10 @@ impl Mixer {
     pub fn new(model: &VehicleModel) -> Self {
         let a = model.allocation().thrust_and_torques();
         let pinv = a.clone().pseudo_inverse(1e-12).expect("SVD of a 4×n matrix");
-        let max_sq = DVector::from_iterator(model.rotors.len(), model.rotors.iter().map(|r| r.max_speed_rad_s.powi(2)));
+        let max_sq = DVector::from_iterator(
+            model.rotors.len(),
+            model.rotors.iter().map(|r| r.max_speed_rad_s.powi(2)),
+        );
         Mixer { pinv, max_sq }
     }
 
@@ -56,7 +59,9 @@ impl Mixer {
     }
 
     fn within(&self, u: &DVector<f64>) -> bool {
-        u.iter().zip(self.max_sq.iter()).all(|(x, m)| *x >= -1e-9 && *x <= m + 1e-9)
+        u.iter()
+            .zip(self.max_sq.iter())
+            .all(|(x, m)| *x >= -1e-9 && *x <= m + 1e-9)
     }
 
     /// Rotor speeds for collective thrust `thrust` (N, along body z) and body torques (N m).
@@ -94,12 +99,20 @@ impl Mixer {
         };
         // Yaw with whatever room is left.
         let (lo, hi) = self.shift_range(&u, &u_y);
-        let g = if lo <= hi { 1.0f64.clamp(lo.max(0.0), hi.max(0.0)) } else { 0.0 };
+        let g = if lo <= hi {
+            1.0f64.clamp(lo.max(0.0), hi.max(0.0))
+        } else {
+            0.0
+        };
         if g < 1.0 - 1e-9 && torque_b.z.abs() > 0.0 {
             saturated = true;
         }
         u += &u_y * g;
-        let speeds = u.iter().zip(self.max_sq.iter()).map(|(x, m)| x.clamp(0.0, *m).sqrt()).collect();
+        let speeds = u
+            .iter()
+            .zip(self.max_sq.iter())
+            .map(|(x, m)| x.clamp(0.0, *m).sqrt())
+            .collect();
         Mix { speeds, saturated }
     }
 }
@@ -110,7 +123,11 @@ mod tests {
     use crate::model::load_vehicle;
 
     fn model() -> VehicleModel {
-        load_vehicle(std::path::Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).unwrap()
+        load_vehicle(std::path::Path::new(concat!(
+            env!("CARGO_MANIFEST_DIR"),
+            "/models/x_quad.urdf"
+        )))
+        .unwrap()
     }
 
     #[test]
@@ -141,7 +158,10 @@ mod tests {
         }
         // A roll torque beyond what fits at this thrust, plus a yaw demand.
         let (thrust, roll) = (20.0, 1.0);
-        assert!(thrust / (4.0 * kf) + roll / (4.0 * roll_arm) > max * max, "the demand saturates");
+        assert!(
+            thrust / (4.0 * kf) + roll / (4.0 * roll_arm) > max * max,
+            "the demand saturates"
+        );
         let mix = mixer.mix(thrust, &Vec3::new(roll, 0.0, 0.3));
         assert!(mix.saturated);
         let sq: Vec<f64> = mix.speeds.iter().map(|w| w * w).collect();
@@ -152,11 +172,21 @@ mod tests {
         // ... by shifting thrust down just until the rotors rolling up reach their limit:
         // T/(4 kf) + τx/(4 kf |y|) = ω_max², so T = 4 kf (ω_max² − τx/(4 kf |y|)).
         let kept_thrust = 4.0 * kf * (max * max - roll / (4.0 * roll_arm));
-        assert!((got[0] - kept_thrust).abs() < 1e-9, "thrust {} N, want {kept_thrust} N: {got:?}", got[0]);
-        assert!(kept_thrust < thrust - 1.0, "thrust gave way: {kept_thrust} N of {thrust} N");
+        assert!(
+            (got[0] - kept_thrust).abs() < 1e-9,
+            "thrust {} N, want {kept_thrust} N: {got:?}",
+            got[0]
+        );
+        assert!(
+            kept_thrust < thrust - 1.0,
+            "thrust gave way: {kept_thrust} N of {thrust} N"
+        );
         for (i, w) in mix.speeds.iter().enumerate() {
             if a[(1, i)] > 0.0 {
-                assert!((w - max).abs() < 1e-6, "rotor {i} rolling up is at its limit: {w} rad/s");
+                assert!(
+                    (w - max).abs() < 1e-6,
+                    "rotor {i} rolling up is at its limit: {w} rad/s"
+                );
             }
         }
         // Yaw gets what is left, and nothing is: raising either yaw pair needs a rotor already at

@@ -107,7 +107,11 @@ pub enum ControllerModelError {
     #[error("the controller model is for quadrotors: `{vehicle}` has {rotors} rotors, need exactly 4")]
     RotorCount { vehicle: String, rotors: usize },
     #[error("controller model parameter `{name}` = {value}: {why}")]
-    BadParameter { name: &'static str, value: f64, why: &'static str },
+    BadParameter {
+        name: &'static str,
+        value: f64,
+        why: &'static str,
+    },
     #[error("inertia of `{0}` is not invertible")]
     SingularInertia(String),
 }
@@ -164,9 +168,12 @@ impl QuadState {
         let mut dx = ErrorState::zeros();
         dx.fixed_rows_mut::<3>(IP).copy_from(&(other.p_w - self.p_w));
         dx.fixed_rows_mut::<3>(IV).copy_from(&(other.v_w - self.v_w));
-        dx.fixed_rows_mut::<3>(ITHETA).copy_from(&so3::log(&(self.q_wb.inverse() * other.q_wb)));
-        dx.fixed_rows_mut::<3>(IOMEGA).copy_from(&(other.omega_b - self.omega_b));
-        dx.fixed_rows_mut::<4>(IROTOR).copy_from(&(other.rotor_speed - self.rotor_speed));
+        dx.fixed_rows_mut::<3>(ITHETA)
+            .copy_from(&so3::log(&(self.q_wb.inverse() * other.q_wb)));
+        dx.fixed_rows_mut::<3>(IOMEGA)
+            .copy_from(&(other.omega_b - self.omega_b));
+        dx.fixed_rows_mut::<4>(IROTOR)
+            .copy_from(&(other.rotor_speed - self.rotor_speed));
         dx
     }
 
@@ -198,7 +205,11 @@ pub mod so3 {
     pub fn exp(phi: &Vec3) -> Quat {
         let t2 = phi.norm_squared();
         let t = t2.sqrt();
-        let (c, s) = if t < 1e-6 { (1.0 - t2 / 8.0, 0.5 - t2 / 48.0) } else { ((0.5 * t).cos(), (0.5 * t).sin() / t) };
+        let (c, s) = if t < 1e-6 {
+            (1.0 - t2 / 8.0, 0.5 - t2 / 48.0)
+        } else {
+            ((0.5 * t).cos(), (0.5 * t).sin() / t)
+        };
         Quat::new_unchecked(Quaternion::new(c, s * phi.x, s * phi.y, s * phi.z))
     }
 
@@ -277,9 +288,15 @@ struct LagConsts {
 impl LagConsts {
     fn new(tau_s: f64, dt_s: f64, lag: bool) -> Self {
         if !lag || tau_s == 0.0 {
-            return LagConsts { inv_tau: 0.0, e: [0.0; 3] };
+            return LagConsts {
+                inv_tau: 0.0,
+                e: [0.0; 3],
+            };
         }
-        LagConsts { inv_tau: 1.0 / tau_s, e: [1.0, (-0.5 * dt_s / tau_s).exp(), (-dt_s / tau_s).exp()] }
+        LagConsts {
+            inv_tau: 1.0 / tau_s,
+            e: [1.0, (-0.5 * dt_s / tau_s).exp(), (-dt_s / tau_s).exp()],
+        }
     }
 }
 
@@ -410,11 +427,31 @@ impl QuadModel {
         let mut lag_up = [LagConsts::new(0.0, dt_s, false); 4];
         let mut lag_down = lag_up;
         for (i, r) in vehicle.rotors.iter().enumerate() {
-            check("motor_constant", r.motor_constant, r.motor_constant > 0.0, "must be positive")?;
+            check(
+                "motor_constant",
+                r.motor_constant,
+                r.motor_constant > 0.0,
+                "must be positive",
+            )?;
             check("moment_constant", r.moment_constant, true, "must be finite")?;
-            check("max_speed_rad_s", r.max_speed_rad_s, r.max_speed_rad_s > 0.0, "must be positive")?;
-            check("time_constant_up_s", r.time_constant_up_s, r.time_constant_up_s >= 0.0, "must be ≥ 0")?;
-            check("time_constant_down_s", r.time_constant_down_s, r.time_constant_down_s >= 0.0, "must be ≥ 0")?;
+            check(
+                "max_speed_rad_s",
+                r.max_speed_rad_s,
+                r.max_speed_rad_s > 0.0,
+                "must be positive",
+            )?;
+            check(
+                "time_constant_up_s",
+                r.time_constant_up_s,
+                r.time_constant_up_s >= 0.0,
+                "must be ≥ 0",
+            )?;
+            check(
+                "time_constant_down_s",
+                r.time_constant_down_s,
+                r.time_constant_down_s >= 0.0,
+                "must be ≥ 0",
+            )?;
             let arm = r.position_b - vehicle.com_b;
             let force = r.axis_b * r.motor_constant;
             let torque = arm.cross(&force) - r.axis_b * (r.spin.sign() * r.moment_constant * r.motor_constant);
@@ -428,8 +465,16 @@ impl QuadModel {
             lag_down[i] = LagConsts::new(r.time_constant_down_s, dt_s, fx.motor_lag);
         }
         let aero = &vehicle.aero;
-        let linear_drag_b = if fx.body_drag { aero.linear_drag_b } else { Vec3::zeros() };
-        let angular_drag_b = if fx.angular_drag { aero.angular_drag_b } else { Vec3::zeros() };
+        let linear_drag_b = if fx.body_drag {
+            aero.linear_drag_b
+        } else {
+            Vec3::zeros()
+        };
+        let angular_drag_b = if fx.angular_drag {
+            aero.angular_drag_b
+        } else {
+            Vec3::zeros()
+        };
         Self::assemble(AssembleArgs {
             dt_s,
             mass_kg: vehicle.mass_kg,
@@ -458,10 +503,20 @@ impl QuadModel {
         check("kf", p.kf, p.kf > 0.0, "must be positive")?;
         check("km", p.km, true, "must be finite")?;
         check("arm_m", p.arm_m, p.arm_m > 0.0, "must be positive")?;
-        check("max_speed_rad_s", p.max_speed_rad_s, p.max_speed_rad_s > 0.0, "must be positive")?;
+        check(
+            "max_speed_rad_s",
+            p.max_speed_rad_s,
+            p.max_speed_rad_s > 0.0,
+            "must be positive",
+        )?;
         check("gravity", p.gravity, true, "must be finite")?;
         for k in 0..3 {
-            check("inertia_diag", p.inertia_diag[k], p.inertia_diag[k] > 0.0, "must be positive")?;
+            check(
+                "inertia_diag",
+                p.inertia_diag[k],
+                p.inertia_diag[k] > 0.0,
+                "must be positive",
+            )?;
         }
         let inertia_b = Mat3::from_diagonal(&p.inertia_diag);
         let inertia_inv_b = Mat3::from_diagonal(&p.inertia_diag.map(|x| 1.0 / x));
@@ -496,7 +551,12 @@ impl QuadModel {
     fn assemble(a: AssembleArgs) -> Result<Self, ControllerModelError> {
         let vertical: f64 = a.force_per_sq.row(2).sum();
         let weight = a.mass_kg * a.gravity;
-        check("vertical thrust per ω²", vertical, vertical > 0.0, "rotors must push up")?;
+        check(
+            "vertical thrust per ω²",
+            vertical,
+            vertical > 0.0,
+            "rotors must push up",
+        )?;
         Ok(QuadModel {
             dt_s: a.dt_s,
             mass_kg: a.mass_kg,
@@ -675,7 +735,11 @@ impl QuadModel {
         let mut e = [Control::zeros(); 3];
         let mut inv_tau = Control::zeros();
         for i in 0..4 {
-            let l = if u[i] > w0[i] { &self.lag_up[i] } else { &self.lag_down[i] };
+            let l = if u[i] > w0[i] {
+                &self.lag_up[i]
+            } else {
+                &self.lag_down[i]
+            };
             inv_tau[i] = l.inv_tau;
             for (ej, lj) in e.iter_mut().zip(l.e) {
                 ej[i] = lj;
@@ -786,7 +850,8 @@ impl QuadModel {
                 }
             };
             let mut da0 = Row3::zeros();
-            da0.fixed_columns_mut::<3>(ITHETA).copy_from(&(-(r0 * so3::skew(&bacc[0]))));
+            da0.fixed_columns_mut::<3>(ITHETA)
+                .copy_from(&(-(r0 * so3::skew(&bacc[0]))));
             node_speed_cols(&mut da0, &r0, 0);
             let mut dah = -(rh * so3::skew(&bacc[1])) * rho_h;
             node_speed_cols(&mut dah, &rh, 1);
@@ -818,21 +883,43 @@ impl QuadModel {
 
             *a_out = StateJacobian::zeros();
             *b_out = InputJacobian::zeros();
-            a_out.fixed_view_mut::<3, 16>(IP, 0).copy_from(&dp1.fixed_columns::<16>(0));
-            b_out.fixed_view_mut::<3, 4>(IP, 0).copy_from(&dp1.fixed_columns::<4>(16));
-            a_out.fixed_view_mut::<3, 16>(IV, 0).copy_from(&dv1.fixed_columns::<16>(0));
-            b_out.fixed_view_mut::<3, 4>(IV, 0).copy_from(&dv1.fixed_columns::<4>(16));
+            a_out
+                .fixed_view_mut::<3, 16>(IP, 0)
+                .copy_from(&dp1.fixed_columns::<16>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(IP, 0)
+                .copy_from(&dp1.fixed_columns::<4>(16));
+            a_out
+                .fixed_view_mut::<3, 16>(IV, 0)
+                .copy_from(&dv1.fixed_columns::<16>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(IV, 0)
+                .copy_from(&dv1.fixed_columns::<4>(16));
             a_out.fixed_view_mut::<3, 3>(ITHETA, ITHETA).copy_from(&e1.transpose());
-            a_out.fixed_view_mut::<3, 7>(ITHETA, IOMEGA).copy_from(&d_theta1.fixed_columns::<7>(0));
-            b_out.fixed_view_mut::<3, 4>(ITHETA, 0).copy_from(&d_theta1.fixed_columns::<4>(7));
-            a_out.fixed_view_mut::<3, 7>(IOMEGA, IOMEGA).copy_from(&d_om1.fixed_columns::<7>(0));
-            b_out.fixed_view_mut::<3, 4>(IOMEGA, 0).copy_from(&d_om1.fixed_columns::<4>(7));
+            a_out
+                .fixed_view_mut::<3, 7>(ITHETA, IOMEGA)
+                .copy_from(&d_theta1.fixed_columns::<7>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(ITHETA, 0)
+                .copy_from(&d_theta1.fixed_columns::<4>(7));
+            a_out
+                .fixed_view_mut::<3, 7>(IOMEGA, IOMEGA)
+                .copy_from(&d_om1.fixed_columns::<7>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(IOMEGA, 0)
+                .copy_from(&d_om1.fixed_columns::<4>(7));
             for i in 0..4 {
                 a_out[(IROTOR + i, IROTOR + i)] = e[2][i];
                 b_out[(IROTOR + i, i)] = 1.0 - e[2][i];
             }
         }
-        QuadState { p_w: p1, v_w: v1, q_wb: q1, omega_b: om1, rotor_speed: w1 }
+        QuadState {
+            p_w: p1,
+            v_w: v1,
+            q_wb: q1,
+            omega_b: om1,
+            rotor_speed: w1,
+        }
     }
 
     /// [`Integrator::ExplicitEuler`].
@@ -849,7 +936,11 @@ impl QuadModel {
         let mut e1 = Control::zeros();
         let mut inv_tau = Control::zeros();
         for i in 0..4 {
-            let l = if u[i] > w0[i] { &self.lag_up[i] } else { &self.lag_down[i] };
+            let l = if u[i] > w0[i] {
+                &self.lag_up[i]
+            } else {
+                &self.lag_down[i]
+            };
             inv_tau[i] = l.inv_tau;
             e0[i] = l.e[0];
             e1[i] = l.e[2];
@@ -865,8 +956,11 @@ impl QuadModel {
         let om1 = om0 + k1 * h;
         // Normalised Euler quaternion step = rotation by 2 atan(h s / 2) about ω, s = ‖ω‖.
         let s = om0.norm();
-        let (gs, dg) =
-            if s < 1e-9 { (h, h) } else { (2.0 * (0.5 * h * s).atan() / s, h / (1.0 + (0.5 * h * s).powi(2))) };
+        let (gs, dg) = if s < 1e-9 {
+            (h, h)
+        } else {
+            (2.0 * (0.5 * h * s).atan() / s, h / (1.0 + (0.5 * h * s).powi(2)))
+        };
         let phi = om0 * gs;
         let q_step = so3::exp(&phi);
         let q1 = Quat::new_normalize(*(x.q_wb * q_step).quaternion());
@@ -885,7 +979,8 @@ impl QuadModel {
             let c = Mat3::from_diagonal(&self.linear_drag_b);
             let d_rho = -(r0 * so3::skew(&b0)) - (r0 * (c * so3::skew(&vb) - so3::skew(&cvb))) * inv_m;
             da.fixed_columns_mut::<3>(ITHETA).copy_from(&d_rho);
-            da.fixed_columns_mut::<3>(IV).copy_from(&(-(r0 * c * r0.transpose()) * inv_m));
+            da.fixed_columns_mut::<3>(IV)
+                .copy_from(&(-(r0 * c * r0.transpose()) * inv_m));
             let m = r0 * self.force_per_sq * inv_m;
             // ω̇ derivative wrt [δω, δw, δu].
             let gyro = self.inertia_inv_b * so3::skew(&om0) * self.momentum_per_speed;
@@ -912,22 +1007,44 @@ impl QuadModel {
             dp.fixed_columns_mut::<3>(IV).add_assign(&(Mat3::identity() * h));
             let mut dv = da * h;
             dv.fixed_columns_mut::<3>(IV).add_assign(&Mat3::identity());
-            a_out.fixed_view_mut::<3, 16>(IP, 0).copy_from(&dp.fixed_columns::<16>(0));
-            b_out.fixed_view_mut::<3, 4>(IP, 0).copy_from(&dp.fixed_columns::<4>(16));
-            a_out.fixed_view_mut::<3, 16>(IV, 0).copy_from(&dv.fixed_columns::<16>(0));
-            b_out.fixed_view_mut::<3, 4>(IV, 0).copy_from(&dv.fixed_columns::<4>(16));
-            a_out.fixed_view_mut::<3, 3>(ITHETA, ITHETA).copy_from(&so3::matrix(&q_step).transpose());
-            a_out.fixed_view_mut::<3, 3>(ITHETA, IOMEGA).copy_from(&(so3::right_jacobian(&phi) * dphi));
+            a_out
+                .fixed_view_mut::<3, 16>(IP, 0)
+                .copy_from(&dp.fixed_columns::<16>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(IP, 0)
+                .copy_from(&dp.fixed_columns::<4>(16));
+            a_out
+                .fixed_view_mut::<3, 16>(IV, 0)
+                .copy_from(&dv.fixed_columns::<16>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(IV, 0)
+                .copy_from(&dv.fixed_columns::<4>(16));
+            a_out
+                .fixed_view_mut::<3, 3>(ITHETA, ITHETA)
+                .copy_from(&so3::matrix(&q_step).transpose());
+            a_out
+                .fixed_view_mut::<3, 3>(ITHETA, IOMEGA)
+                .copy_from(&(so3::right_jacobian(&phi) * dphi));
             let mut dom = dk * h;
             dom.fixed_columns_mut::<3>(0).add_assign(&Mat3::identity());
-            a_out.fixed_view_mut::<3, 7>(IOMEGA, IOMEGA).copy_from(&dom.fixed_columns::<7>(0));
-            b_out.fixed_view_mut::<3, 4>(IOMEGA, 0).copy_from(&dom.fixed_columns::<4>(7));
+            a_out
+                .fixed_view_mut::<3, 7>(IOMEGA, IOMEGA)
+                .copy_from(&dom.fixed_columns::<7>(0));
+            b_out
+                .fixed_view_mut::<3, 4>(IOMEGA, 0)
+                .copy_from(&dom.fixed_columns::<4>(7));
             for i in 0..4 {
                 a_out[(IROTOR + i, IROTOR + i)] = e1[i];
                 b_out[(IROTOR + i, i)] = 1.0 - e1[i];
             }
         }
-        QuadState { p_w: p1, v_w: v1, q_wb: q1, omega_b: om1, rotor_speed: w1 }
+        QuadState {
+            p_w: p1,
+            v_w: v1,
+            q_wb: q1,
+            omega_b: om1,
+            rotor_speed: w1,
+        }
     }
 }
 

@@ -46,10 +46,13 @@ impl Estimator for DeadReckoning {
         if let Some(m) = frame.mag.filter(|m| m.field_gauss.iter().all(|x| x.is_finite())) {
             self.alignment.add_mag(&Vec3::from(m.field_gauss));
         }
-        if let Some(imu) = frame
-            .imu
-            .filter(|m| m.samples > 0 && m.delta_velocity_m_s.iter().chain(&m.delta_angle_rad).all(|x| x.is_finite()))
-        {
+        if let Some(imu) = frame.imu.filter(|m| {
+            m.samples > 0
+                && m.delta_velocity_m_s
+                    .iter()
+                    .chain(&m.delta_angle_rad)
+                    .all(|x| x.is_finite())
+        }) {
             let d = ImuDelta {
                 t_end_ns: imu.timestamp_sample_ns,
                 dt: imu.integral_dt_ns as f64 * 1e-9,
@@ -77,7 +80,11 @@ impl Estimator for DeadReckoning {
         }
         let stamp = frame.clock.stamp;
         let Some(x) = self.state.as_mut() else {
-            return VehicleStateEstimate { stamp, source: estimate_source::DEAD_RECKONING, ..Default::default() };
+            return VehicleStateEstimate {
+                stamp,
+                source: estimate_source::DEAD_RECKONING,
+                ..Default::default()
+            };
         };
         if let Some(z) = baro_z {
             x.p.z = z;

@@ -53,7 +53,10 @@ impl Acc {
         if self.n == 0 {
             return ErrorStats::default();
         }
-        ErrorStats { rms: (self.sum_sq / self.n as f64).sqrt(), max: self.max }
+        ErrorStats {
+            rms: (self.sum_sq / self.n as f64).sqrt(),
+            max: self.max,
+        }
     }
 }
 
@@ -144,7 +147,11 @@ impl Evaluator {
             attitude_deg: self.att.stats(),
             gyro_bias_rad_s: self.bg.stats(),
             accel_bias_m_s2: self.ba.stats(),
-            average_nees: if self.nees_n > 0 { self.nees_sum / self.nees_n as f64 } else { f64::NAN },
+            average_nees: if self.nees_n > 0 {
+                self.nees_sum / self.nees_n as f64
+            } else {
+                f64::NAN
+            },
         }
     }
 }

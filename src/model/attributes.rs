@@ -32,8 +32,16 @@ const NUMERIC: &[(&str, &str, usize, bool)] = &[
 
 /// The first bad numeric attribute inside a `<link>` or `<joint>`, located.
 pub fn check(doc: &Document, file: &str) -> Result<(), Invalid> {
-    for owner in doc.root_element().children().filter(|n| n.has_tag_name("link") || n.has_tag_name("joint")) {
-        let element = format!("<{} name=\"{}\">", owner.tag_name().name(), owner.attribute("name").unwrap_or(""));
+    for owner in doc
+        .root_element()
+        .children()
+        .filter(|n| n.has_tag_name("link") || n.has_tag_name("joint"))
+    {
+        let element = format!(
+            "<{} name=\"{}\">",
+            owner.tag_name().name(),
+            owner.attribute("name").unwrap_or("")
+        );
         for node in owner.descendants().filter(|n| n.is_element() && *n != owner) {
             let tag = node.tag_name().name();
             for &(_, attr, count, required) in NUMERIC.iter().filter(|e| e.0 == tag) {
@@ -54,8 +62,12 @@ pub fn check(doc: &Document, file: &str) -> Result<(), Invalid> {
 
 /// `inertial/mass` for a node below `owner`.
 fn path_below(owner: Node, node: Node) -> String {
-    let mut tags: Vec<&str> =
-        node.ancestors().take_while(|a| *a != owner).filter(|a| a.is_element()).map(|a| a.tag_name().name()).collect();
+    let mut tags: Vec<&str> = node
+        .ancestors()
+        .take_while(|a| *a != owner)
+        .filter(|a| a.is_element())
+        .map(|a| a.tag_name().name())
+        .collect();
     tags.reverse();
     tags.join("/")
 }
@@ -63,7 +75,11 @@ fn path_below(owner: Node, node: Node) -> String {
 fn numbers(text: &str, count: usize) -> Result<(), String> {
     let parts: Vec<&str> = text.split_whitespace().collect();
     if parts.len() != count {
-        let want = if count == 1 { "one number".to_string() } else { format!("{count} numbers") };
+        let want = if count == 1 {
+            "one number".to_string()
+        } else {
+            format!("{count} numbers")
+        };
         return Err(format!("= {text:?}: expected {want}"));
     }
     match parts.iter().find(|p| p.parse::<f64>().is_err()) {

@@ -14,7 +14,12 @@ pub enum ModelError {
         source: std::io::Error,
     },
     #[error("{file}:{line}:{col}: not well-formed XML: {message}")]
-    Xml { file: String, line: u32, col: u32, message: String },
+    Xml {
+        file: String,
+        line: u32,
+        col: u32,
+        message: String,
+    },
     #[error("{file}: not a valid URDF: {message}")]
     Urdf { file: String, message: String },
     #[error("{0}")]

@@ -147,7 +147,11 @@ impl VehicleModel {
 
     /// Maximum upright thrust over weight at standard gravity.
     pub fn thrust_to_weight(&self) -> f64 {
-        let max: f64 = self.rotors.iter().map(|r| r.motor_constant * r.max_speed_rad_s.powi(2) * r.axis_b.z).sum();
+        let max: f64 = self
+            .rotors
+            .iter()
+            .map(|r| r.motor_constant * r.max_speed_rad_s.powi(2) * r.axis_b.z)
+            .sum();
         max / (self.mass_kg * STANDARD_GRAVITY)
     }
 
@@ -168,7 +172,9 @@ pub fn check_inertia(inertia: &Mat3) -> Result<(), String> {
     }
     let sum: f64 = eig.iter().sum();
     if eig.iter().any(|&e| e > sum - e + 1e-9 * sum) {
-        return Err(format!("{moments} violate the triangle inequality (no real body has them)"));
+        return Err(format!(
+            "{moments} violate the triangle inequality (no real body has them)"
+        ));
     }
     Ok(())
 }

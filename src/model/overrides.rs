@@ -66,8 +66,15 @@ fn check(field: &'static str, v: f64, allow_zero: bool) -> Result<f64, OverrideE
     if v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0)) {
         Ok(v)
     } else {
-        let what = if allow_zero { "finite and not negative" } else { "finite and positive" };
-        Err(OverrideError { field, message: format!("= {v}: must be {what}") })
+        let what = if allow_zero {
+            "finite and not negative"
+        } else {
+            "finite and positive"
+        };
+        Err(OverrideError {
+            field,
+            message: format!("= {v}: must be {what}"),
+        })
     }
 }
 
@@ -99,7 +106,10 @@ impl ModelOverrides {
             m.inertia_b *= check("inertia_scale", v, false)?;
         }
         if self.inertia.is_some() {
-            super::check_inertia(&m.inertia_b).map_err(|message| OverrideError { field: "inertia", message })?;
+            super::check_inertia(&m.inertia_b).map_err(|message| OverrideError {
+                field: "inertia",
+                message,
+            })?;
         }
         for r in &mut m.rotors {
             if let Some(v) = self.motor_constant {

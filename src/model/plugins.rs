@@ -110,7 +110,11 @@ pub fn motor_plugins(doc: &Document) -> Vec<MotorPlugin> {
                     line: line_of(doc, n),
                 })
                 .collect();
-            out.push(MotorPlugin { name: name.to_string(), line: line_of(doc, plugin), fields });
+            out.push(MotorPlugin {
+                name: name.to_string(),
+                line: line_of(doc, plugin),
+                fields,
+            });
         }
     }
     out
@@ -130,9 +134,19 @@ pub struct Extension {
 /// Reads the optional `<rotorsim>` extension block, strictly.
 pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
     let mut ext = Extension::default();
-    let blocks: Vec<Node> = doc.root_element().children().filter(|n| n.has_tag_name("rotorsim")).collect();
+    let blocks: Vec<Node> = doc
+        .root_element()
+        .children()
+        .filter(|n| n.has_tag_name("rotorsim"))
+        .collect();
     if blocks.len() > 1 {
-        return Err(invalid(file, line_of(doc, blocks[1]), "<rotorsim>", "", "given more than once"));
+        return Err(invalid(
+            file,
+            line_of(doc, blocks[1]),
+            "<rotorsim>",
+            "",
+            "given more than once",
+        ));
     }
     let Some(block) = blocks.first() else {
         return Ok(ext);
@@ -176,7 +190,9 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
         }
         match tag {
             "rotor_inertia" => {
-                let v = node.attribute("value").ok_or_else(|| invalid(file, line, &element, "value", "missing"))?;
+                let v = node
+                    .attribute("value")
+                    .ok_or_else(|| invalid(file, line, &element, "value", "missing"))?;
                 let j = parse_number(v).map_err(|m| invalid(file, line, &element, "value", &m))?;
                 if !(j.is_finite() && j >= 0.0) {
                     return Err(invalid(
@@ -199,7 +215,8 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
             }
             _ => {
                 for attr in node.attributes() {
-                    ext.effects.push((attr.name().to_string(), attr.value().to_string(), line));
+                    ext.effects
+                        .push((attr.name().to_string(), attr.value().to_string(), line));
                 }
             }
         }
@@ -218,7 +235,9 @@ pub fn invalid(file: &str, line: u32, element: &str, field: &str, message: &str)
 }
 
 pub fn parse_number(text: &str) -> Result<f64, String> {
-    text.trim().parse::<f64>().map_err(|_| format!("= {text:?}: not a number"))
+    text.trim()
+        .parse::<f64>()
+        .map_err(|_| format!("= {text:?}: not a number"))
 }
 
 fn parse_triple(text: &str) -> Result<[f64; 3], String> {

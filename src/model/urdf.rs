@@ -20,7 +20,10 @@ use crate::shape::{load_mesh, Geometry, PlacedShape};
 /// Loads and validates a multirotor URDF.
 pub fn load_vehicle(path: &Path) -> Result<VehicleModel, ModelError> {
     let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io { file: file.clone(), source })?;
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        file: file.clone(),
+        source,
+    })?;
     load_vehicle_from_str(&text, path)
 }
 
@@ -35,7 +38,12 @@ pub fn load_vehicle_from_str(text: &str, path: &Path) -> Result<VehicleModel, Mo
             roxmltree::Error::UnexpectedEndOfStream => (text.lines().count().max(1) as u32, 1),
             _ => (pos.row, pos.col),
         };
-        ModelError::Xml { file: file.clone(), line, col, message: e.to_string() }
+        ModelError::Xml {
+            file: file.clone(),
+            line,
+            col,
+            message: e.to_string(),
+        }
     })?;
     if !doc.root_element().has_tag_name("robot") {
         return Err(ModelError::Invalid(invalid(
@@ -47,11 +55,19 @@ pub fn load_vehicle_from_str(text: &str, path: &Path) -> Result<VehicleModel, Mo
         )));
     }
     attributes::check(&doc, &file).map_err(ModelError::Invalid)?;
-    let robot =
-        urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf { file: file.clone(), message: e.to_string() })?;
-    Loader { file: &file, path, doc: &doc, robot: &robot, dir: path.parent().unwrap_or(Path::new(".")) }
-        .build()
-        .map_err(ModelError::Invalid)
+    let robot = urdf_rs::read_from_string(text).map_err(|e| ModelError::Urdf {
+        file: file.clone(),
+        message: e.to_string(),
+    })?;
+    Loader {
+        file: &file,
+        path,
+        doc: &doc,
+        robot: &robot,
+        dir: path.parent().unwrap_or(Path::new(".")),
+    }
+    .build()
+    .map_err(ModelError::Invalid)
 }
 
 struct Loader<'a> {
@@ -191,13 +207,23 @@ impl<'a> Loader<'a> {
                     "a multirotor is one rigid body: use fixed, continuous, revolute or prismatic joints",
                 ));
             }
-            let all = joint.origin.xyz.iter().chain(joint.origin.rpy.iter()).chain(joint.axis.xyz.iter());
+            let all = joint
+                .origin
+                .xyz
+                .iter()
+                .chain(joint.origin.rpy.iter())
+                .chain(joint.axis.xyz.iter());
             if all.copied().any(|v| !v.is_finite()) {
                 return Err(self.err("joint", &joint.name, "origin/axis", "non-finite value"));
             }
         }
-        let roots: Vec<&str> =
-            self.robot.links.iter().map(|l| l.name.as_str()).filter(|l| !parent_of.contains_key(l)).collect();
+        let roots: Vec<&str> = self
+            .robot
+            .links
+            .iter()
+            .map(|l| l.name.as_str())
+            .filter(|l| !parent_of.contains_key(l))
+            .collect();
         let root = match roots.as_slice() {
             [root] => root.to_string(),
             [] => {
@@ -252,7 +278,12 @@ impl<'a> Loader<'a> {
             return Err(self.err("link", &link.name, "inertial", "non-finite mass or inertia"));
         }
         if m < 0.0 {
-            return Err(self.err("link", &link.name, "inertial/mass", format!("= {m}: must not be negative")));
+            return Err(self.err(
+                "link",
+                &link.name,
+                "inertial/mass",
+                format!("= {m}: must not be negative"),
+            ));
         }
         if m == 0.0 {
             return Ok(None);
@@ -286,8 +317,14 @@ impl<'a> Loader<'a> {
             let d = c - com;
             inertia += i + (Mat3::identity() * d.norm_squared() - d * d.transpose()) * *m;
         }
-        super::check_inertia(&inertia)
-            .map_err(|m| self.err("link", &tree.root, "inertial/inertia", format!("composite inertia: {m}")))?;
+        super::check_inertia(&inertia).map_err(|m| {
+            self.err(
+                "link",
+                &tree.root,
+                "inertial/inertia",
+                format!("composite inertia: {m}"),
+            )
+        })?;
         Ok((mass, com, inertia))
     }
 
@@ -303,7 +340,10 @@ impl<'a> Loader<'a> {
                     f.line,
                     &p.element(),
                     "motorNumber",
-                    &format!("= {} is also used by the plugin of joint {:?}", rotor.motor_number, other.joint),
+                    &format!(
+                        "= {} is also used by the plugin of joint {:?}",
+                        rotor.motor_number, other.joint
+                    ),
                 ));
             }
             if let Some(other) = rotors.iter().find(|r| r.joint == rotor.joint) {
@@ -312,7 +352,10 @@ impl<'a> Loader<'a> {
                     p.line,
                     &p.element(),
                     "jointName",
-                    &format!("joint {:?} already has a motor plugin (motor {})", other.joint, other.motor_number),
+                    &format!(
+                        "joint {:?} already has a motor plugin (motor {})",
+                        other.joint, other.motor_number
+                    ),
                 ));
             }
             rotors.push(rotor);
@@ -323,7 +366,10 @@ impl<'a> Loader<'a> {
                 line: None,
                 element: "<robot>".into(),
                 field: "<gazebo><plugin>".into(),
-                message: format!("found {} motor-model plugin block(s); a multirotor needs at least 2", rotors.len()),
+                message: format!(
+                    "found {} motor-model plugin block(s); a multirotor needs at least 2",
+                    rotors.len()
+                ),
             });
         }
         rotors.sort_by_key(|r| r.motor_number);
@@ -338,7 +384,11 @@ impl<'a> Loader<'a> {
                     p.line,
                     &p.element(),
                     "motorNumber",
-                    &format!("motor numbers must be 0..{} without gaps; {} is missing", rotors.len() - 1, i),
+                    &format!(
+                        "motor numbers must be 0..{} without gaps; {} is missing",
+                        rotors.len() - 1,
+                        i
+                    ),
                 ));
             }
         }
@@ -353,7 +403,10 @@ impl<'a> Loader<'a> {
         warnings: &mut Vec<String>,
     ) -> Result<Rotor, Invalid> {
         let element = p.element();
-        let require = |tag: &str| p.field(tag).ok_or_else(|| invalid(self.file, p.line, &element, tag, "missing"));
+        let require = |tag: &str| {
+            p.field(tag)
+                .ok_or_else(|| invalid(self.file, p.line, &element, tag, "missing"))
+        };
         let number = |tag: &str, allow_zero: bool, default: Option<f64>| -> Result<f64, Invalid> {
             let f = match (p.field(tag), default) {
                 (Some(f), _) => f,
@@ -363,8 +416,18 @@ impl<'a> Loader<'a> {
             let v = parse_number(&f.text).map_err(|m| invalid(self.file, f.line, &element, tag, &m))?;
             let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
             if !ok {
-                let what = if allow_zero { "finite and not negative" } else { "finite and positive" };
-                return Err(invalid(self.file, f.line, &element, tag, &format!("= {:?}: must be {what}", f.text)));
+                let what = if allow_zero {
+                    "finite and not negative"
+                } else {
+                    "finite and positive"
+                };
+                return Err(invalid(
+                    self.file,
+                    f.line,
+                    &element,
+                    tag,
+                    &format!("= {:?}: must be {what}", f.text),
+                ));
             }
             Ok(v)
         };
@@ -372,21 +435,31 @@ impl<'a> Loader<'a> {
             let known =
                 plugins::USED_FIELDS.contains(&f.tag.as_str()) || plugins::TRANSPORT_FIELDS.contains(&f.tag.as_str());
             if !known {
-                warnings
-                    .push(format!("{}:{}: {} field <{}> is not used by rotorsim", self.file, f.line, element, f.tag));
+                warnings.push(format!(
+                    "{}:{}: {} field <{}> is not used by rotorsim",
+                    self.file, f.line, element, f.tag
+                ));
             }
         }
         let joint_field = require("jointName")?;
-        let joint = self.robot.joints.iter().find(|j| j.name == joint_field.text).ok_or_else(|| {
-            invalid(
-                self.file,
-                joint_field.line,
-                &element,
-                "jointName",
-                &format!("= {:?}: no such joint", joint_field.text),
-            )
-        })?;
-        if !matches!(joint.joint_type, urdf_rs::JointType::Continuous | urdf_rs::JointType::Revolute) {
+        let joint = self
+            .robot
+            .joints
+            .iter()
+            .find(|j| j.name == joint_field.text)
+            .ok_or_else(|| {
+                invalid(
+                    self.file,
+                    joint_field.line,
+                    &element,
+                    "jointName",
+                    &format!("= {:?}: no such joint", joint_field.text),
+                )
+            })?;
+        if !matches!(
+            joint.joint_type,
+            urdf_rs::JointType::Continuous | urdf_rs::JointType::Revolute
+        ) {
             return Err(invalid(
                 self.file,
                 joint_field.line,
@@ -411,7 +484,10 @@ impl<'a> Loader<'a> {
                 link_field.line,
                 &element,
                 "linkName",
-                &format!("= {:?} but joint {:?} moves link {:?}", link_field.text, joint.name, joint.child.link),
+                &format!(
+                    "= {:?} but joint {:?} moves link {:?}",
+                    link_field.text, joint.name, joint.child.link
+                ),
             ));
         }
         let dir_field = require("turningDirection")?;
@@ -452,8 +528,15 @@ impl<'a> Loader<'a> {
             // Checked where it is read, with its line.
             Some(j) => j,
             None => {
-                let link = self.robot.links.iter().find(|l| l.name == joint.child.link).expect("checked");
-                self.link_inertia(tree, link)?.map(|(_, _, i)| axis_b.dot(&(i * axis_b))).unwrap_or(0.0)
+                let link = self
+                    .robot
+                    .links
+                    .iter()
+                    .find(|l| l.name == joint.child.link)
+                    .expect("checked");
+                self.link_inertia(tree, link)?
+                    .map(|(_, _, i)| axis_b.dot(&(i * axis_b)))
+                    .unwrap_or(0.0)
             }
         };
         Ok(Rotor {
@@ -543,16 +626,23 @@ impl<'a> Loader<'a> {
         for link in &self.robot.links {
             for (k, c) in link.collision.iter().enumerate() {
                 let pose = tree.frames[&link.name].compose(&Transform::from_xyz_rpy(c.origin.xyz.0, c.origin.rpy.0));
-                let name = c.name.clone().unwrap_or_else(|| format!("{}/collision{}", link.name, k));
+                let name = c
+                    .name
+                    .clone()
+                    .unwrap_or_else(|| format!("{}/collision{}", link.name, k));
                 let geometry = match &c.geometry {
-                    urdf_rs::Geometry::Box { size } => Geometry::Box { half_extents: Vec3::from(size.0) * 0.5 },
+                    urdf_rs::Geometry::Box { size } => Geometry::Box {
+                        half_extents: Vec3::from(size.0) * 0.5,
+                    },
                     urdf_rs::Geometry::Sphere { radius } => Geometry::Sphere { radius: *radius },
-                    urdf_rs::Geometry::Cylinder { radius, length } => {
-                        Geometry::Cylinder { radius: *radius, half_length: length * 0.5 }
-                    }
-                    urdf_rs::Geometry::Capsule { radius, length } => {
-                        Geometry::Capsule { radius: *radius, half_length: length * 0.5 }
-                    }
+                    urdf_rs::Geometry::Cylinder { radius, length } => Geometry::Cylinder {
+                        radius: *radius,
+                        half_length: length * 0.5,
+                    },
+                    urdf_rs::Geometry::Capsule { radius, length } => Geometry::Capsule {
+                        radius: *radius,
+                        half_length: length * 0.5,
+                    },
                     urdf_rs::Geometry::Mesh { filename, scale } => {
                         let Some(rel) = local_path(filename) else {
                             warnings.push(format!("{}: <link name=\"{}\"> collision mesh {filename:?} uses a ROS/Gazebo URI rotorsim cannot resolve; that collision shape is skipped", self.file, link.name));
@@ -563,7 +653,9 @@ impl<'a> Loader<'a> {
                             .map_err(|m| self.err("link", &link.name, "collision/geometry/mesh", m))?
                     }
                 };
-                geometry.validate().map_err(|m| self.err("link", &link.name, "collision/geometry", m))?;
+                geometry
+                    .validate()
+                    .map_err(|m| self.err("link", &link.name, "collision/geometry", m))?;
                 out.push(PlacedShape { name, pose, geometry });
             }
         }

@@ -68,7 +68,12 @@ pub struct FlipTracker {
 }
 
 fn quat(o: &VehicleOdometry) -> Quat {
-    Quat::new_normalize(nalgebra::Quaternion::new(o.q_wxyz[0], o.q_wxyz[1], o.q_wxyz[2], o.q_wxyz[3]))
+    Quat::new_normalize(nalgebra::Quaternion::new(
+        o.q_wxyz[0],
+        o.q_wxyz[1],
+        o.q_wxyz[2],
+        o.q_wxyz[3],
+    ))
 }
 
 fn median_max(v: &mut [f64]) -> (f64, f64) {
@@ -160,7 +165,11 @@ impl FlipTracker {
                 _ => f64::NAN,
             },
             peak_rate_rad_s: self.peak_rate,
-            saturated_fraction: if self.ticks > 0 { self.saturated as f64 / self.ticks as f64 } else { 0.0 },
+            saturated_fraction: if self.ticks > 0 {
+                self.saturated as f64 / self.ticks as f64
+            } else {
+                0.0
+            },
             start_s: t0,
             duration_s: end - t0,
             total_roll_deg: self.roll.total.to_degrees(),
@@ -182,7 +191,10 @@ mod tests {
 
     fn at(t_s: f64, z: f64) -> VehicleOdometry {
         VehicleOdometry {
-            stamp: Stamp { time_ns: (t_s * 1e9) as u64, ..Default::default() },
+            stamp: Stamp {
+                time_ns: (t_s * 1e9) as u64,
+                ..Default::default()
+            },
             position_m: [0.0, 0.0, z],
             q_wxyz: [1.0, 0.0, 0.0, 0.0],
             ..Default::default()
@@ -190,7 +202,10 @@ mod tests {
     }
 
     fn phase(id: u32) -> FlightPhase {
-        FlightPhase { phase: id, ..Default::default() }
+        FlightPhase {
+            phase: id,
+            ..Default::default()
+        }
     }
 
     /// A flip handed over without turning (e.g. its plan refused) and followed by a landing: the
@@ -201,7 +216,10 @@ mod tests {
         f.observe(&at(1.0, 6.0), &phase(phase_ids::FLIP));
         f.observe(&at(1.1, 5.98), &phase(phase_ids::RECOVERY));
         for k in 0..100 {
-            f.observe(&at(1.2 + 0.05 * k as f64, 5.9 - 0.057 * k as f64), &phase(phase_ids::LAND));
+            f.observe(
+                &at(1.2 + 0.05 * k as f64, 5.9 - 0.057 * k as f64),
+                &phase(phase_ids::LAND),
+            );
         }
         let r = f.report().expect("a flip started");
         assert!(!r.completed);

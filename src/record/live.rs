@@ -33,7 +33,12 @@ pub const POSE_PERIOD: Duration = Duration::from_millis(20);
 pub const SCENE_PERIOD: Duration = Duration::from_secs(1);
 /// Half the side of the ground plane drawn, m.
 const GROUND_HALF_SIDE_M: f64 = 20.0;
-const OBSTACLE_COLOR: Option<Color> = Some(Color { r: 0.8, g: 0.7, b: 0.5, a: 0.9 });
+const OBSTACLE_COLOR: Option<Color> = Some(Color {
+    r: 0.8,
+    g: 0.7,
+    b: 0.5,
+    a: 0.9,
+});
 
 pub struct LiveView {
     server: Option<WebSocketServerHandle>,
@@ -82,7 +87,12 @@ impl LiveView {
             .filter(|(_, o)| o.movable)
             .filter_map(|(index, o)| {
                 let entity = scene_message.entities.iter().position(|e| e.id == o.shape.name)?;
-                Some(MovableObstacle { index, entity, geometry: o.shape.geometry.clone(), drawn: o.shape.pose })
+                Some(MovableObstacle {
+                    index,
+                    entity,
+                    geometry: o.shape.geometry.clone(),
+                    drawn: o.shape.pose,
+                })
             })
             .collect();
         Ok(LiveView {
@@ -120,7 +130,11 @@ impl LiveView {
             }
             m.drawn = pose;
             let e = &mut self.scene_message.entities[m.entity];
-            *e = SceneEntity { frame_id: e.frame_id.clone(), id: e.id.clone(), ..Default::default() };
+            *e = SceneEntity {
+                frame_id: e.frame_id.clone(),
+                id: e.id.clone(),
+                ..Default::default()
+            };
             add_geometry(e, &m.geometry, &pose, OBSTACLE_COLOR);
             self.scene_changed = true;
         }
@@ -145,10 +159,21 @@ impl LiveView {
             timestamp: Some(timestamp(time_ns)),
             parent_frame_id: "world".into(),
             child_frame_id: self.frames[vehicle].clone(),
-            translation: Some(Vector3 { x: position[0], y: position[1], z: position[2] }),
-            rotation: Some(Quaternion { x: q_wxyz[1], y: q_wxyz[2], z: q_wxyz[3], w: q_wxyz[0] }),
+            translation: Some(Vector3 {
+                x: position[0],
+                y: position[1],
+                z: position[2],
+            }),
+            rotation: Some(Quaternion {
+                x: q_wxyz[1],
+                y: q_wxyz[2],
+                z: q_wxyz[3],
+                w: q_wxyz[0],
+            }),
         };
-        self.tf.log(&FrameTransforms { transforms: vec![transform] });
+        self.tf.log(&FrameTransforms {
+            transforms: vec![transform],
+        });
     }
 }
 
@@ -171,8 +196,17 @@ fn color(r: f64, g: f64, b: f64, a: f64) -> Option<Color> {
 fn pose(t: &Transform) -> Option<Pose> {
     let q = t.rotation;
     Some(Pose {
-        position: Some(Vector3 { x: t.translation.x, y: t.translation.y, z: t.translation.z }),
-        orientation: Some(Quaternion { x: q.i, y: q.j, z: q.k, w: q.w }),
+        position: Some(Vector3 {
+            x: t.translation.x,
+            y: t.translation.y,
+            z: t.translation.z,
+        }),
+        orientation: Some(Quaternion {
+            x: q.i,
+            y: q.j,
+            z: q.k,
+            w: q.w,
+        }),
     })
 }
 
@@ -190,11 +224,19 @@ fn add_geometry(entity: &mut SceneEntity, geometry: &Geometry, at: &Transform, r
         }),
         Geometry::Sphere { radius } => {
             let d = 2.0 * radius;
-            entity.spheres.push(SpherePrimitive { pose: pose(at), size: size(d, d, d), color: rgba })
+            entity.spheres.push(SpherePrimitive {
+                pose: pose(at),
+                size: size(d, d, d),
+                color: rgba,
+            })
         }
         // A capsule is drawn as the cylinder through its caps.
         Geometry::Cylinder { radius, half_length } | Geometry::Capsule { radius, half_length } => {
-            let extra = if matches!(geometry, Geometry::Capsule { .. }) { *radius } else { 0.0 };
+            let extra = if matches!(geometry, Geometry::Capsule { .. }) {
+                *radius
+            } else {
+                0.0
+            };
             let d = 2.0 * radius;
             entity.cylinders.push(CylinderPrimitive {
                 pose: pose(at),
@@ -221,13 +263,24 @@ fn add_geometry(entity: &mut SceneEntity, geometry: &Geometry, at: &Transform, r
 }
 
 fn vehicle_entity(name: &str, model: &VehicleModel) -> SceneEntity {
-    let mut e = SceneEntity { frame_id: format!("{name}/base_link"), id: name.into(), ..Default::default() };
+    let mut e = SceneEntity {
+        frame_id: format!("{name}/base_link"),
+        id: name.into(),
+        ..Default::default()
+    };
     let grey = color(0.3, 0.3, 0.3, 1.0);
     for c in &model.collision {
         add_geometry(&mut e, &c.geometry, &c.pose, grey);
     }
-    let arm = model.rotors.iter().map(|r| (r.position_b - model.com_b).xy().norm()).fold(0.0, f64::max);
-    let disc = Geometry::Cylinder { radius: 0.4 * arm.max(0.05), half_length: 0.005 };
+    let arm = model
+        .rotors
+        .iter()
+        .map(|r| (r.position_b - model.com_b).xy().norm())
+        .fold(0.0, f64::max);
+    let disc = Geometry::Cylinder {
+        radius: 0.4 * arm.max(0.05),
+        half_length: 0.005,
+    };
     for r in &model.rotors {
         let spin = match r.spin {
             Spin::Ccw => color(0.2, 0.4, 1.0, 0.6),
@@ -246,21 +299,37 @@ fn vehicle_entity(name: &str, model: &VehicleModel) -> SceneEntity {
 fn scene_of(world: &WorldModel) -> SceneUpdate {
     let mut entities = Vec::new();
     if let Some(g) = &world.ground {
-        let mut e = SceneEntity { frame_id: "world".into(), id: "ground".into(), ..Default::default() };
-        let slab = Geometry::Box { half_extents: Vec3::new(GROUND_HALF_SIDE_M, GROUND_HALF_SIDE_M, 0.005) };
-        let at = Transform { rotation: Quat::identity(), translation: Vec3::new(0.0, 0.0, g.height - 0.005) };
+        let mut e = SceneEntity {
+            frame_id: "world".into(),
+            id: "ground".into(),
+            ..Default::default()
+        };
+        let slab = Geometry::Box {
+            half_extents: Vec3::new(GROUND_HALF_SIDE_M, GROUND_HALF_SIDE_M, 0.005),
+        };
+        let at = Transform {
+            rotation: Quat::identity(),
+            translation: Vec3::new(0.0, 0.0, g.height - 0.005),
+        };
         add_geometry(&mut e, &slab, &at, color(0.45, 0.55, 0.45, 1.0));
         entities.push(e);
     }
     for o in &world.obstacles {
-        let mut e = SceneEntity { frame_id: "world".into(), id: o.shape.name.clone(), ..Default::default() };
+        let mut e = SceneEntity {
+            frame_id: "world".into(),
+            id: o.shape.name.clone(),
+            ..Default::default()
+        };
         add_geometry(&mut e, &o.shape.geometry, &o.shape.pose, OBSTACLE_COLOR);
         entities.push(e);
     }
     for v in &world.vehicles {
         entities.push(vehicle_entity(&v.name, &v.model));
     }
-    SceneUpdate { deletions: Vec::new(), entities }
+    SceneUpdate {
+        deletions: Vec::new(),
+        entities,
+    }
 }
 
 /// The entities the scene of `world` holds, by id (for tests and diagnostics).

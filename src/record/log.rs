@@ -73,7 +73,13 @@ impl RunLog {
             line.push(',');
             line.push_str(buf.format(v));
         };
-        for v in o.position_m.iter().chain(&o.velocity_m_s).chain(&o.q_wxyz).chain(&o.angular_velocity_rad_s) {
+        for v in o
+            .position_m
+            .iter()
+            .chain(&o.velocity_m_s)
+            .chain(&o.q_wxyz)
+            .chain(&o.angular_velocity_rad_s)
+        {
             push(*v);
         }
         for v in est.position_m.iter().chain(&est.velocity_m_s).chain(&est.q_wxyz) {

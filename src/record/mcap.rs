@@ -75,8 +75,14 @@ impl McapRecorder {
         if let Some(id) = self.channels.get(topic) {
             return Ok(*id);
         }
-        let schema_id = self.writer.add_schema(schema_name, "jsonschema", schema).map_err(|e| err(&self.path, e))?;
-        let id = self.writer.add_channel(schema_id, topic, "json", &BTreeMap::new()).map_err(|e| err(&self.path, e))?;
+        let schema_id = self
+            .writer
+            .add_schema(schema_name, "jsonschema", schema)
+            .map_err(|e| err(&self.path, e))?;
+        let id = self
+            .writer
+            .add_channel(schema_id, topic, "json", &BTreeMap::new())
+            .map_err(|e| err(&self.path, e))?;
         self.channels.insert(topic.to_string(), id);
         Ok(id)
     }
@@ -104,7 +110,9 @@ impl McapRecorder {
             log_time: time_ns,
             publish_time: time_ns,
         };
-        self.writer.write_to_known_channel(&header, &data).map_err(|e| err(&self.path, e))
+        self.writer
+            .write_to_known_channel(&header, &data)
+            .map_err(|e| err(&self.path, e))
     }
 
     /// Records one message of `topic` (schema named `type_name`) at simulation time `time_ns`.
@@ -129,7 +137,9 @@ impl McapRecorder {
             log_time: time_ns,
             publish_time: time_ns,
         };
-        self.writer.write_to_known_channel(&header, &self.buffer).map_err(|e| err(&self.path, e))
+        self.writer
+            .write_to_known_channel(&header, &self.buffer)
+            .map_err(|e| err(&self.path, e))
     }
 
     /// Records a vehicle pose as a Foxglove frame transform world → `<vehicle>/base_link`.
@@ -147,7 +157,13 @@ impl McapRecorder {
             "translation": {"x": position[0], "y": position[1], "z": position[2]},
             "rotation": {"x": q_wxyz[1], "y": q_wxyz[2], "z": q_wxyz[3], "w": q_wxyz[0]},
         });
-        self.write_value("/tf", "foxglove.FrameTransform", time_ns, &value, Some(FRAME_TRANSFORM_SCHEMA))
+        self.write_value(
+            "/tf",
+            "foxglove.FrameTransform",
+            time_ns,
+            &value,
+            Some(FRAME_TRANSFORM_SCHEMA),
+        )
     }
 
     pub fn finish(&mut self) -> Result<(), String> {

@@ -33,10 +33,16 @@ impl Columns {
 /// Reads `log.csv` into per-vehicle columns (empty cells read as NaN).
 fn read_log(path: &Path) -> Result<BTreeMap<String, Columns>, String> {
     let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
-    let headers: Vec<String> =
-        reader.headers().map_err(|e| format!("{}: {e}", path.display()))?.iter().map(String::from).collect();
-    let vehicle_col =
-        headers.iter().position(|h| h == "vehicle").ok_or(format!("{}: no vehicle column", path.display()))?;
+    let headers: Vec<String> = reader
+        .headers()
+        .map_err(|e| format!("{}: {e}", path.display()))?
+        .iter()
+        .map(String::from)
+        .collect();
+    let vehicle_col = headers
+        .iter()
+        .position(|h| h == "vehicle")
+        .ok_or(format!("{}: no vehicle column", path.display()))?;
     let mut out: BTreeMap<String, Columns> = BTreeMap::new();
     for record in reader.records() {
         let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
@@ -44,7 +50,10 @@ fn read_log(path: &Path) -> Result<BTreeMap<String, Columns>, String> {
         let cols = out.entry(vehicle).or_insert_with(|| Columns { data: BTreeMap::new() });
         for (h, v) in headers.iter().zip(record.iter()) {
             if h != "vehicle" {
-                cols.data.entry(h.clone()).or_default().push(v.parse().unwrap_or(f64::NAN));
+                cols.data
+                    .entry(h.clone())
+                    .or_default()
+                    .push(v.parse().unwrap_or(f64::NAN));
             }
         }
     }
@@ -104,10 +113,20 @@ fn chart(
         .y_label_area_size(70)
         .build_cartesian_2d(x0..x1, y0..y1)
         .map_err(|x| e(&x))?;
-    ch.configure_mesh().x_desc(x_label).y_desc(y_label).label_style(("sans-serif", 15)).draw().map_err(|x| e(&x))?;
+    ch.configure_mesh()
+        .x_desc(x_label)
+        .y_desc(y_label)
+        .label_style(("sans-serif", 15))
+        .draw()
+        .map_err(|x| e(&x))?;
     for s in series {
         let color = *s.color;
-        let pts: Vec<(f64, f64)> = s.points.iter().copied().filter(|p| p.0.is_finite() && p.1.is_finite()).collect();
+        let pts: Vec<(f64, f64)> = s
+            .points
+            .iter()
+            .copied()
+            .filter(|p| p.0.is_finite() && p.1.is_finite())
+            .collect();
         ch.draw_series(LineSeries::new(pts, color.stroke_width(2)))
             .map_err(|x| e(&x))?
             .label(s.name.clone())
@@ -134,7 +153,9 @@ fn quats(c: &Columns, prefix: &str) -> Vec<Quat> {
         c.get(&format!("{prefix}qy")),
         c.get(&format!("{prefix}qz")),
     );
-    (0..w.len()).map(|i| Quat::new_normalize(nalgebra::Quaternion::new(w[i], x[i], y[i], z[i]))).collect()
+    (0..w.len())
+        .map(|i| Quat::new_normalize(nalgebra::Quaternion::new(w[i], x[i], y[i], z[i])))
+        .collect()
 }
 
 /// Unwrapped cumulative rotation about body x (deg): the roll a flip accumulates, not the Euler
@@ -171,13 +192,20 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
     for (vehicle, c) in &log {
         let t = c.get("t");
         let file = |name: &str| {
-            out_dir.join(if log.len() > 1 { format!("{vehicle}_{name}.png") } else { format!("{name}.png") })
+            out_dir.join(if log.len() > 1 {
+                format!("{vehicle}_{name}.png")
+            } else {
+                format!("{name}.png")
+            })
         };
         let has_estimate = c.get("est_health").iter().any(|h| *h != 0.0);
 
         let p = file("trajectory_xy");
-        let mut s =
-            vec![Series { name: "ground truth".into(), points: zip(c.get("px"), c.get("py")), color: &COLORS[0] }];
+        let mut s = vec![Series {
+            name: "ground truth".into(),
+            points: zip(c.get("px"), c.get("py")),
+            color: &COLORS[0],
+        }];
         if has_estimate {
             s.push(Series {
                 name: "estimate".into(),
@@ -185,13 +213,28 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
                 color: &COLORS[1],
             });
         }
-        chart(&p, &format!("{vehicle}: trajectory (top view, ENU)"), "east x (m)", "north y (m)", &s, true)?;
+        chart(
+            &p,
+            &format!("{vehicle}: trajectory (top view, ENU)"),
+            "east x (m)",
+            "north y (m)",
+            &s,
+            true,
+        )?;
         written.push(p);
 
         let p = file("altitude");
-        let mut s = vec![Series { name: "ground truth".into(), points: zip(t, c.get("pz")), color: &COLORS[0] }];
+        let mut s = vec![Series {
+            name: "ground truth".into(),
+            points: zip(t, c.get("pz")),
+            color: &COLORS[0],
+        }];
         if has_estimate {
-            s.push(Series { name: "estimate".into(), points: zip(t, c.get("est_pz")), color: &COLORS[1] });
+            s.push(Series {
+                name: "estimate".into(),
+                points: zip(t, c.get("est_pz")),
+                color: &COLORS[1],
+            });
         }
         chart(&p, &format!("{vehicle}: altitude"), "time (s)", "z (m)", &s, false)?;
         written.push(p);
@@ -211,11 +254,30 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
                 points: zip(t, &cumulative_roll_deg(&q)),
                 color: &COLORS[3],
             },
-            Series { name: "roll".into(), points: zip(t, &r), color: &COLORS[0] },
-            Series { name: "pitch".into(), points: zip(t, &pi), color: &COLORS[1] },
-            Series { name: "yaw".into(), points: zip(t, &y), color: &COLORS[2] },
+            Series {
+                name: "roll".into(),
+                points: zip(t, &r),
+                color: &COLORS[0],
+            },
+            Series {
+                name: "pitch".into(),
+                points: zip(t, &pi),
+                color: &COLORS[1],
+            },
+            Series {
+                name: "yaw".into(),
+                points: zip(t, &y),
+                color: &COLORS[2],
+            },
         ];
-        chart(&p, &format!("{vehicle}: attitude (ground truth)"), "time (s)", "angle (deg)", &s, false)?;
+        chart(
+            &p,
+            &format!("{vehicle}: attitude (ground truth)"),
+            "time (s)",
+            "angle (deg)",
+            &s,
+            false,
+        )?;
         written.push(p);
 
         let p = file("rotor_speeds");
@@ -231,7 +293,14 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
                 color: &COLORS[(i - 1) % 8],
             });
         }
-        chart(&p, &format!("{vehicle}: rotor speeds (ESC telemetry)"), "time (s)", "speed (rad/s)", &s, false)?;
+        chart(
+            &p,
+            &format!("{vehicle}: rotor speeds (ESC telemetry)"),
+            "time (s)",
+            "speed (rad/s)",
+            &s,
+            false,
+        )?;
         written.push(p);
 
         if has_estimate {
@@ -260,12 +329,26 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
                     )
                 })
                 .collect();
-            let att: Vec<f64> = (0..t.len()).map(|i| mask(qe[i].angle_to(&q[i]).to_degrees(), i)).collect();
+            let att: Vec<f64> = (0..t.len())
+                .map(|i| mask(qe[i].angle_to(&q[i]).to_degrees(), i))
+                .collect();
             let p = file("estimator_error");
             let s = vec![
-                Series { name: "position error (m)".into(), points: zip(t, &pos), color: &COLORS[0] },
-                Series { name: "velocity error (m/s)".into(), points: zip(t, &vel), color: &COLORS[1] },
-                Series { name: "attitude error (deg)".into(), points: zip(t, &att), color: &COLORS[3] },
+                Series {
+                    name: "position error (m)".into(),
+                    points: zip(t, &pos),
+                    color: &COLORS[0],
+                },
+                Series {
+                    name: "velocity error (m/s)".into(),
+                    points: zip(t, &vel),
+                    color: &COLORS[1],
+                },
+                Series {
+                    name: "attitude error (deg)".into(),
+                    points: zip(t, &att),
+                    color: &COLORS[3],
+                },
             ];
             chart(
                 &p,
@@ -295,8 +378,19 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
             } else {
                 "mpc_solve_time.png".into()
             });
-            let s = vec![Series { name: "iLQR re-solve".into(), points, color: &COLORS[k % 8] }];
-            chart(&p, &format!("{vehicle}: MPC solve time per re-solve"), "time (s)", "solve time (ms)", &s, false)?;
+            let s = vec![Series {
+                name: "iLQR re-solve".into(),
+                points,
+                color: &COLORS[k % 8],
+            }];
+            chart(
+                &p,
+                &format!("{vehicle}: MPC solve time per re-solve"),
+                "time (s)",
+                "solve time (ms)",
+                &s,
+                false,
+            )?;
             written.push(p);
         }
     }

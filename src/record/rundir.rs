@@ -15,8 +15,9 @@ impl RunDir {
         let path = match dir {
             Some(d) => d.to_path_buf(),
             None => {
-                let stamp =
-                    humantime::format_rfc3339_seconds(std::time::SystemTime::now()).to_string().replace(':', "");
+                let stamp = humantime::format_rfc3339_seconds(std::time::SystemTime::now())
+                    .to_string()
+                    .replace(':', "");
                 let base = PathBuf::from("runs").join(format!("{name}-{}", stamp.trim_end_matches('Z')));
                 // Two runs in the same second get distinct directories.
                 let mut p = base.clone();

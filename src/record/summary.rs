@@ -95,7 +95,11 @@ impl std::fmt::Display for RunSummary {
                 continue;
             }
             // Only a filter with a covariance has a NEES (the dead-reckoning baseline has none).
-            let nees = if e.average_nees.is_finite() { format!("{:.1}", e.average_nees) } else { "n/a".to_string() };
+            let nees = if e.average_nees.is_finite() {
+                format!("{:.1}", e.average_nees)
+            } else {
+                "n/a".to_string()
+            };
             writeln!(
                 out,
                 "{} {} error: position RMS {:.3} m (max {:.3}), velocity RMS {:.3} m/s, attitude RMS {:.2} deg (max {:.2}), average NEES {nees}",
@@ -165,7 +169,9 @@ impl VehicleTracker {
         let p = o.position_m;
         self.min_z = self.min_z.min(p[2]);
         self.max_z = self.max_z.max(p[2]);
-        self.max_xy = self.max_xy.max(((p[0] - self.start[0]).powi(2) + (p[1] - self.start[1]).powi(2)).sqrt());
+        self.max_xy = self
+            .max_xy
+            .max(((p[0] - self.start[0]).powi(2) + (p[1] - self.start[1]).powi(2)).sqrt());
         self.last = Some(*o);
     }
 
@@ -195,7 +201,11 @@ mod tests {
         let mut eval = Evaluator::new("quad", "ekf");
         for _ in 0..3 {
             // health 0: not valid.
-            eval.observe(&VehicleOdometry::default(), &VehicleStateEstimate::default(), (Vec3::zeros(), Vec3::zeros()));
+            eval.observe(
+                &VehicleOdometry::default(),
+                &VehicleStateEstimate::default(),
+                (Vec3::zeros(), Vec3::zeros()),
+            );
         }
         let s = RunSummary {
             world: "w.toml".into(),

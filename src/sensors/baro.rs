@@ -36,13 +36,23 @@ pub struct Baro {
 impl Baro {
     /// A barometer sampled every `period_s`.
     pub fn new(cfg: &BaroConfig, period_s: f64, rng: ChaCha8Rng) -> Self {
-        Baro { noise_pa: cfg.noise_pa, drift_step_pa: cfg.drift_pa_per_sqrt_s * period_s.sqrt(), drift_pa: 0.0, rng }
+        Baro {
+            noise_pa: cfg.noise_pa,
+            drift_step_pa: cfg.drift_pa_per_sqrt_s * period_s.sqrt(),
+            drift_pa: 0.0,
+            rng,
+        }
     }
 
     pub fn sample(&mut self, stamp: Stamp, timestamp_sample_ns: u64, altitude_amsl_m: f64) -> SensorBaro {
         let p = pressure_at(altitude_amsl_m) + self.drift_pa + gaussian(&mut self.rng) * self.noise_pa;
         self.drift_pa += gaussian(&mut self.rng) * self.drift_step_pa;
-        SensorBaro { stamp, timestamp_sample_ns, pressure_pa: p, temperature_c: 15.0 - 0.0065 * altitude_amsl_m }
+        SensorBaro {
+            stamp,
+            timestamp_sample_ns,
+            pressure_pa: p,
+            temperature_c: 15.0 - 0.0065 * altitude_amsl_m,
+        }
     }
 }
 

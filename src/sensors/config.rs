@@ -143,7 +143,11 @@ impl SensorConfig {
                     gyro_range: 2000f64.to_radians(),
                 },
                 // σ_h = √0.005 m ≈ 0.071 m ≈ 0.84 Pa near the ground.
-                baro: BaroConfig { rate_hz: 50.0, noise_pa: 0.84, drift_pa_per_sqrt_s: 0.0 },
+                baro: BaroConfig {
+                    rate_hz: 50.0,
+                    noise_pa: 0.84,
+                    drift_pa_per_sqrt_s: 0.0,
+                },
                 mag: mag(4e-4),
                 gps: GpsConfig {
                     enabled: true,
@@ -154,7 +158,10 @@ impl SensorConfig {
                     velocity_noise_m_s: 0.005f64.sqrt(),
                 },
                 rangefinder: common_rangefinder,
-                esc: EscConfig { rate_hz: 250.0, noise_rad_s: 0.0 },
+                esc: EscConfig {
+                    rate_hz: 250.0,
+                    noise_rad_s: 0.0,
+                },
             },
             "px4-iris-classic" => SensorConfig {
                 preset: name.into(),
@@ -176,7 +183,11 @@ impl SensorConfig {
                     accel_range: 16.0 * 9.80665,
                     gyro_range: 2000f64.to_radians(),
                 },
-                baro: BaroConfig { rate_hz: 50.0, noise_pa: 1.2, drift_pa_per_sqrt_s: 0.0 },
+                baro: BaroConfig {
+                    rate_hz: 50.0,
+                    noise_pa: 1.2,
+                    drift_pa_per_sqrt_s: 0.0,
+                },
                 mag: mag(4e-4),
                 gps: GpsConfig {
                     enabled: true,
@@ -187,7 +198,10 @@ impl SensorConfig {
                     velocity_noise_m_s: 0.1,
                 },
                 rangefinder: common_rangefinder,
-                esc: EscConfig { rate_hz: 250.0, noise_rad_s: 0.0 },
+                esc: EscConfig {
+                    rate_hz: 250.0,
+                    noise_rad_s: 0.0,
+                },
             },
             "px4-x500" => SensorConfig {
                 preset: name.into(),
@@ -211,7 +225,11 @@ impl SensorConfig {
                     accel_range: 16.0 * 9.80665,
                     gyro_range: 2000f64.to_radians(),
                 },
-                baro: BaroConfig { rate_hz: 50.0, noise_pa: 0.01, drift_pa_per_sqrt_s: 0.0 },
+                baro: BaroConfig {
+                    rate_hz: 50.0,
+                    noise_pa: 0.01,
+                    drift_pa_per_sqrt_s: 0.0,
+                },
                 mag: mag(4e-4),
                 gps: GpsConfig {
                     enabled: true,
@@ -222,7 +240,10 @@ impl SensorConfig {
                     velocity_noise_m_s: 0.05,
                 },
                 rangefinder: common_rangefinder,
-                esc: EscConfig { rate_hz: 250.0, noise_rad_s: 0.0 },
+                esc: EscConfig {
+                    rate_hz: 250.0,
+                    noise_rad_s: 0.0,
+                },
             },
             _ => return None,
         })
@@ -344,7 +365,11 @@ impl SensorsSection {
             message: format!("{name:?}: expected one of {}", SensorConfig::PRESETS.join(", ")),
         })?;
         if let Some([lat, lon, alt]) = self.home {
-            c.home = Home { latitude_deg: lat, longitude_deg: lon, altitude_m: alt };
+            c.home = Home {
+                latitude_deg: lat,
+                longitude_deg: lon,
+                altitude_m: alt,
+            };
         }
         let i = &self.imu;
         set(&mut c.imu.rate_hz, i.rate);
@@ -398,7 +423,12 @@ const MAX_GPS_DELAY_S: f64 = 1.0;
 
 impl SensorConfig {
     fn validate(&self) -> Result<(), SensorConfigError> {
-        let err = |field: &str, message: String| Err(SensorConfigError { field: field.into(), message });
+        let err = |field: &str, message: String| {
+            Err(SensorConfigError {
+                field: field.into(),
+                message,
+            })
+        };
         let positive = [
             ("imu.rate", self.imu.rate_hz),
             ("imu.accel_range", self.imu.accel_range),
@@ -446,7 +476,10 @@ impl SensorConfig {
             ("mag.bias_correlation_time", self.mag.noise.bias_correlation_time),
         ] {
             if t.is_nan() || t <= 0.0 {
-                return err(field, format!("= {t}: must be positive (s; inf for a pure random walk)"));
+                return err(
+                    field,
+                    format!("= {t}: must be positive (s; inf for a pure random walk)"),
+                );
             }
         }
         if self.rangefinder.min_distance_m >= self.rangefinder.max_distance_m {
@@ -454,7 +487,10 @@ impl SensorConfig {
         }
         let d = self.rangefinder.direction_b;
         if !d.iter().all(|c| c.is_finite()) || d.iter().map(|c| c * c).sum::<f64>() < 1e-12 {
-            return err("rangefinder.direction", format!("= {d:?}: must be a finite non-zero vector"));
+            return err(
+                "rangefinder.direction",
+                format!("= {d:?}: must be a finite non-zero vector"),
+            );
         }
         let h = self.home;
         if !(h.latitude_deg.abs() < 89.0 && h.longitude_deg.abs() <= 180.0 && h.altitude_m.is_finite()) {
@@ -477,7 +513,10 @@ impl SensorConfig {
             );
         }
         if self.gps.delay_s > MAX_GPS_DELAY_S {
-            return err("gps.delay", format!("= {} s: at most {MAX_GPS_DELAY_S} s", self.gps.delay_s));
+            return err(
+                "gps.delay",
+                format!("= {} s: at most {MAX_GPS_DELAY_S} s", self.gps.delay_s),
+            );
         }
         Ok(())
     }

@@ -14,7 +14,10 @@ pub struct Esc {
 
 impl Esc {
     pub fn new(cfg: &EscConfig, rng: ChaCha8Rng) -> Self {
-        Esc { noise_rad_s: cfg.noise_rad_s, rng }
+        Esc {
+            noise_rad_s: cfg.noise_rad_s,
+            rng,
+        }
     }
 
     pub fn sample(&mut self, stamp: Stamp, speeds: &[f64], failed: &[bool]) -> EscStatus {
@@ -26,6 +29,11 @@ impl Esc {
                 failed_bits |= 1 << i;
             }
         }
-        EscStatus { stamp, rotor_speed_rad_s, count: speeds.len().min(MAX_ROTORS) as u32, failed: failed_bits }
+        EscStatus {
+            stamp,
+            rotor_speed_rad_s,
+            count: speeds.len().min(MAX_ROTORS) as u32,
+            failed: failed_bits,
+        }
     }
 }

@@ -18,14 +18,21 @@ pub struct Home {
 
 impl Home {
     /// PX4's default SITL home (Zürich), 488 m AMSL.
-    pub const PX4_DEFAULT: Home = Home { latitude_deg: 47.397742, longitude_deg: 8.545594, altitude_m: 488.0 };
+    pub const PX4_DEFAULT: Home = Home {
+        latitude_deg: 47.397742,
+        longitude_deg: 8.545594,
+        altitude_m: 488.0,
+    };
 
     fn radii(&self) -> (f64, f64) {
         let s = self.latitude_deg.to_radians().sin();
         let w = 1.0 - WGS84_E2 * s * s;
         let meridian = WGS84_A * (1.0 - WGS84_E2) / w.powf(1.5);
         let prime_vertical = WGS84_A / w.sqrt();
-        (meridian + self.altitude_m, (prime_vertical + self.altitude_m) * self.latitude_deg.to_radians().cos())
+        (
+            meridian + self.altitude_m,
+            (prime_vertical + self.altitude_m) * self.latitude_deg.to_radians().cos(),
+        )
     }
 
     /// (latitude deg, longitude deg, altitude m AMSL) of a world ENU position.

@@ -24,7 +24,13 @@ pub struct Gps {
 
 impl Gps {
     pub fn new(cfg: &GpsConfig, home: Home, delay_ns: u64, rng: ChaCha8Rng) -> Self {
-        Gps { cfg: cfg.clone(), home, delay_ns, rng, queue: VecDeque::new() }
+        Gps {
+            cfg: cfg.clone(),
+            home,
+            delay_ns,
+            rng,
+            queue: VecDeque::new(),
+        }
     }
 
     /// Measures the vehicle at `time_ns`; the fix is delivered `delay` later.

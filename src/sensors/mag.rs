@@ -25,6 +25,10 @@ impl Mag {
 
     pub fn sample(&mut self, stamp: Stamp, timestamp_sample_ns: u64, q_wb: &Quat) -> SensorMag {
         let truth = q_wb.inverse_transform_vector(&self.field_w);
-        SensorMag { stamp, timestamp_sample_ns, field_gauss: self.channel.sample(&truth, &mut self.rng).into() }
+        SensorMag {
+            stamp,
+            timestamp_sample_ns,
+            field_gauss: self.channel.sample(&truth, &mut self.rng).into(),
+        }
     }
 }

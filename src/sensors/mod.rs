@@ -91,8 +91,10 @@ pub fn check_timing(cfg: &SensorConfig, dt_ns: u64, control_steps: u64) -> Resul
 
 fn timing(cfg: &SensorConfig, dt_ns: u64, control_steps: u64) -> Result<(Periods, u64), SensorConfigError> {
     let period = |field: &str, rate: f64| -> Result<u64, SensorConfigError> {
-        let steps = steps_per_period(dt_ns, rate)
-            .map_err(|e| SensorConfigError { field: format!("{field}.rate"), message: e.to_string() })?;
+        let steps = steps_per_period(dt_ns, rate).map_err(|e| SensorConfigError {
+            field: format!("{field}.rate"),
+            message: e.to_string(),
+        })?;
         if steps < control_steps {
             let control_hz = 1e9 / (dt_ns * control_steps) as f64;
             return Err(SensorConfigError {
@@ -211,8 +213,9 @@ impl SensorSuite {
         baro.iter_mut().for_each(|m| restamp(&mut m.stamp));
         mag.iter_mut().for_each(|m| restamp(&mut m.stamp));
         range.iter_mut().for_each(|m| restamp(&mut m.stamp));
-        let esc =
-            step.is_multiple_of(self.periods.esc).then(|| self.esc.sample(stamp, truth.rotor_speeds, truth.failed));
+        let esc = step
+            .is_multiple_of(self.periods.esc)
+            .then(|| self.esc.sample(stamp, truth.rotor_speeds, truth.failed));
         let mut frame = SensorFrame {
             clock: Clock {
                 stamp,

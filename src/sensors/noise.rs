@@ -84,7 +84,10 @@ impl NoisyChannel {
     pub fn new(p: &ChannelNoise, dt: f64, rng: &mut ChaCha8Rng) -> Self {
         let (phi, var) = if p.bias_correlation_time.is_finite() {
             let phi = (-dt / p.bias_correlation_time).exp();
-            (phi, p.random_walk.powi(2) * p.bias_correlation_time / 2.0 * (1.0 - phi * phi))
+            (
+                phi,
+                p.random_walk.powi(2) * p.bias_correlation_time / 2.0 * (1.0 - phi * phi),
+            )
         } else {
             (1.0, p.random_walk.powi(2) * dt)
         };

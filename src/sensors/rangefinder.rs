@@ -17,12 +17,19 @@ pub struct Rangefinder {
 
 impl Rangefinder {
     pub fn new(cfg: &RangefinderConfig, rng: ChaCha8Rng) -> Self {
-        Rangefinder { cfg: cfg.clone(), direction_b: Vec3::from(cfg.direction_b).normalize(), rng }
+        Rangefinder {
+            cfg: cfg.clone(),
+            direction_b: Vec3::from(cfg.direction_b).normalize(),
+            rng,
+        }
     }
 
     /// Ray origin and direction in the world for a vehicle at `position_w`, `q_wb`.
     pub fn ray(&self, position_w: &Vec3, q_wb: &Quat) -> (Vec3, Vec3) {
-        (position_w + q_wb * Vec3::from(self.cfg.position_b), q_wb * self.direction_b)
+        (
+            position_w + q_wb * Vec3::from(self.cfg.position_b),
+            q_wb * self.direction_b,
+        )
     }
 
     pub fn max_distance(&self) -> f64 {

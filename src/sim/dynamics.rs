@@ -153,13 +153,27 @@ pub fn contact_kick(
     env: &Surroundings,
     h: f64,
 ) -> (Vec3, Vec3) {
-    let a = accelerations(model, inertia_inv_b, &y.q_wb, &y.v_com_w, &y.omega_b, |i| motors[i].speed[1], |_| 0.0, env);
+    let a = accelerations(
+        model,
+        inertia_inv_b,
+        &y.q_wb,
+        &y.v_com_w,
+        &y.omega_b,
+        |i| motors[i].speed[1],
+        |_| 0.0,
+        env,
+    );
     let reaction = rotor_reaction_impulse_b(model, inertia_inv_b, motors);
     (y.v_com_w + a.linear_w * h, y.omega_b + a.angular_b * h + reaction)
 }
 
 impl Default for BodyState {
     fn default() -> Self {
-        BodyState { p_com_w: Vec3::zeros(), v_com_w: Vec3::zeros(), q_wb: Quat::identity(), omega_b: Vec3::zeros() }
+        BodyState {
+            p_com_w: Vec3::zeros(),
+            v_com_w: Vec3::zeros(),
+            q_wb: Quat::identity(),
+            omega_b: Vec3::zeros(),
+        }
     }
 }

@@ -49,7 +49,11 @@ pub enum SimError {
     #[error("no vehicle with index {0}")]
     NoVehicle(usize),
     #[error("vehicle {vehicle}: expected {expected} rotor commands, got {got}")]
-    CommandCount { vehicle: String, expected: usize, got: usize },
+    CommandCount {
+        vehicle: String,
+        expected: usize,
+        got: usize,
+    },
     #[error("vehicle {vehicle}: rotor {rotor} command {value} is not a finite number")]
     CommandNotFinite { vehicle: String, rotor: usize, value: f64 },
 }
@@ -113,18 +117,27 @@ impl Sim {
         for (i, o) in world.obstacles.iter().enumerate() {
             let body = physics
                 .add_obstacle(i, &o.shape, o.friction, o.restitution, o.movable)
-                .map_err(|message| SimError::Obstacle { obstacle: o.shape.name.clone(), message })?;
+                .map_err(|message| SimError::Obstacle {
+                    obstacle: o.shape.name.clone(),
+                    message,
+                })?;
             obstacles.push(body);
         }
         let mut vehicles = Vec::new();
         let mut derived = Vec::new();
         for (i, spec) in world.vehicles.iter().enumerate() {
             let m = &spec.model;
-            let build_err = |message: String| SimError::Build { vehicle: spec.name.clone(), message };
+            let build_err = |message: String| SimError::Build {
+                vehicle: spec.name.clone(),
+                message,
+            };
             let body = physics
                 .add_vehicle(i, &spec.pose, m.mass_kg, &m.com_b, &m.inertia_b, &m.collision)
                 .map_err(build_err)?;
-            let inertia_inv_b = m.inertia_b.try_inverse().ok_or_else(|| build_err("inertia is singular".into()))?;
+            let inertia_inv_b = m
+                .inertia_b
+                .try_inverse()
+                .ok_or_else(|| build_err("inertia is singular".into()))?;
             let lags = m
                 .rotors
                 .iter()
@@ -163,7 +176,10 @@ impl Sim {
                 };
                 return Err(SimError::Build {
                     vehicle: world.vehicles[i].name.clone(),
-                    message: format!("starts {:.1} mm inside {what} (move vehicles[{i}].position)", depth * 1e3),
+                    message: format!(
+                        "starts {:.1} mm inside {what} (move vehicles[{i}].position)",
+                        depth * 1e3
+                    ),
                 });
             }
         }
@@ -223,7 +239,11 @@ impl Sim {
             });
         }
         if let Some((rotor, &value)) = commands.iter().enumerate().find(|(_, c)| !c.is_finite()) {
-            return Err(SimError::CommandNotFinite { vehicle: spec.name.clone(), rotor, value });
+            return Err(SimError::CommandNotFinite {
+                vehicle: spec.name.clone(),
+                rotor,
+                value,
+            });
         }
         let vs = &mut self.state.vehicles[vehicle];
         for ((slot, &c), r) in vs.commands.iter_mut().zip(commands).zip(rotors) {
@@ -269,14 +289,25 @@ impl Sim {
         let (p, q) = self.state.physics.base_pose(&vs.body);
         let com_w = q * self.world.vehicles[vehicle].model.com_b;
         let omega_w = q * vs.omega_b;
-        RigidState { position_w: p, velocity_w: vs.v_com_w - omega_w.cross(&com_w), q_wb: q, omega_b: vs.omega_b }
+        RigidState {
+            position_w: p,
+            velocity_w: vs.v_com_w - omega_w.cross(&com_w),
+            q_wb: q,
+            omega_b: vs.omega_b,
+        }
     }
 
     /// Teleports a vehicle to a base link state (keeps rotor speeds).
     pub fn set_vehicle_state(&mut self, vehicle: usize, s: &RigidState) {
         let com_b = self.world.vehicles[vehicle].model.com_b;
         let vs = &mut self.state.vehicles[vehicle];
-        self.state.physics.set_base_pose(&vs.body, &Transform { rotation: s.q_wb, translation: s.position_w });
+        self.state.physics.set_base_pose(
+            &vs.body,
+            &Transform {
+                rotation: s.q_wb,
+                translation: s.position_w,
+            },
+        );
         let omega_w = s.q_wb * s.omega_b;
         vs.v_com_w = s.velocity_w + omega_w.cross(&(s.q_wb * com_b));
         vs.omega_b = s.omega_b;
@@ -308,7 +339,12 @@ impl Sim {
     }
 
     fn push_on(&self, vehicle: usize) -> Vec3 {
-        self.state.pushes.iter().filter(|p| p.vehicle == vehicle).map(|p| p.force_w).sum()
+        self.state
+            .pushes
+            .iter()
+            .filter(|p| p.vehicle == vehicle)
+            .map(|p| p.force_w)
+            .sum()
     }
 
     /// Distance along a ray from `origin_w` in unit direction `dir_w` to the first collider
@@ -351,18 +387,32 @@ impl Sim {
             }
             self.state.next_event += 1;
             match &e.kind {
-                EventKind::Gust { delta_w, end_tick, profile } => self.state.gusts.push(ActiveGust {
+                EventKind::Gust {
+                    delta_w,
+                    end_tick,
+                    profile,
+                } => self.state.gusts.push(ActiveGust {
                     delta_w: *delta_w,
                     start_tick: tick,
                     end_tick: *end_tick,
                     profile: *profile,
                 }),
                 EventKind::SetWind { wind_w } => self.state.base_wind_w = *wind_w,
-                EventKind::Push { vehicle, force_w, end_tick } => {
-                    self.state.pushes.push(ActivePush { vehicle: *vehicle, force_w: *force_w, end_tick: *end_tick })
-                }
+                EventKind::Push {
+                    vehicle,
+                    force_w,
+                    end_tick,
+                } => self.state.pushes.push(ActivePush {
+                    vehicle: *vehicle,
+                    force_w: *force_w,
+                    end_tick: *end_tick,
+                }),
                 EventKind::MotorFailure { vehicle, rotor } => self.state.vehicles[*vehicle].failed[*rotor] = true,
-                EventKind::MoveObstacle { obstacle, target, end_tick } => {
+                EventKind::MoveObstacle {
+                    obstacle,
+                    target,
+                    end_tick,
+                } => {
                     let from = self.obstacle_pose(*obstacle);
                     self.state.moves.retain(|m| m.obstacle != *obstacle);
                     self.state.moves.push(ActiveMove {
@@ -377,7 +427,9 @@ impl Sim {
         }
         for m in &self.state.moves {
             let target = m.at(tick + 1);
-            self.state.physics.set_obstacle_target(&self.state.obstacles[m.obstacle], &target);
+            self.state
+                .physics
+                .set_obstacle_target(&self.state.obstacles[m.obstacle], &target);
         }
         self.state.moves.retain(|m| m.end_tick > tick + 1);
     }

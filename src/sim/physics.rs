@@ -85,7 +85,9 @@ pub struct PhysicsScratch {
 
 impl Default for PhysicsScratch {
     fn default() -> Self {
-        PhysicsScratch { pipeline: PhysicsPipeline::new() }
+        PhysicsScratch {
+            pipeline: PhysicsPipeline::new(),
+        }
     }
 }
 
@@ -175,7 +177,9 @@ impl PhysicsState {
     pub fn add_ground(&mut self, z: f64, friction: f64, restitution: f64) {
         const HALF_SIZE: f64 = 10_000.0;
         const HALF_DEPTH: f64 = 10.0;
-        let body = self.bodies.insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, z - HALF_DEPTH)));
+        let body = self
+            .bodies
+            .insert(RigidBodyBuilder::fixed().translation(Vector::new(0.0, 0.0, z - HALF_DEPTH)));
         let c = ColliderBuilder::cuboid(HALF_SIZE, HALF_SIZE, HALF_DEPTH)
             .friction(friction)
             .restitution(restitution)
@@ -191,7 +195,11 @@ impl PhysicsState {
         restitution: f64,
         movable: bool,
     ) -> Result<ObstacleBody, String> {
-        let builder = if movable { RigidBodyBuilder::kinematic_position_based() } else { RigidBodyBuilder::fixed() };
+        let builder = if movable {
+            RigidBodyBuilder::kinematic_position_based()
+        } else {
+            RigidBodyBuilder::fixed()
+        };
         let body = self.bodies.insert(builder.pose(pose(&s.pose)));
         let (sh, offset) = shape(&s.geometry, false)?;
         let c = ColliderBuilder::new(sh)
@@ -243,7 +251,11 @@ impl PhysicsState {
                 .user_data(Owner::Vehicle(index).encode());
             colliders.push(self.colliders.insert_with_parent(c, body, &mut self.bodies));
         }
-        Ok(VehicleBody { body, colliders, com_b: *com_b })
+        Ok(VehicleBody {
+            body,
+            colliders,
+            com_b: *com_b,
+        })
     }
 
     /// Pose of the vehicle's base link frame in the world.
@@ -275,7 +287,10 @@ impl PhysicsState {
 
     pub fn obstacle_pose(&self, ob: &ObstacleBody) -> Transform {
         let p = self.bodies[ob.body].position();
-        Transform { rotation: nq(p.rotation), translation: nv(p.translation) }
+        Transform {
+            rotation: nq(p.rotation),
+            translation: nv(p.translation),
+        }
     }
 
     /// Where a kinematic obstacle is at the end of the next step.
@@ -302,8 +317,11 @@ impl PhysicsState {
     /// Drift, collision detection and contact solve for one step; `settled`: every body in
     /// contact was already resting, so the cheaper correction suffices.
     pub fn step(&mut self, scratch: &mut PhysicsScratch, settled: bool) {
-        self.params.num_internal_stabilization_iterations =
-            if settled { RESTING_STABILIZATION_ITERATIONS } else { IMPACT_STABILIZATION_ITERATIONS };
+        self.params.num_internal_stabilization_iterations = if settled {
+            RESTING_STABILIZATION_ITERATIONS
+        } else {
+            IMPACT_STABILIZATION_ITERATIONS
+        };
         scratch.pipeline.step(
             Vector::ZERO,
             &self.params,
@@ -345,7 +363,12 @@ impl PhysicsState {
                     }
                     None => (Vec3::zeros(), Vec3::zeros()),
                 };
-                out.push(ContactSample { other, impulse, point_w, normal_w });
+                out.push(ContactSample {
+                    other,
+                    impulse,
+                    point_w,
+                    normal_w,
+                });
             }
         }
     }
@@ -358,7 +381,11 @@ impl PhysicsState {
         let mut deepest: Option<(Owner, f64)> = None;
         for &ch in &vb.colliders {
             for pair in self.narrow_phase.contact_pairs_with(ch) {
-                let theirs = if pair.collider1 == ch { pair.collider2 } else { pair.collider1 };
+                let theirs = if pair.collider1 == ch {
+                    pair.collider2
+                } else {
+                    pair.collider1
+                };
                 let depth = pair.find_deepest_contact().map_or(0.0, |(_, c)| -c.dist);
                 if depth > tolerance && deepest.is_none_or(|(_, d)| depth > d) {
                     deepest = Some((Owner::decode(self.colliders[theirs].user_data), depth));

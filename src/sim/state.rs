@@ -87,7 +87,11 @@ impl ActiveMove {
     /// Pose at `tick`, linear in position and spherical-linear in attitude.
     pub fn at(&self, tick: u64) -> Transform {
         let span = (self.end_tick - self.start_tick) as f64;
-        let s = if span <= 0.0 { 1.0 } else { ((tick - self.start_tick) as f64 / span).clamp(0.0, 1.0) };
+        let s = if span <= 0.0 {
+            1.0
+        } else {
+            ((tick - self.start_tick) as f64 / span).clamp(0.0, 1.0)
+        };
         Transform {
             rotation: self.from.rotation.slerp(&self.to.rotation, s),
             translation: self.from.translation.lerp(&self.to.translation, s),

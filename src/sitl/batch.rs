@@ -117,14 +117,22 @@ pub struct BatchReport {
 }
 
 fn controller_name(c: ControllerKind) -> String {
-    clap::ValueEnum::to_possible_value(&c).map(|p| p.get_name().to_string()).unwrap_or_default()
+    clap::ValueEnum::to_possible_value(&c)
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
 }
 
 /// The variations of a batch, from its seed.
 pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
     let m = opts.mismatch;
-    let scale = |rng: &mut rand_chacha::ChaCha8Rng| if m > 0.0 { rng.random_range(1.0 - m..=1.0 + m) } else { 1.0 };
+    let scale = |rng: &mut rand_chacha::ChaCha8Rng| {
+        if m > 0.0 {
+            rng.random_range(1.0 - m..=1.0 + m)
+        } else {
+            1.0
+        }
+    };
     let t_end = world.duration_s();
     (0..opts.runs)
         .map(|index| {
@@ -133,7 +141,10 @@ pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
                 index,
                 // Sensor noise differs per run and per batch seed (seed 1 keeps the world seed
                 // + 1 + index it always had; every other seed gets its own 2³² block).
-                world_seed: world.seed.wrapping_add(1 + index as u64).wrapping_add(opts.seed.wrapping_sub(1) << 32),
+                world_seed: world
+                    .seed
+                    .wrapping_add(1 + index as u64)
+                    .wrapping_add(opts.seed.wrapping_sub(1) << 32),
                 mass_scale: scale(&mut rng),
                 inertia_scale: scale(&mut rng),
                 motor_constant_scale: scale(&mut rng),
@@ -155,8 +166,9 @@ pub fn varied_world(world: &WorldModel, v: &Variation) -> Result<WorldModel, Run
         ..Default::default()
     };
     for spec in &mut w.vehicles {
-        spec.model =
-            mismatch.apply(&spec.model).map_err(|e| RunError::Io(format!("mismatch {}: {}", e.field, e.message)))?;
+        spec.model = mismatch
+            .apply(&spec.model)
+            .map_err(|e| RunError::Io(format!("mismatch {}: {}", e.field, e.message)))?;
     }
     let tick = crate::time::step_at_or_after(w.dt_ns, v.gust_start_s);
     let end_tick = crate::time::step_at_or_after(w.dt_ns, v.gust_start_s + 2.0);
@@ -183,8 +195,11 @@ fn acceptable(f: &FlipReport) -> bool {
 /// Runs the batch; `progress` is called after each finished run with (done, total).
 pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, usize) + Sync)) -> BatchReport {
     let vars = variations(world, opts);
-    let jobs: Vec<(usize, ControllerKind)> =
-        opts.controllers.iter().flat_map(|c| (0..vars.len()).map(move |i| (i, *c))).collect();
+    let jobs: Vec<(usize, ControllerKind)> = opts
+        .controllers
+        .iter()
+        .flat_map(|c| (0..vars.len()).map(move |i| (i, *c)))
+        .collect();
     let next = AtomicUsize::new(0);
     let done = AtomicUsize::new(0);
     let results: Mutex<Vec<BatchRun>> = Mutex::new(Vec::new());
@@ -192,9 +207,14 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
         for _ in 0..opts.jobs.max(1) {
             scope.spawn(|| loop {
                 let k = next.fetch_add(1, Ordering::SeqCst);
-                let Some(&(i, controller)) = jobs.get(k) else { break };
+                let Some(&(i, controller)) = jobs.get(k) else {
+                    break;
+                };
                 let paths = RecordPaths {
-                    log: opts.log_dir.as_ref().map(|d| d.join(format!("{}-{i}.csv", controller_name(controller)))),
+                    log: opts
+                        .log_dir
+                        .as_ref()
+                        .map(|d| d.join(format!("{}-{i}.csv", controller_name(controller)))),
                     ..Default::default()
                 };
                 let outcome =
@@ -256,7 +276,12 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
         seed: opts.seed,
         mismatch: opts.mismatch,
         gust_m_s: opts.gust_m_s,
-        acceptance: [MAX_ALTITUDE_LOSS_M, MAX_HORIZONTAL_DEVIATION_M, MAX_OVER_ROTATION_DEG, MAX_TIME_TO_UPRIGHT_S],
+        acceptance: [
+            MAX_ALTITUDE_LOSS_M,
+            MAX_HORIZONTAL_DEVIATION_M,
+            MAX_OVER_ROTATION_DEG,
+            MAX_TIME_TO_UPRIGHT_S,
+        ],
         stats,
         variations: vars,
         runs,
@@ -293,7 +318,9 @@ pub fn table(r: &BatchReport) -> String {
     );
     for c in &r.stats {
         let d = |x: &Option<Distribution>| {
-            x.as_ref().map(|d| format!("{:.3} / {:.3} / {:.3}", d.median, d.p95, d.max)).unwrap_or_else(|| "-".into())
+            x.as_ref()
+                .map(|d| format!("{:.3} / {:.3} / {:.3}", d.median, d.p95, d.max))
+                .unwrap_or_else(|| "-".into())
         };
         let _ = writeln!(
             s,

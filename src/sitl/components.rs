@@ -36,9 +36,12 @@ pub enum ControllerKind {
 pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -> Result<Box<dyn Estimator>, RunError> {
     let v = &world.vehicles[vehicle];
     Ok(match kind {
-        EstimatorKind::Ekf => {
-            Box::new(Ekf::new(EkfConfig::new(&v.sensors, Some(&v.nominal), world.gravity_w, world.control_period_ns())))
-        }
+        EstimatorKind::Ekf => Box::new(Ekf::new(EkfConfig::new(
+            &v.sensors,
+            Some(&v.nominal),
+            world.gravity_w,
+            world.control_period_ns(),
+        ))),
         EstimatorKind::DeadReckoning => Box::new(DeadReckoning::new(&v.sensors, world.gravity_w)),
         EstimatorKind::GroundTruth => Box::new(GroundTruth),
     })
@@ -82,11 +85,27 @@ pub fn make_controller(
                 )),
                 None => None,
             };
-            Box::new(Mission::new(&v.nominal, g, dt, &v.mission, v.pose.translation, yaw, flip))
+            Box::new(Mission::new(
+                &v.nominal,
+                g,
+                dt,
+                &v.mission,
+                v.pose.translation,
+                yaw,
+                flip,
+            ))
         }
         ControllerKind::Clover => {
             let flip: Box<dyn crate::controller::flip::FlipExecutor> = Box::new(CloverFlip::new(&v.nominal, g, dt));
-            Box::new(Mission::new(&v.nominal, g, dt, &v.mission, v.pose.translation, yaw, Some(flip)))
+            Box::new(Mission::new(
+                &v.nominal,
+                g,
+                dt,
+                &v.mission,
+                v.pose.translation,
+                yaw,
+                Some(flip),
+            ))
         }
     })
 }

@@ -55,7 +55,13 @@ pub fn run_observed(
             let est = estimators[v].update(&frame);
             let out = controllers[v].update(&est);
             recorder.record(&runner, v, &frame, &est, &out)?;
-            observe(&TickView { runner: &runner, vehicle: v, frame: &frame, estimate: &est, output: &out });
+            observe(&TickView {
+                runner: &runner,
+                vehicle: v,
+                frame: &frame,
+                estimate: &est,
+                output: &out,
+            });
             runner.apply(v, &out.motors)?;
         }
         if runner.finished() {

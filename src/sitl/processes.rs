@@ -35,7 +35,10 @@ struct Membership {
 
 impl Membership {
     fn join(instance: &Instance, name: &str) -> Result<Membership, RunError> {
-        Ok(Membership { bus: Some(Bus::open(instance, name, true).map_err(t)?), linger: Duration::ZERO })
+        Ok(Membership {
+            bus: Some(Bus::open(instance, name, true).map_err(t)?),
+            linger: Duration::ZERO,
+        })
     }
 }
 
@@ -80,7 +83,10 @@ fn t(e: crate::transport::TransportError) -> RunError {
 /// Fails for a CPU this process may not run on (or beyond what a CPU set holds).
 pub fn pin_to_cpu(cpu: usize) -> std::io::Result<()> {
     if cpu >= libc::CPU_SETSIZE as usize {
-        return Err(std::io::Error::new(std::io::ErrorKind::InvalidInput, "beyond the largest CPU index"));
+        return Err(std::io::Error::new(
+            std::io::ErrorKind::InvalidInput,
+            "beyond the largest CPU index",
+        ));
     }
     // SAFETY: a zeroed cpu_set_t is valid; CPU_SET (index checked above) and sched_setaffinity
     // only read/write it.
@@ -238,7 +244,11 @@ impl SensorSubs {
         let has = |bit| clock.sensors & bit != 0;
         let odometry = take_tick(&self.odometry, k, |m| m.stamp.tick)?
             .ok_or_else(|| RunError::Transport(format!("tick {k}: the clock arrived without odometry")))?;
-        let mut f = SensorFrame { clock, odometry, ..Default::default() };
+        let mut f = SensorFrame {
+            clock,
+            odometry,
+            ..Default::default()
+        };
         if has(sensor_bits::IMU) {
             f.imu = take_tick(&self.imu, k, |m| m.stamp.tick)?;
         }
@@ -298,8 +308,14 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         pubs.push(SensorPubs::new(&bus, &v.name)?);
         wake_estimator.push(bus.notifier(&v.name, Wake::Estimator).map_err(t)?);
     }
-    let mut recorder =
-        Recorder::new(&world, &RecordPaths { log: opts.log.clone(), mcap: opts.mcap.clone(), live: opts.foxglove })?;
+    let mut recorder = Recorder::new(
+        &world,
+        &RecordPaths {
+            log: opts.log.clone(),
+            mcap: opts.mcap.clone(),
+            live: opts.foxglove,
+        },
+    )?;
     let mut runner = WorldRunner::new(world)?;
 
     for (i, name) in names.iter().enumerate() {
@@ -310,7 +326,9 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
                 && pubs[i].clock.subscribers() >= 2
         })?;
     }
-    wait_until("every controller's wake-up notifier", || waiter.notifiers() >= names.len())?;
+    wait_until("every controller's wake-up notifier", || {
+        waiter.notifiers() >= names.len()
+    })?;
 
     let start = Instant::now();
     let mut cycles_ns = Vec::with_capacity((runner.end_tick() as usize + 1).min(1 << 20));
@@ -334,9 +352,17 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
                     timeout.as_secs_f64()
                 ))
             })?;
-            let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?
-                .unwrap_or(FlightPhase { stamp: cmd.stamp, ..Default::default() });
-            recorder.record(&runner, i, &frames[i], &est, &crate::controller::ControlOutput { motors: *cmd, phase })?;
+            let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?.unwrap_or(FlightPhase {
+                stamp: cmd.stamp,
+                ..Default::default()
+            });
+            recorder.record(
+                &runner,
+                i,
+                &frames[i],
+                &est,
+                &crate::controller::ControlOutput { motors: *cmd, phase },
+            )?;
             runner.apply(i, cmd)?;
         }
         if runner.finished() {
@@ -350,9 +376,16 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
             }
         }
     }
-    let summary = recorder.finish(&runner, "sitl", start.elapsed().as_secs_f64(), LockstepStats::from_ns(cycles_ns))?;
+    let summary = recorder.finish(
+        &runner,
+        "sitl",
+        start.elapsed().as_secs_f64(),
+        LockstepStats::from_ns(cycles_ns),
+    )?;
     if let Some(p) = &opts.summary {
-        summary.write(p).map_err(|e| RunError::Io(format!("{}: {e}", p.display())))?;
+        summary
+            .write(p)
+            .map_err(|e| RunError::Io(format!("{}: {e}", p.display())))?;
     }
     // After a failure the error goes out at once (a supervisor reports the first process to
     // fail, and the peers may be why); after a run the peers are leaving anyway.
@@ -382,12 +415,21 @@ fn collect_commands(
             return Ok(got.into_iter().map(|g| g.expect("checked")).collect());
         }
         let now = Instant::now();
-        let woke = if now < deadline { waiter.wait(deadline - now).map_err(t)? } else { Woke::TimedOut };
+        let woke = if now < deadline {
+            waiter.wait(deadline - now).map_err(t)?
+        } else {
+            Woke::TimedOut
+        };
         match woke {
             Woke::Notified => continue,
             Woke::Interrupted => return Err(RunError::Transport("interrupted".into())),
             Woke::TimedOut => {
-                let late: Vec<&String> = names.iter().zip(&got).filter(|(_, g)| g.is_none()).map(|(n, _)| n).collect();
+                let late: Vec<&String> = names
+                    .iter()
+                    .zip(&got)
+                    .filter(|(_, g)| g.is_none())
+                    .map(|(n, _)| n)
+                    .collect();
                 let dead = bus.dead_nodes();
                 if let Some(d) = dead.first() {
                     return Err(RunError::Transport(format!(
@@ -437,7 +479,10 @@ fn next<T: crate::transport::ipc::Message>(
                     }));
                 }
                 if silent > PEER_SILENCE_LIMIT {
-                    return Err(RunError::Transport(format!("no tick for {} s", PEER_SILENCE_LIMIT.as_secs())));
+                    return Err(RunError::Transport(format!(
+                        "no tick for {} s",
+                        PEER_SILENCE_LIMIT.as_secs()
+                    )));
                 }
             }
         }
@@ -466,7 +511,9 @@ pub fn serve_estimator(
     let bus = Membership::join(instance, &Instance::node_name("estimator", Some(name)))?;
     let subs = SensorSubs::new(&bus, name)?;
     let waiter = bus.waiter(name, Wake::Estimator).map_err(t)?;
-    let estimate = bus.publisher::<VehicleStateEstimate>(name, Topic::Estimate).map_err(t)?;
+    let estimate = bus
+        .publisher::<VehicleStateEstimate>(name, Topic::Estimate)
+        .map_err(t)?;
     let wake_controller = bus.notifier(name, Wake::Controller).map_err(t)?;
     let mut ticks = 0;
     loop {
@@ -501,7 +548,9 @@ pub fn serve_controller(
 ) -> Result<u64, RunError> {
     let name = &world.vehicles[vehicle].name;
     let bus = Membership::join(instance, &Instance::node_name("controller", Some(name)))?;
-    let estimates = bus.subscriber::<VehicleStateEstimate>(name, Topic::Estimate).map_err(t)?;
+    let estimates = bus
+        .subscriber::<VehicleStateEstimate>(name, Topic::Estimate)
+        .map_err(t)?;
     let clock = bus.subscriber::<Clock>(name, Topic::Clock).map_err(t)?;
     let waiter = bus.waiter(name, Wake::Controller).map_err(t)?;
     let motors = bus.publisher::<ActuatorMotors>(name, Topic::Motors).map_err(t)?;
@@ -553,8 +602,13 @@ mod tests {
         let inst = Scoped(Instance::new(&format!("tlate{}", std::process::id())).unwrap());
         let bus = Bus::open(&inst.0, "world", false).unwrap();
         let sub = bus.subscriber::<VehicleStateEstimate>("quad", Topic::Estimate).unwrap();
-        let stamp =
-            |tick| VehicleStateEstimate { stamp: Stamp { tick, time_ns: tick * 4_000_000 }, ..Default::default() };
+        let stamp = |tick| VehicleStateEstimate {
+            stamp: Stamp {
+                tick,
+                time_ns: tick * 4_000_000,
+            },
+            ..Default::default()
+        };
         let short = Duration::from_millis(5);
         assert!(take_tick_within(&sub, 7, |m| m.stamp.tick, short).unwrap().is_none());
         std::thread::scope(|s| {
@@ -562,7 +616,9 @@ mod tests {
             s.spawn(move || {
                 // The estimator's side, in its own thread: publishes ticks 7 and 8 after a while.
                 let other = Bus::open(id, "estimator", false).unwrap();
-                let publisher = other.publisher::<VehicleStateEstimate>("quad", Topic::Estimate).unwrap();
+                let publisher = other
+                    .publisher::<VehicleStateEstimate>("quad", Topic::Estimate)
+                    .unwrap();
                 std::thread::sleep(Duration::from_millis(30));
                 publisher.send(&stamp(7)).unwrap();
                 publisher.send(&stamp(8)).unwrap();
@@ -570,6 +626,9 @@ mod tests {
             let got = take_tick_within(&sub, 7, |m| m.stamp.tick, Duration::from_secs(10)).unwrap();
             assert_eq!(got.map(|m| m.stamp.tick), Some(7));
         });
-        assert!(take_tick_within(&sub, 9, |m| m.stamp.tick, short).unwrap().is_none(), "another tick is not this one");
+        assert!(
+            take_tick_within(&sub, 9, |m| m.stamp.tick, short).unwrap().is_none(),
+            "another tick is not this one"
+        );
     }
 }

@@ -67,7 +67,11 @@ impl Recorder {
             log,
             mcap,
             live,
-            trackers: world.vehicles.iter().map(|v| VehicleTracker::new(&v.name, v.pose.translation.into())).collect(),
+            trackers: world
+                .vehicles
+                .iter()
+                .map(|v| VehicleTracker::new(&v.name, v.pose.translation.into()))
+                .collect(),
             evaluators: vec![None; names.len()],
             flips: names.iter().map(|n| FlipTracker::new(n)).collect(),
             names,
@@ -90,11 +94,9 @@ impl Recorder {
         self.flips[vehicle].observe(&frame.odometry, &out.phase);
         if est.source != estimate_source::GROUND_TRUTH {
             let name = &self.names[vehicle];
-            self.evaluators[vehicle].get_or_insert_with(|| Evaluator::new(name, estimator_name(est.source))).observe(
-                &frame.odometry,
-                est,
-                runner.true_imu_biases(vehicle),
-            );
+            self.evaluators[vehicle]
+                .get_or_insert_with(|| Evaluator::new(name, estimator_name(est.source)))
+                .observe(&frame.odometry, est, runner.true_imu_biases(vehicle));
         }
         if let Some(log) = self.log.as_mut() {
             log.record(vehicle, frame, est, cmd, &out.phase)
@@ -119,7 +121,8 @@ impl Recorder {
         lockstep: Option<LockstepStats>,
     ) -> Result<RunSummary, RunError> {
         if let Some(log) = self.log.as_mut() {
-            log.flush().map_err(|e| RunError::Io(format!("{}: {e}", log.path().display())))?;
+            log.flush()
+                .map_err(|e| RunError::Io(format!("{}: {e}", log.path().display())))?;
         }
         let sim_time = runner.sim().time_s();
         Ok(RunSummary {
@@ -172,7 +175,12 @@ fn record_mcap(
     }
     m.write(&topic("vehicle_odometry"), "rotorsim.VehicleOdometry", t, &f.odometry)?;
     m.write_pose(vehicle, t, &f.odometry.position_m, &f.odometry.q_wxyz)?;
-    m.write(&topic("vehicle_state_estimate"), "rotorsim.VehicleStateEstimate", t, est)?;
+    m.write(
+        &topic("vehicle_state_estimate"),
+        "rotorsim.VehicleStateEstimate",
+        t,
+        est,
+    )?;
     m.write(&topic("actuator_motors"), "rotorsim.ActuatorMotors", t, cmd)?;
     m.write(&topic("flight_phase"), "rotorsim.FlightPhase", t, &out.phase)?;
     for c in contacts.iter().filter(|c| c.tick < t) {

@@ -59,13 +59,30 @@ impl WorldRunner {
         let w = sim.world();
         let mut suites = Vec::new();
         for (i, v) in w.vehicles.iter().enumerate() {
-            let mut suite =
-                SensorSuite::new(&v.sensors, w.seed, &v.name, w.dt_ns, control_steps, w.gravity_w, v.pose.rotation)
-                    .map_err(|error| RunError::Sensors { vehicle: v.name.clone(), error })?;
+            let mut suite = SensorSuite::new(
+                &v.sensors,
+                w.seed,
+                &v.name,
+                w.dt_ns,
+                control_steps,
+                w.gravity_w,
+                v.pose.rotation,
+            )
+            .map_err(|error| RunError::Sensors {
+                vehicle: v.name.clone(),
+                error,
+            })?;
             suite.sample(0, &truth(&sim, i), &|o, d, max| sim.cast_ray(o, d, max, Some(i)));
             suites.push(suite);
         }
-        Ok(WorldRunner { sim, contacts: Vec::new(), suites, tick: 0, control_steps, end_tick })
+        Ok(WorldRunner {
+            sim,
+            contacts: Vec::new(),
+            suites,
+            tick: 0,
+            control_steps,
+            end_tick,
+        })
     }
 
     pub fn sim(&self) -> &Sim {
@@ -108,7 +125,11 @@ impl WorldRunner {
     pub fn apply(&mut self, vehicle: usize, cmd: &ActuatorMotors) -> Result<(), RunError> {
         if cmd.stamp.tick != self.tick {
             let name = self.world().vehicles[vehicle].name.clone();
-            return Err(RunError::WrongTick { vehicle: name, expected: self.tick, got: cmd.stamp.tick });
+            return Err(RunError::WrongTick {
+                vehicle: name,
+                expected: self.tick,
+                got: cmd.stamp.tick,
+            });
         }
         self.sim.set_motor_commands(vehicle, cmd.commands())?;
         Ok(())
@@ -125,7 +146,10 @@ impl WorldRunner {
         for _ in 0..self.control_steps {
             if let StepOutcome::Diverged { vehicle } = self.sim.step() {
                 let name = self.world().vehicles[vehicle].name.clone();
-                return Err(RunError::Diverged { vehicle: name, t_s: self.sim.time_s() });
+                return Err(RunError::Diverged {
+                    vehicle: name,
+                    t_s: self.sim.time_s(),
+                });
             }
             self.contacts.extend_from_slice(self.sim.contact_events());
             let step = self.sim.tick();

@@ -89,7 +89,9 @@ fn interrupted_flag() -> Arc<AtomicBool> {
 }
 
 fn value_name<T: clap::ValueEnum>(v: &T) -> String {
-    v.to_possible_value().map(|p| p.get_name().to_string()).unwrap_or_default()
+    v.to_possible_value()
+        .map(|p| p.get_name().to_string())
+        .unwrap_or_default()
 }
 
 fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc, SitlError> {
@@ -102,8 +104,20 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
         .map_err(|e| SitlError::Spawn(format!("cannot start {label} ({}): {e}", exe.display())))?;
     let last_error = Arc::new(std::sync::Mutex::new(String::new()));
     let streams = [
-        (child.stdout.take().map(|s| Box::new(s) as Box<dyn std::io::Read + Send>), false),
-        (child.stderr.take().map(|s| Box::new(s) as Box<dyn std::io::Read + Send>), true),
+        (
+            child
+                .stdout
+                .take()
+                .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+            false,
+        ),
+        (
+            child
+                .stderr
+                .take()
+                .map(|s| Box::new(s) as Box<dyn std::io::Read + Send>),
+            true,
+        ),
     ];
     for (stream, is_err) in streams {
         let Some(stream) = stream else { continue };
@@ -122,7 +136,12 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
             }
         });
     }
-    Ok(Proc { label: label.to_string(), child, done: None, last_error })
+    Ok(Proc {
+        label: label.to_string(),
+        child,
+        done: None,
+        last_error,
+    })
 }
 
 fn terminate(procs: &mut [Proc]) {
@@ -179,7 +198,11 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     }
     let mut world_args = vec!["world".to_string(), world_path.clone()];
     world_args.extend(common.clone());
-    world_args.extend(["--summary".to_string(), summary_path.display().to_string(), "--quiet".to_string()]);
+    world_args.extend([
+        "--summary".to_string(),
+        summary_path.display().to_string(),
+        "--quiet".to_string(),
+    ]);
     if let Some(l) = &opts.log {
         world_args.extend(["--log".to_string(), l.display().to_string()]);
     }
@@ -243,7 +266,11 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
                     } else {
                         format!("{}: {}", describe(&s), said.trim_start_matches("rotorsim: error: "))
                     };
-                    failed = Some(SitlError::ProcessFailed { process: p.label.clone(), pid: p.child.id(), how });
+                    failed = Some(SitlError::ProcessFailed {
+                        process: p.label.clone(),
+                        pid: p.child.id(),
+                        how,
+                    });
                 }
             }
         }
@@ -271,7 +298,9 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     };
     terminate(&mut procs);
     if let Some(f) = failure {
-        let _ = std::fs::remove_file(&summary_path).ok().filter(|_| opts.summary.is_none());
+        let _ = std::fs::remove_file(&summary_path)
+            .ok()
+            .filter(|_| opts.summary.is_none());
         return Err(f);
     }
     let text = std::fs::read_to_string(&summary_path)

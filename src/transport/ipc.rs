@@ -27,7 +27,10 @@ pub struct TransportError {
 }
 
 fn err(what: impl Into<String>, e: impl std::fmt::Display) -> TransportError {
-    TransportError { what: what.into(), detail: e.to_string() }
+    TransportError {
+        what: what.into(),
+        detail: e.to_string(),
+    }
 }
 
 /// A message type that may cross the bus.
@@ -45,7 +48,8 @@ pub fn config(instance: &Instance) -> Result<Config, TransportError> {
     let root = instance.root();
     std::fs::create_dir_all(&root).map_err(|e| err(format!("root {}", root.display()), e))?;
     let root = format!("{}/", root.display());
-    cfg.global.set_root_path(&Path::new(root.as_bytes()).map_err(|e| err("root", format!("{e:?}")))?);
+    cfg.global
+        .set_root_path(&Path::new(root.as_bytes()).map_err(|e| err("root", format!("{e:?}")))?);
     Ok(cfg)
 }
 
@@ -68,15 +72,22 @@ impl Bus {
     /// `handle_signals`: let SIGINT/SIGTERM end waits instead of the process.
     pub fn open(instance: &Instance, name: &str, handle_signals: bool) -> Result<Bus, TransportError> {
         let cfg = config(instance)?;
-        let mode =
-            if handle_signals { SignalHandlingMode::HandleTerminationRequests } else { SignalHandlingMode::Disabled };
+        let mode = if handle_signals {
+            SignalHandlingMode::HandleTerminationRequests
+        } else {
+            SignalHandlingMode::Disabled
+        };
         let node = NodeBuilder::new()
             .name(&NodeName::new(name).map_err(|e| err("node name", format!("{e:?}")))?)
             .config(&cfg)
             .signal_handling_mode(mode)
             .create::<ipc::Service>()
             .map_err(|e| err(format!("node {name}"), e))?;
-        Ok(Bus { node, cfg, instance: instance.clone() })
+        Ok(Bus {
+            node,
+            cfg,
+            instance: instance.clone(),
+        })
     }
 
     pub fn instance(&self) -> &Instance {
@@ -121,7 +132,10 @@ impl Bus {
 
     pub fn publisher<T: Message>(&self, vehicle: &str, topic: Topic) -> Result<Pub<T>, TransportError> {
         let service = self.pubsub::<T>(vehicle, topic)?;
-        let port = service.publisher_builder().create().map_err(|e| err(format!("publisher {}", topic.name()), e))?;
+        let port = service
+            .publisher_builder()
+            .create()
+            .map_err(|e| err(format!("publisher {}", topic.name()), e))?;
         Ok(Pub { port, service })
     }
 
@@ -137,18 +151,28 @@ impl Bus {
 
     pub fn notifier(&self, vehicle: &str, wake: Wake) -> Result<Notify, TransportError> {
         let service = self.event(vehicle, wake)?;
-        let port = service.notifier_builder().create().map_err(|e| err(format!("notifier {}", wake.name()), e))?;
+        let port = service
+            .notifier_builder()
+            .create()
+            .map_err(|e| err(format!("notifier {}", wake.name()), e))?;
         Ok(Notify { port, service })
     }
 
     pub fn waiter(&self, vehicle: &str, wake: Wake) -> Result<Waiter, TransportError> {
         let service = self.event(vehicle, wake)?;
-        let listener = service.listener_builder().create().map_err(|e| err(format!("listener {}", wake.name()), e))?;
+        let listener = service
+            .listener_builder()
+            .create()
+            .map_err(|e| err(format!("listener {}", wake.name()), e))?;
         let waitset = WaitSetBuilder::new()
             .signal_handling_mode(self.node.signal_handling_mode())
             .create::<ipc::Service>()
             .map_err(|e| err("waitset", format!("{e:?}")))?;
-        Ok(Waiter { listener, waitset, service })
+        Ok(Waiter {
+            listener,
+            waitset,
+            service,
+        })
     }
 
     /// Nodes of this instance that died (a killed process), by name.
@@ -157,7 +181,10 @@ impl Bus {
         let _ = Node::<ipc::Service>::list(&self.cfg, |state| {
             if let NodeState::Dead(v) = &state {
                 if let Some(d) = v.details().as_ref() {
-                    dead.push(DeadNode { name: d.name().as_str().to_string(), pid: d.process_id().value() as u32 });
+                    dead.push(DeadNode {
+                        name: d.name().as_str().to_string(),
+                        pid: d.process_id().value() as u32,
+                    });
                 }
             }
             CallbackProgression::Continue
@@ -201,7 +228,11 @@ pub struct Sub<T: Message> {
 impl<T: Message> Sub<T> {
     /// The oldest unread message, if any.
     pub fn receive(&self) -> Result<Option<T>, TransportError> {
-        Ok(self.port.receive().map_err(|e| err("receive", e))?.map(|s| *s.payload()))
+        Ok(self
+            .port
+            .receive()
+            .map_err(|e| err("receive", e))?
+            .map(|s| *s.payload()))
     }
 
     pub fn publishers(&self) -> usize {
@@ -244,7 +275,9 @@ impl Waiter {
     pub fn wait(&self, timeout: Duration) -> Result<Woke, TransportError> {
         // A notification that arrived before we wait is still pending in the listener.
         let mut woke = false;
-        self.listener.try_wait(|_| woke = true).map_err(|e| err("listener", e))?;
+        self.listener
+            .try_wait(|_| woke = true)
+            .map_err(|e| err("listener", e))?;
         if woke {
             return Ok(Woke::Notified);
         }

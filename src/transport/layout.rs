@@ -17,14 +17,26 @@ struct Field {
 
 macro_rules! f {
     ($t:ty, $name:ident, $ty:expr, $unit:expr, $meaning:expr) => {
-        Field { name: stringify!($name), offset: offset_of!($t, $name), ty: $ty, unit: $unit, meaning: $meaning }
+        Field {
+            name: stringify!($name),
+            offset: offset_of!($t, $name),
+            ty: $ty,
+            unit: $unit,
+            meaning: $meaning,
+        }
     };
 }
 
 fn stamp_fields<T>(offset: usize) -> Vec<Field> {
     let _ = size_of::<T>();
     vec![
-        Field { name: "stamp.tick", offset, ty: "u64", unit: "", meaning: "control tick k" },
+        Field {
+            name: "stamp.tick",
+            offset,
+            ty: "u64",
+            unit: "",
+            meaning: "control tick k",
+        },
         Field {
             name: "stamp.time_ns",
             offset: offset + 8,
@@ -37,12 +49,19 @@ fn stamp_fields<T>(offset: usize) -> Vec<Field> {
 
 fn table(out: &mut String, name: &str, type_name: &str, topic: &str, size: usize, about: &str, mut fields: Vec<Field>) {
     let _ = writeln!(out, "### {name}\n");
-    let _ = writeln!(out, "Topic `{topic}`, iceoryx2 type name `{type_name}`, {size} bytes. {about}\n");
+    let _ = writeln!(
+        out,
+        "Topic `{topic}`, iceoryx2 type name `{type_name}`, {size} bytes. {about}\n"
+    );
     let _ = writeln!(out, "| offset | field | type | unit | meaning |");
     let _ = writeln!(out, "|---:|---|---|---|---|");
     fields.sort_by_key(|f| f.offset);
     for f in fields {
-        let _ = writeln!(out, "| {} | `{}` | {} | {} | {} |", f.offset, f.name, f.ty, f.unit, f.meaning);
+        let _ = writeln!(
+            out,
+            "| {} | `{}` | {} | {} | {} |",
+            f.offset, f.name, f.ty, f.unit, f.meaning
+        );
     }
     let _ = writeln!(out);
 }
@@ -75,14 +94,38 @@ pub fn layout_markdown() -> String {
 
     let mut fs = stamp_fields::<VehicleImu>(offset_of!(VehicleImu, stamp));
     fs.extend([
-        f!(VehicleImu, timestamp_sample_ns, "u64", "ns", "time of the last integrated sample"),
+        f!(
+            VehicleImu,
+            timestamp_sample_ns,
+            "u64",
+            "ns",
+            "time of the last integrated sample"
+        ),
         f!(VehicleImu, integral_dt_ns, "u64", "ns", "integration interval"),
         f!(VehicleImu, delta_angle_rad, "f64[3]", "rad", "∫ gyro dt, body FLU"),
-        f!(VehicleImu, delta_velocity_m_s, "f64[3]", "m/s", "∫ specific force dt, body FLU (+g up at rest)"),
+        f!(
+            VehicleImu,
+            delta_velocity_m_s,
+            "f64[3]",
+            "m/s",
+            "∫ specific force dt, body FLU (+g up at rest)"
+        ),
         f!(VehicleImu, gyro_rad_s, "f64[3]", "rad/s", "last gyro sample, body FLU"),
-        f!(VehicleImu, accel_m_s2, "f64[3]", "m/s²", "last accelerometer sample, body FLU"),
+        f!(
+            VehicleImu,
+            accel_m_s2,
+            "f64[3]",
+            "m/s²",
+            "last accelerometer sample, body FLU"
+        ),
         f!(VehicleImu, samples, "u32", "", "samples integrated"),
-        f!(VehicleImu, clipping, "u32", "bits", "axes that saturated: 0–2 accel, 3–5 gyro"),
+        f!(
+            VehicleImu,
+            clipping,
+            "u32",
+            "bits",
+            "axes that saturated: 0–2 accel, 3–5 gyro"
+        ),
     ]);
     table(
         &mut o,
@@ -100,18 +143,40 @@ pub fn layout_markdown() -> String {
         f!(SensorBaro, pressure_pa, "f64", "Pa", "static pressure (ISA)"),
         f!(SensorBaro, temperature_c, "f64", "°C", "air temperature"),
     ]);
-    table(&mut o, "SensorBaro", "rotorsim::SensorBaro", "sensor_baro", size_of::<SensorBaro>(), "", fs);
+    table(
+        &mut o,
+        "SensorBaro",
+        "rotorsim::SensorBaro",
+        "sensor_baro",
+        size_of::<SensorBaro>(),
+        "",
+        fs,
+    );
 
     let mut fs = stamp_fields::<SensorMag>(offset_of!(SensorMag, stamp));
     fs.extend([
         f!(SensorMag, timestamp_sample_ns, "u64", "ns", "sample time"),
         f!(SensorMag, field_gauss, "f64[3]", "Gauss", "magnetic field, body FLU"),
     ]);
-    table(&mut o, "SensorMag", "rotorsim::SensorMag", "sensor_mag", size_of::<SensorMag>(), "", fs);
+    table(
+        &mut o,
+        "SensorMag",
+        "rotorsim::SensorMag",
+        "sensor_mag",
+        size_of::<SensorMag>(),
+        "",
+        fs,
+    );
 
     let mut fs = stamp_fields::<SensorGps>(offset_of!(SensorGps, stamp));
     fs.extend([
-        f!(SensorGps, timestamp_sample_ns, "u64", "ns", "measurement time (the message arrives `delay` later)"),
+        f!(
+            SensorGps,
+            timestamp_sample_ns,
+            "u64",
+            "ns",
+            "measurement time (the message arrives `delay` later)"
+        ),
         f!(SensorGps, latitude_deg, "f64", "deg", "WGS84 latitude"),
         f!(SensorGps, longitude_deg, "f64", "deg", "WGS84 longitude"),
         f!(SensorGps, altitude_m, "f64", "m", "altitude above mean sea level"),
@@ -122,30 +187,72 @@ pub fn layout_markdown() -> String {
         f!(SensorGps, fix_type, "u32", "", "3 = 3D fix"),
         f!(SensorGps, satellites_used, "u32", "", "satellites"),
     ]);
-    table(&mut o, "SensorGps", "rotorsim::SensorGps", "sensor_gps", size_of::<SensorGps>(), "", fs);
+    table(
+        &mut o,
+        "SensorGps",
+        "rotorsim::SensorGps",
+        "sensor_gps",
+        size_of::<SensorGps>(),
+        "",
+        fs,
+    );
 
     let mut fs = stamp_fields::<SensorRange>(offset_of!(SensorRange, stamp));
     fs.extend([
         f!(SensorRange, timestamp_sample_ns, "u64", "ns", "sample time"),
-        f!(SensorRange, distance_m, "f64", "m", "distance along the ray (valid when signal_quality > 0)"),
+        f!(
+            SensorRange,
+            distance_m,
+            "f64",
+            "m",
+            "distance along the ray (valid when signal_quality > 0)"
+        ),
         f!(SensorRange, min_distance_m, "f64", "m", "range limit"),
         f!(SensorRange, max_distance_m, "f64", "m", "range limit"),
         f!(SensorRange, signal_quality, "i32", "", "0 nothing in range, 100 valid"),
         f!(SensorRange, _reserved, "u32", "", "padding, 0"),
     ]);
-    table(&mut o, "SensorRange", "rotorsim::SensorRange", "distance_sensor", size_of::<SensorRange>(), "", fs);
+    table(
+        &mut o,
+        "SensorRange",
+        "rotorsim::SensorRange",
+        "distance_sensor",
+        size_of::<SensorRange>(),
+        "",
+        fs,
+    );
 
     let mut fs = stamp_fields::<EscStatus>(offset_of!(EscStatus, stamp));
     fs.extend([
-        f!(EscStatus, rotor_speed_rad_s, "f64[8]", "rad/s", "rotor speeds, motor order"),
+        f!(
+            EscStatus,
+            rotor_speed_rad_s,
+            "f64[8]",
+            "rad/s",
+            "rotor speeds, motor order"
+        ),
         f!(EscStatus, count, "u32", "", "rotors"),
         f!(EscStatus, failed, "u32", "bits", "bit i: rotor i failed"),
     ]);
-    table(&mut o, "EscStatus", "rotorsim::EscStatus", "esc_status", size_of::<EscStatus>(), "", fs);
+    table(
+        &mut o,
+        "EscStatus",
+        "rotorsim::EscStatus",
+        "esc_status",
+        size_of::<EscStatus>(),
+        "",
+        fs,
+    );
 
     let mut fs = stamp_fields::<VehicleOdometry>(offset_of!(VehicleOdometry, stamp));
     fs.extend([
-        f!(VehicleOdometry, position_m, "f64[3]", "m", "base link origin, world ENU"),
+        f!(
+            VehicleOdometry,
+            position_m,
+            "f64[3]",
+            "m",
+            "base link origin, world ENU"
+        ),
         f!(VehicleOdometry, velocity_m_s, "f64[3]", "m/s", "world ENU"),
         f!(VehicleOdometry, q_wxyz, "f64[4]", "", "attitude body → world, w x y z"),
         f!(VehicleOdometry, angular_velocity_rad_s, "f64[3]", "rad/s", "body FLU"),
@@ -171,10 +278,34 @@ pub fn layout_markdown() -> String {
     fs.extend([
         f!(VehicleStateEstimate, position_m, "f64[3]", "m", "world ENU"),
         f!(VehicleStateEstimate, velocity_m_s, "f64[3]", "m/s", "world ENU"),
-        f!(VehicleStateEstimate, q_wxyz, "f64[4]", "", "attitude body → world, w x y z"),
-        f!(VehicleStateEstimate, angular_velocity_rad_s, "f64[3]", "rad/s", "bias-corrected body rates, FLU"),
-        f!(VehicleStateEstimate, gyro_bias_rad_s, "f64[3]", "rad/s", "estimated gyro bias"),
-        f!(VehicleStateEstimate, accel_bias_m_s2, "f64[3]", "m/s²", "estimated accelerometer bias"),
+        f!(
+            VehicleStateEstimate,
+            q_wxyz,
+            "f64[4]",
+            "",
+            "attitude body → world, w x y z"
+        ),
+        f!(
+            VehicleStateEstimate,
+            angular_velocity_rad_s,
+            "f64[3]",
+            "rad/s",
+            "bias-corrected body rates, FLU"
+        ),
+        f!(
+            VehicleStateEstimate,
+            gyro_bias_rad_s,
+            "f64[3]",
+            "rad/s",
+            "estimated gyro bias"
+        ),
+        f!(
+            VehicleStateEstimate,
+            accel_bias_m_s2,
+            "f64[3]",
+            "m/s²",
+            "estimated accelerometer bias"
+        ),
         f!(
             VehicleStateEstimate,
             variance,
@@ -182,8 +313,20 @@ pub fn layout_markdown() -> String {
             "",
             "error variances: position m², velocity m²/s², attitude rad², gyro bias, accel bias"
         ),
-        f!(VehicleStateEstimate, health, "u32", "bits", "1 valid, 2 aligned, 4 degraded, 8 reset, 16 position aided"),
-        f!(VehicleStateEstimate, source, "u32", "", "0 ground truth, 1 EKF, 2 dead reckoning"),
+        f!(
+            VehicleStateEstimate,
+            health,
+            "u32",
+            "bits",
+            "1 valid, 2 aligned, 4 degraded, 8 reset, 16 position aided"
+        ),
+        f!(
+            VehicleStateEstimate,
+            source,
+            "u32",
+            "",
+            "0 ground truth, 1 EKF, 2 dead reckoning"
+        ),
     ]);
     table(
         &mut o,
@@ -197,7 +340,13 @@ pub fn layout_markdown() -> String {
 
     let mut fs = stamp_fields::<ActuatorMotors>(offset_of!(ActuatorMotors, stamp));
     fs.extend([
-        f!(ActuatorMotors, control_rad_s, "f64[8]", "rad/s", "rotor speed commands, motor order"),
+        f!(
+            ActuatorMotors,
+            control_rad_s,
+            "f64[8]",
+            "rad/s",
+            "rotor speed commands, motor order"
+        ),
         f!(ActuatorMotors, count, "u32", "", "rotors commanded"),
         f!(ActuatorMotors, flags, "u32", "bits", "1 armed"),
     ]);
@@ -228,7 +377,10 @@ mod tests {
         assert_eq!(size_of::<SensorRange>(), 16 + 8 * 4 + 8);
         assert_eq!(size_of::<EscStatus>(), 16 + 64 + 8);
         assert_eq!(size_of::<VehicleOdometry>(), 16 + 8 * 16);
-        assert_eq!(size_of::<VehicleStateEstimate>(), 16 + 8 * (3 + 3 + 4 + 3 + 3 + 3 + 15) + 8);
+        assert_eq!(
+            size_of::<VehicleStateEstimate>(),
+            16 + 8 * (3 + 3 + 4 + 3 + 3 + 3 + 15) + 8
+        );
         assert_eq!(size_of::<ActuatorMotors>(), 16 + 64 + 8);
         assert_eq!(size_of::<FlightPhase>(), 16 + 8 * 6 + 16);
     }

@@ -87,9 +87,13 @@ impl Instance {
 
     /// A fresh id for a run of this process.
     pub fn unique() -> Instance {
-        let nanos =
-            std::time::SystemTime::now().duration_since(std::time::UNIX_EPOCH).map(|d| d.subsec_nanos()).unwrap_or(0);
-        Instance { id: format!("r{}x{:x}", std::process::id(), nanos & 0xffff) }
+        let nanos = std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map(|d| d.subsec_nanos())
+            .unwrap_or(0);
+        Instance {
+            id: format!("r{}x{:x}", std::process::id(), nanos & 0xffff),
+        }
     }
 
     pub fn service(&self, vehicle: &str, leaf: &str) -> String {

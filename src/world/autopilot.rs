@@ -118,15 +118,27 @@ impl AutopilotSection {
         let pwm_min_us = pwm("pwm_min", self.pwm_min, d.pwm_min_us)?;
         let pwm_max_us = pwm("pwm_max", self.pwm_max, d.pwm_max_us)?;
         if pwm_max_us <= pwm_min_us {
-            return Err(("pwm_max", format!("= {pwm_max_us}: must be greater than pwm_min = {pwm_min_us}")));
+            return Err((
+                "pwm_max",
+                format!("= {pwm_max_us}: must be greater than pwm_min = {pwm_min_us}"),
+            ));
         }
         let bind = match &self.bind {
             None => None,
             Some(text) => Some(text.parse::<SocketAddr>().map_err(|_| {
-                ("bind", format!("= {text:?}: not an address of the form ip:port (e.g. \"127.0.0.1:9002\")"))
+                (
+                    "bind",
+                    format!("= {text:?}: not an address of the form ip:port (e.g. \"127.0.0.1:9002\")"),
+                )
             })?),
         };
-        Ok(AutopilotConfig { channels, pwm_min_us, pwm_max_us, curve: self.curve.unwrap_or_default(), bind })
+        Ok(AutopilotConfig {
+            channels,
+            pwm_min_us,
+            pwm_max_us,
+            curve: self.curve.unwrap_or_default(),
+            bind,
+        })
     }
 }
 
@@ -139,14 +151,50 @@ mod tests {
         let c = AutopilotSection::default().compile(4).unwrap();
         assert_eq!(c, AutopilotConfig::default());
         let bad = |s: AutopilotSection| s.compile(4).unwrap_err();
-        assert_eq!(bad(AutopilotSection { channels: Some(vec![1, 2, 3]), ..Default::default() }).0, "channels");
-        assert!(bad(AutopilotSection { channels: Some(vec![1, 2, 3, 33]), ..Default::default() })
-            .1
-            .contains("1 to 32"));
-        assert!(bad(AutopilotSection { channels: Some(vec![1, 2, 2, 4]), ..Default::default() }).1.contains("both"));
-        assert_eq!(bad(AutopilotSection { pwm_min: Some(2000.0), ..Default::default() }).0, "pwm_max");
-        assert_eq!(bad(AutopilotSection { pwm_min: Some(f64::NAN), ..Default::default() }).0, "pwm_min");
-        assert_eq!(bad(AutopilotSection { bind: Some("localhost".into()), ..Default::default() }).0, "bind");
+        assert_eq!(
+            bad(AutopilotSection {
+                channels: Some(vec![1, 2, 3]),
+                ..Default::default()
+            })
+            .0,
+            "channels"
+        );
+        assert!(bad(AutopilotSection {
+            channels: Some(vec![1, 2, 3, 33]),
+            ..Default::default()
+        })
+        .1
+        .contains("1 to 32"));
+        assert!(bad(AutopilotSection {
+            channels: Some(vec![1, 2, 2, 4]),
+            ..Default::default()
+        })
+        .1
+        .contains("both"));
+        assert_eq!(
+            bad(AutopilotSection {
+                pwm_min: Some(2000.0),
+                ..Default::default()
+            })
+            .0,
+            "pwm_max"
+        );
+        assert_eq!(
+            bad(AutopilotSection {
+                pwm_min: Some(f64::NAN),
+                ..Default::default()
+            })
+            .0,
+            "pwm_min"
+        );
+        assert_eq!(
+            bad(AutopilotSection {
+                bind: Some("localhost".into()),
+                ..Default::default()
+            })
+            .0,
+            "bind"
+        );
         let ok = AutopilotSection {
             channels: Some(vec![3, 1, 4, 2]),
             bind: Some("0.0.0.0:9012".into()),

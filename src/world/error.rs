@@ -15,7 +15,12 @@ pub enum WorldError {
         source: std::io::Error,
     },
     #[error("{file}:{line}:{col}: {message}")]
-    Parse { file: String, line: u32, col: u32, message: String },
+    Parse {
+        file: String,
+        line: u32,
+        col: u32,
+        message: String,
+    },
     #[error("{0}")]
     Invalid(InvalidField),
     #[error("{context}: {source}")]

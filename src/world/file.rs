@@ -43,7 +43,10 @@ pub struct SitlSection {
 
 impl Default for SitlSection {
     fn default() -> Self {
-        SitlSection { control_rate: default_control_rate(), command_timeout: default_command_timeout() }
+        SitlSection {
+            control_rate: default_control_rate(),
+            command_timeout: default_command_timeout(),
+        }
     }
 }
 
@@ -70,7 +73,11 @@ pub struct PhysicsSection {
 
 impl Default for PhysicsSection {
     fn default() -> Self {
-        PhysicsSection { dt: default_dt(), gravity: default_gravity(), seed: 0 }
+        PhysicsSection {
+            dt: default_dt(),
+            gravity: default_gravity(),
+            seed: 0,
+        }
     }
 }
 
@@ -111,7 +118,12 @@ pub struct GroundSection {
 
 impl Default for GroundSection {
     fn default() -> Self {
-        GroundSection { enabled: true, height: 0.0, friction: default_friction(), restitution: 0.0 }
+        GroundSection {
+            enabled: true,
+            height: 0.0,
+            friction: default_friction(),
+            restitution: 0.0,
+        }
     }
 }
 
@@ -238,7 +250,12 @@ pub enum EventSection {
     /// Sets the constant wind to `velocity` (m/s, ENU) from `t` on.
     SetWind { t: f64, velocity: [f64; 3] },
     /// External force (N, world ENU) at the vehicle's centre of mass for `duration` s.
-    Push { t: f64, vehicle: String, force: [f64; 3], duration: f64 },
+    Push {
+        t: f64,
+        vehicle: String,
+        force: [f64; 3],
+        duration: f64,
+    },
     /// Rotor `rotor` (motor number, 0-based) loses power: its command is forced to 0.
     MotorFailure { t: f64, vehicle: String, rotor: usize },
     /// Moves an obstacle to `position`/`rpy` over `duration` s (0: at once), linearly.

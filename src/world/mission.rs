@@ -89,9 +89,15 @@ impl MissionSection {
                 }
                 let duration_s = positive("flip.duration", f.duration.unwrap_or(1.0))?;
                 if !(0.5..=3.0).contains(&duration_s) {
-                    return Err(("flip.duration".into(), format!("= {duration_s}: plan a flip of 0.5 to 3 s")));
+                    return Err((
+                        "flip.duration".into(),
+                        format!("= {duration_s}: plan a flip of 0.5 to 3 s"),
+                    ));
                 }
-                Some(FlipConfig { altitude: f.altitude, duration_s })
+                Some(FlipConfig {
+                    altitude: f.altitude,
+                    duration_s,
+                })
             }
             None => None,
         };

@@ -69,11 +69,28 @@ pub struct ScheduledEvent {
 
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventKind {
-    Gust { delta_w: Vec3, end_tick: u64, profile: GustProfile },
-    SetWind { wind_w: Vec3 },
-    Push { vehicle: usize, force_w: Vec3, end_tick: u64 },
-    MotorFailure { vehicle: usize, rotor: usize },
-    MoveObstacle { obstacle: usize, target: Transform, end_tick: u64 },
+    Gust {
+        delta_w: Vec3,
+        end_tick: u64,
+        profile: GustProfile,
+    },
+    SetWind {
+        wind_w: Vec3,
+    },
+    Push {
+        vehicle: usize,
+        force_w: Vec3,
+        end_tick: u64,
+    },
+    MotorFailure {
+        vehicle: usize,
+        rotor: usize,
+    },
+    MoveObstacle {
+        obstacle: usize,
+        target: Transform,
+        end_tick: u64,
+    },
 }
 
 /// SITL settings: the control (lockstep) period and the command timeout.
@@ -110,7 +127,10 @@ impl WorldModel {
     /// Loads and validates a world file; vehicle model paths are relative to it.
     pub fn load(path: &Path) -> Result<WorldModel, WorldError> {
         let file = path.display().to_string();
-        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io { file: file.clone(), source })?;
+        let text = std::fs::read_to_string(path).map_err(|source| WorldError::Io {
+            file: file.clone(),
+            source,
+        })?;
         Self::from_str(&text, path)
     }
 
@@ -129,16 +149,29 @@ impl WorldModel {
             let message = e.message().trim();
             // The field's path too: a wrong type's message ("invalid type: string, expected f64")
             // names no field.
-            let message =
-                if path.is_empty() || path == "." { message.to_string() } else { format!("{path}: {message}") };
-            WorldError::Parse { file: file.clone(), line, col, message }
+            let message = if path.is_empty() || path == "." {
+                message.to_string()
+            } else {
+                format!("{path}: {message}")
+            };
+            WorldError::Parse {
+                file: file.clone(),
+                line,
+                col,
+                message,
+            }
         };
         let de = toml::Deserializer::parse(text).map_err(|e| parse_error(e, String::new()))?;
         let parsed: WorldFile = serde_path_to_error::deserialize(de).map_err(|e| {
             let path = e.path().to_string();
             parse_error(e.into_inner(), path)
         })?;
-        Compiler { text, file: &file, dir: path.parent().unwrap_or(Path::new(".")) }.compile(path, &parsed)
+        Compiler {
+            text,
+            file: &file,
+            dir: path.parent().unwrap_or(Path::new(".")),
+        }
+        .compile(path, &parsed)
     }
 
     pub fn vehicle_index(&self, name: &str) -> Option<usize> {
@@ -162,7 +195,11 @@ impl WorldModel {
             gravity_w: Vec3::new(0.0, 0.0, -crate::math::STANDARD_GRAVITY),
             seed: 0,
             duration_ticks: step_at_or_after(dt_ns, 10.0),
-            ground: Some(Ground { height: 0.0, friction: 0.8, restitution: 0.0 }),
+            ground: Some(Ground {
+                height: 0.0,
+                friction: 0.8,
+                restitution: 0.0,
+            }),
             wind_w: Vec3::zeros(),
             obstacles: Vec::new(),
             vehicles: Vec::new(),
@@ -189,7 +226,10 @@ impl VehicleSpec {
             rotor_speeds: vec![w; model.rotors.len()],
             nominal: model.clone(),
             model,
-            pose: Transform { rotation: Quat::identity(), translation: position },
+            pose: Transform {
+                rotation: Quat::identity(),
+                translation: position,
+            },
             velocity_w: Vec3::zeros(),
             omega_b: Vec3::zeros(),
             sensors: SensorConfig::default(),
@@ -236,7 +276,11 @@ impl<'a> Compiler<'a> {
         if v.is_finite() && v > 0.0 && v <= max {
             Ok(v)
         } else {
-            let shown = if v.abs() >= 1e6 { format!("{v:e}") } else { v.to_string() };
+            let shown = if v.abs() >= 1e6 {
+                format!("{v:e}")
+            } else {
+                v.to_string()
+            };
             Err(self.invalid(path, format!("= {shown}: must be positive and at most {max}")))
         }
     }
@@ -247,7 +291,10 @@ impl<'a> Compiler<'a> {
         if g[2] < 0.0 && g[0] == 0.0 && g[1] == 0.0 {
             Ok(())
         } else {
-            Err(self.invalid(path, format!("= {g:?}: must point down, [0, 0, -g] with g > 0 (the world is ENU)")))
+            Err(self.invalid(
+                path,
+                format!("= {g:?}: must point down, [0, 0, -g] with g > 0 (the world is ENU)"),
+            ))
         }
     }
 
@@ -265,8 +312,11 @@ impl<'a> Compiler<'a> {
         self.gravity(&[Key("physics"), Key("gravity")], &w.physics.gravity)?;
         let control_steps = crate::time::steps_per_period(dt_ns, w.sitl.control_rate)
             .map_err(|e| self.invalid(&[Key("sitl"), Key("control_rate")], e.to_string()))?;
-        let command_timeout_s =
-            self.positive_up_to(&[Key("sitl"), Key("command_timeout")], w.sitl.command_timeout, MAX_COMMAND_TIMEOUT_S)?;
+        let command_timeout_s = self.positive_up_to(
+            &[Key("sitl"), Key("command_timeout")],
+            w.sitl.command_timeout,
+            MAX_COMMAND_TIMEOUT_S,
+        )?;
         let duration = w.scenario.duration.unwrap_or(10.0);
         self.positive_up_to(&[Key("scenario"), Key("duration")], duration, MAX_DURATION_S)?;
 
@@ -286,15 +336,20 @@ impl<'a> Compiler<'a> {
         for (i, o) in w.obstacles.iter().enumerate() {
             let at = |k| [Key("obstacles"), Index(i), Key(k)];
             if o.name.is_empty() || obstacles.iter().any(|x: &Obstacle| x.shape.name == o.name) {
-                return Err(
-                    self.invalid(&at("name"), format!("{:?}: obstacle names must be unique and not empty", o.name))
-                );
+                return Err(self.invalid(
+                    &at("name"),
+                    format!("{:?}: obstacle names must be unique and not empty", o.name),
+                ));
             }
             self.finite(&at("position"), &o.position)?;
             self.finite(&at("rpy"), &o.rpy)?;
             let geometry = self.geometry(&at("shape"), &o.shape)?;
             obstacles.push(Obstacle {
-                shape: PlacedShape { name: o.name.clone(), pose: Transform::from_xyz_rpy(o.position, o.rpy), geometry },
+                shape: PlacedShape {
+                    name: o.name.clone(),
+                    pose: Transform::from_xyz_rpy(o.position, o.rpy),
+                    geometry,
+                },
                 friction: self.non_negative(&at("friction"), o.friction)?,
                 restitution: self.restitution(&at("restitution"), o.restitution)?,
                 movable: false,
@@ -304,7 +359,10 @@ impl<'a> Compiler<'a> {
         let gravity = Vec3::from(w.physics.gravity).norm();
         let mut vehicles: Vec<VehicleSpec> = Vec::new();
         if w.vehicles.is_empty() {
-            return Err(self.invalid(&[Key("vehicles")], "the world has no vehicle (add a [[vehicles]] table)"));
+            return Err(self.invalid(
+                &[Key("vehicles")],
+                "the world has no vehicle (add a [[vehicles]] table)",
+            ));
         }
         for (i, v) in w.vehicles.iter().enumerate() {
             vehicles.push(self.vehicle(i, v, gravity, &vehicles, dt_ns, control_steps)?);
@@ -333,7 +391,9 @@ impl<'a> Compiler<'a> {
             }
         }
         let name = w.scenario.name.clone().unwrap_or_else(|| {
-            path.file_stem().map(|s| s.to_string_lossy().into_owned()).unwrap_or_else(|| "world".into())
+            path.file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_else(|| "world".into())
         });
         Ok(WorldModel {
             source: path.to_path_buf(),
@@ -349,7 +409,10 @@ impl<'a> Compiler<'a> {
             obstacles,
             vehicles,
             events,
-            sitl: SitlSettings { control_steps, command_timeout_s },
+            sitl: SitlSettings {
+                control_steps,
+                command_timeout_s,
+            },
         })
     }
 
@@ -363,14 +426,18 @@ impl<'a> Compiler<'a> {
 
     fn geometry(&self, path: &[Seg], s: &ShapeSection) -> Result<Geometry, WorldError> {
         let g = match s {
-            ShapeSection::Box { size } => Geometry::Box { half_extents: Vec3::from(*size) * 0.5 },
+            ShapeSection::Box { size } => Geometry::Box {
+                half_extents: Vec3::from(*size) * 0.5,
+            },
             ShapeSection::Sphere { radius } => Geometry::Sphere { radius: *radius },
-            ShapeSection::Cylinder { radius, length } => {
-                Geometry::Cylinder { radius: *radius, half_length: length * 0.5 }
-            }
-            ShapeSection::Capsule { radius, length } => {
-                Geometry::Capsule { radius: *radius, half_length: length * 0.5 }
-            }
+            ShapeSection::Cylinder { radius, length } => Geometry::Cylinder {
+                radius: *radius,
+                half_length: length * 0.5,
+            },
+            ShapeSection::Capsule { radius, length } => Geometry::Capsule {
+                radius: *radius,
+                half_length: length * 0.5,
+            },
             ShapeSection::Mesh { file, scale } => {
                 let mut p = path.to_vec();
                 p.push(Seg::Key("scale"));
@@ -396,21 +463,40 @@ impl<'a> Compiler<'a> {
         use Seg::*;
         let at = |k| [Key("vehicles"), Index(i), Key(k)];
         if v.name.is_empty() || earlier.iter().any(|x| x.name == v.name) {
-            return Err(self.invalid(&at("name"), format!("{:?}: vehicle names must be unique and not empty", v.name)));
-        }
-        if !v.name.chars().all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-') {
             return Err(self.invalid(
                 &at("name"),
-                format!("{:?}: use letters, digits, '_' or '-' (it becomes part of topic names)", v.name),
+                format!("{:?}: vehicle names must be unique and not empty", v.name),
+            ));
+        }
+        if !v
+            .name
+            .chars()
+            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
+        {
+            return Err(self.invalid(
+                &at("name"),
+                format!(
+                    "{:?}: use letters, digits, '_' or '-' (it becomes part of topic names)",
+                    v.name
+                ),
             ));
         }
         let model_path = self.dir.join(&v.model);
         if !model_path.is_file() {
-            let what = if model_path.is_dir() { "a directory, not a URDF file" } else { "no such file" };
-            return Err(self.invalid(&at("model"), format!("{:?}: {what} ({})", v.model, model_path.display())));
+            let what = if model_path.is_dir() {
+                "a directory, not a URDF file"
+            } else {
+                "no such file"
+            };
+            return Err(self.invalid(
+                &at("model"),
+                format!("{:?}: {what} ({})", v.model, model_path.display()),
+            ));
         }
-        let base = load_vehicle(&model_path)
-            .map_err(|source| WorldError::Model { context: self.field(&at("model"), ""), source: Box::new(source) })?;
+        let base = load_vehicle(&model_path).map_err(|source| WorldError::Model {
+            context: self.field(&at("model"), ""),
+            source: Box::new(source),
+        })?;
         let nominal = v.overrides.apply(&base).map_err(|e| {
             let path = [Key("vehicles"), Index(i), Key("overrides"), Key(e.field)];
             self.invalid(&path, e.message)
@@ -430,7 +516,10 @@ impl<'a> Compiler<'a> {
         let n = model.rotors.len();
         let rotor_speeds = match (&v.rotor_speeds, v.hover) {
             (Some(_), true) => {
-                return Err(self.invalid(&at("rotor_speeds"), "give either hover = true or rotor_speeds, not both"))
+                return Err(self.invalid(
+                    &at("rotor_speeds"),
+                    "give either hover = true or rotor_speeds, not both",
+                ))
             }
             (Some(speeds), false) => {
                 if speeds.len() != n {
@@ -517,7 +606,10 @@ impl<'a> Compiler<'a> {
         };
         let tick = step_at_or_after(dt_ns, self.non_negative(&at("t"), t)?);
         let end = |duration: f64| -> Result<u64, WorldError> {
-            Ok(step_at_or_after(dt_ns, t + self.non_negative(&at("duration"), duration)?))
+            Ok(step_at_or_after(
+                dt_ns,
+                t + self.non_negative(&at("duration"), duration)?,
+            ))
         };
         let vehicle = |name: &str| {
             vehicles
@@ -526,27 +618,58 @@ impl<'a> Compiler<'a> {
                 .ok_or_else(|| self.invalid(&at("vehicle"), format!("{name:?}: no vehicle of that name")))
         };
         let kind = match e {
-            EventSection::Gust { velocity, duration, profile, .. } => {
+            EventSection::Gust {
+                velocity,
+                duration,
+                profile,
+                ..
+            } => {
                 self.finite(&at("velocity"), velocity)?;
-                EventKind::Gust { delta_w: Vec3::from(*velocity), end_tick: end(*duration)?, profile: *profile }
+                EventKind::Gust {
+                    delta_w: Vec3::from(*velocity),
+                    end_tick: end(*duration)?,
+                    profile: *profile,
+                }
             }
             EventSection::SetWind { velocity, .. } => {
                 self.finite(&at("velocity"), velocity)?;
-                EventKind::SetWind { wind_w: Vec3::from(*velocity) }
+                EventKind::SetWind {
+                    wind_w: Vec3::from(*velocity),
+                }
             }
-            EventSection::Push { vehicle: name, force, duration, .. } => {
+            EventSection::Push {
+                vehicle: name,
+                force,
+                duration,
+                ..
+            } => {
                 self.finite(&at("force"), force)?;
-                EventKind::Push { vehicle: vehicle(name)?, force_w: Vec3::from(*force), end_tick: end(*duration)? }
+                EventKind::Push {
+                    vehicle: vehicle(name)?,
+                    force_w: Vec3::from(*force),
+                    end_tick: end(*duration)?,
+                }
             }
-            EventSection::MotorFailure { vehicle: name, rotor, .. } => {
+            EventSection::MotorFailure {
+                vehicle: name, rotor, ..
+            } => {
                 let v = vehicle(name)?;
                 let n = vehicles[v].model.rotors.len();
                 if *rotor >= n {
                     return Err(self.invalid(&at("rotor"), format!("= {rotor}: {name:?} has motors 0..{}", n - 1)));
                 }
-                EventKind::MotorFailure { vehicle: v, rotor: *rotor }
+                EventKind::MotorFailure {
+                    vehicle: v,
+                    rotor: *rotor,
+                }
             }
-            EventSection::MoveObstacle { obstacle, position, rpy, duration, .. } => {
+            EventSection::MoveObstacle {
+                obstacle,
+                position,
+                rpy,
+                duration,
+                ..
+            } => {
                 self.finite(&at("position"), position)?;
                 self.finite(&at("rpy"), rpy)?;
                 let o = obstacles
@@ -609,7 +732,15 @@ fn sensor_key(s: &str) -> &'static str {
 
 /// Interns the keys of mission field paths for span lookup.
 fn mission_key(s: &str) -> &'static str {
-    const KEYS: &[&str] =
-        &["takeoff_altitude", "hold", "waypoints", "acceptance_radius", "flip", "altitude", "duration", "land"];
+    const KEYS: &[&str] = &[
+        "takeoff_altitude",
+        "hold",
+        "waypoints",
+        "acceptance_radius",
+        "flip",
+        "altitude",
+        "duration",
+        "land",
+    ];
     KEYS.iter().find(|k| s.starts_with(**k)).copied().unwrap_or("mission")
 }

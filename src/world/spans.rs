@@ -62,9 +62,18 @@ mod tests {
         let text =
             "[physics]\ndt = 0.001\n\n[[vehicles]]\nname = 'a'\n\n[[vehicles]]\nname = 'b'\nposition = [0, 0, 1]\n";
         assert_eq!(line_of(text, &[Seg::Key("physics"), Seg::Key("dt")]), Some(2));
-        assert_eq!(line_of(text, &[Seg::Key("vehicles"), Seg::Index(1), Seg::Key("position")]), Some(9));
+        assert_eq!(
+            line_of(text, &[Seg::Key("vehicles"), Seg::Index(1), Seg::Key("position")]),
+            Some(9)
+        );
         // A missing field points at its table's header.
-        assert_eq!(line_of(text, &[Seg::Key("vehicles"), Seg::Index(0), Seg::Key("position")]), Some(4));
-        assert_eq!(path_string(&[Seg::Key("vehicles"), Seg::Index(1), Seg::Key("position")]), "vehicles[1].position");
+        assert_eq!(
+            line_of(text, &[Seg::Key("vehicles"), Seg::Index(0), Seg::Key("position")]),
+            Some(4)
+        );
+        assert_eq!(
+            path_string(&[Seg::Key("vehicles"), Seg::Index(1), Seg::Key("position")]),
+            "vehicles[1].position"
+        );
     }
 }

@@ -45,7 +45,8 @@ pub fn world_with(model: VehicleModel, position: Vec3, hover: bool, ground: bool
     if !ground {
         w.ground = None;
     }
-    w.vehicles.push(VehicleSpec::new("quad", model, position, STANDARD_GRAVITY, hover));
+    w.vehicles
+        .push(VehicleSpec::new("quad", model, position, STANDARD_GRAVITY, hover));
     w
 }
 

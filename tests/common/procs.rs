@@ -55,8 +55,12 @@ impl Drop for TempDir {
 pub fn find_processes(needles: &[&str]) -> Vec<i32> {
     let mut out = Vec::new();
     for entry in std::fs::read_dir("/proc").into_iter().flatten().flatten() {
-        let Ok(pid) = entry.file_name().to_string_lossy().parse::<i32>() else { continue };
-        let Ok(cmd) = std::fs::read(entry.path().join("cmdline")) else { continue };
+        let Ok(pid) = entry.file_name().to_string_lossy().parse::<i32>() else {
+            continue;
+        };
+        let Ok(cmd) = std::fs::read(entry.path().join("cmdline")) else {
+            continue;
+        };
         let cmd = String::from_utf8_lossy(&cmd).replace('\0', " ");
         if needles.iter().all(|n| cmd.contains(n)) {
             out.push(pid);
@@ -71,7 +75,10 @@ pub fn find_processes(needles: &[&str]) -> Vec<i32> {
 pub fn patient_world(world: &str, dir: &TempDir) -> PathBuf {
     let text = std::fs::read_to_string(crate::common::repo_path(world)).unwrap();
     let text = text.replace("command_timeout = 1.0", "command_timeout = 60.0");
-    let text = text.replace("../models/", &format!("{}/", crate::common::repo_path("models").display()));
+    let text = text.replace(
+        "../models/",
+        &format!("{}/", crate::common::repo_path("models").display()),
+    );
     let copy = dir.join(&format!("patient-{}", world.replace('/', "-")));
     std::fs::write(&copy, text).unwrap();
     copy
@@ -104,14 +111,24 @@ pub fn output_within(cmd: &mut std::process::Command, limit: std::time::Duration
         }
         std::thread::sleep(std::time::Duration::from_millis(10));
     };
-    std::process::Output { status, stdout: out.join().unwrap(), stderr: err.join().unwrap() }
+    std::process::Output {
+        status,
+        stdout: out.join().unwrap(),
+        stderr: err.join().unwrap(),
+    }
 }
 
 /// Waits until the instance's world process has joined (its node is alive), failing after `limit`.
 pub fn wait_for_world_node(inst: &TestInstance, limit: std::time::Duration) {
     let start = std::time::Instant::now();
-    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0).iter().any(|n| n == "world") {
-        assert!(start.elapsed() < limit, "the world process did not join within {limit:?}");
+    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0)
+        .iter()
+        .any(|n| n == "world")
+    {
+        assert!(
+            start.elapsed() < limit,
+            "the world process did not join within {limit:?}"
+        );
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
 }

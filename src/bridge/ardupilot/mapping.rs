@@ -20,8 +20,12 @@ use crate::model::{Spin, VehicleModel};
 use crate::world::autopilot::{AutopilotConfig, ThrottleCurve};
 
 /// ArduCopter's quad X motors: servo, angle from the nose clockwise seen from above (deg), spin.
-pub const ARDUCOPTER_QUAD_X: [(usize, f64, Spin); 4] =
-    [(1, 45.0, Spin::Ccw), (2, -135.0, Spin::Ccw), (3, -45.0, Spin::Cw), (4, 135.0, Spin::Cw)];
+pub const ARDUCOPTER_QUAD_X: [(usize, f64, Spin); 4] = [
+    (1, 45.0, Spin::Ccw),
+    (2, -135.0, Spin::Ccw),
+    (3, -45.0, Spin::Cw),
+    (4, 135.0, Spin::Cw),
+];
 
 /// A rotor may sit this far (deg) from its ArduPilot motor's nominal direction and still match.
 const MATCH_TOLERANCE_DEG: f64 = 30.0;
@@ -176,7 +180,11 @@ impl MotorMap {
             .iter()
             .enumerate()
             .map(|(i, s)| {
-                format!("servo {s} -> rotor {i} ({}, {})", model.rotors[i].joint, describe_position(model, i))
+                format!(
+                    "servo {s} -> rotor {i} ({}, {})",
+                    model.rotors[i].joint,
+                    describe_position(model, i)
+                )
             })
             .collect()
     }

@@ -54,7 +54,10 @@ impl fmt::Display for PacketError {
     fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
         match self {
             PacketError::TooShort { len } => {
-                write!(f, "{len}-byte datagram is shorter than a servo packet ({LEN_16} or {LEN_32} bytes)")
+                write!(
+                    f,
+                    "{len}-byte datagram is shorter than a servo packet ({LEN_16} or {LEN_32} bytes)"
+                )
             }
             PacketError::WrongMagic { magic, len } => write!(
                 f,
@@ -62,10 +65,16 @@ impl fmt::Display for PacketError {
                  not ArduPilot's JSON servo packet"
             ),
             PacketError::WrongLength { magic, expected, len } => {
-                write!(f, "{len}-byte datagram with magic {magic}: that packet has {expected} bytes")
+                write!(
+                    f,
+                    "{len}-byte datagram with magic {magic}: that packet has {expected} bytes"
+                )
             }
             PacketError::ZeroFrameRate { frame_count } => {
-                write!(f, "servo packet (frame_count {frame_count}) with frame_rate 0 Hz: no time step to take")
+                write!(
+                    f,
+                    "servo packet (frame_count {frame_count}) with frame_rate 0 Hz: no time step to take"
+                )
             }
         }
     }
@@ -86,11 +95,20 @@ pub fn parse(bytes: &[u8]) -> Result<ServoPacket, PacketError> {
     let channels = match magic {
         MAGIC_16 => 16,
         MAGIC_32 => 32,
-        _ => return Err(PacketError::WrongMagic { magic, len: bytes.len() }),
+        _ => {
+            return Err(PacketError::WrongMagic {
+                magic,
+                len: bytes.len(),
+            })
+        }
     };
     let expected = HEADER_LEN + 2 * channels;
     if bytes.len() != expected {
-        return Err(PacketError::WrongLength { magic, expected, len: bytes.len() });
+        return Err(PacketError::WrongLength {
+            magic,
+            expected,
+            len: bytes.len(),
+        });
     }
     let frame_rate_hz = u16_at(bytes, 2);
     let frame_count = u32::from_le_bytes([bytes[4], bytes[5], bytes[6], bytes[7]]);
@@ -98,14 +116,22 @@ pub fn parse(bytes: &[u8]) -> Result<ServoPacket, PacketError> {
         return Err(PacketError::ZeroFrameRate { frame_count });
     }
     let pwm = (0..channels).map(|i| u16_at(bytes, HEADER_LEN + 2 * i)).collect();
-    Ok(ServoPacket { frame_rate_hz, frame_count, pwm })
+    Ok(ServoPacket {
+        frame_rate_hz,
+        frame_count,
+        pwm,
+    })
 }
 
 impl ServoPacket {
     /// The packet's bytes (16 channels if `pwm` has at most 16, else 32; missing outputs 0), as
     /// ArduPilot sends them; for clients and tools.
     pub fn encode(&self) -> Vec<u8> {
-        let (magic, channels) = if self.pwm.len() <= 16 { (MAGIC_16, 16) } else { (MAGIC_32, 32) };
+        let (magic, channels) = if self.pwm.len() <= 16 {
+            (MAGIC_16, 16)
+        } else {
+            (MAGIC_32, 32)
+        };
         let mut out = Vec::with_capacity(HEADER_LEN + 2 * channels);
         out.extend_from_slice(&magic.to_le_bytes());
         out.extend_from_slice(&self.frame_rate_hz.to_le_bytes());
@@ -123,7 +149,11 @@ mod tests {
 
     #[test]
     fn round_trip_and_rejections() {
-        let p = ServoPacket { frame_rate_hz: 1000, frame_count: 7, pwm: vec![1100, 1200, 1300, 1400] };
+        let p = ServoPacket {
+            frame_rate_hz: 1000,
+            frame_count: 7,
+            pwm: vec![1100, 1200, 1300, 1400],
+        };
         let b = p.encode();
         assert_eq!(b.len(), LEN_16);
         assert_eq!(&b[..8], &[0x1a, 0x48, 0xe8, 0x03, 7, 0, 0, 0]);
@@ -131,11 +161,22 @@ mod tests {
         assert_eq!(q.pwm.len(), 16);
         assert_eq!(&q.pwm[..4], &p.pwm[..]);
         assert_eq!(q.frame_count, 7);
-        let wide = ServoPacket { pwm: vec![1500; 20], ..p.clone() }.encode();
+        let wide = ServoPacket {
+            pwm: vec![1500; 20],
+            ..p.clone()
+        }
+        .encode();
         assert_eq!(wide.len(), LEN_32);
         assert_eq!(parse(&wide).unwrap().pwm.len(), 32);
         assert_eq!(parse(&b[..5]), Err(PacketError::TooShort { len: 5 }));
-        assert!(matches!(parse(&b[..39]), Err(PacketError::WrongLength { expected: 40, len: 39, .. })));
+        assert!(matches!(
+            parse(&b[..39]),
+            Err(PacketError::WrongLength {
+                expected: 40,
+                len: 39,
+                ..
+            })
+        ));
         let mut bad = b.clone();
         bad[0] = 0;
         assert!(matches!(parse(&bad), Err(PacketError::WrongMagic { .. })));

@@ -99,8 +99,15 @@ mod tests {
              \"quaternion\":[0.5,-0.5,0.25,0.625]}\n"
         );
         assert!(r.is_finite());
-        let with_range = Reply { rangefinder_m: Some(0.25), ..r };
+        let with_range = Reply {
+            rangefinder_m: Some(0.25),
+            ..r
+        };
         assert!(with_range.to_text().ends_with(",\"rng_1\":0.25}\n"));
-        assert!(!Reply { timestamp_s: f64::NAN, ..r }.is_finite());
+        assert!(!Reply {
+            timestamp_s: f64::NAN,
+            ..r
+        }
+        .is_finite());
     }
 }

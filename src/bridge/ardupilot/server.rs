@@ -63,7 +63,14 @@ pub struct BridgeOptions {
 
 impl Default for BridgeOptions {
     fn default() -> Self {
-        BridgeOptions { bind: None, vehicle: None, timeout_s: 10.0, duration_s: None, stop: None, echo: false }
+        BridgeOptions {
+            bind: None,
+            vehicle: None,
+            timeout_s: 10.0,
+            duration_s: None,
+            stop: None,
+            echo: false,
+        }
     }
 }
 
@@ -232,7 +239,9 @@ impl Bridge {
             map.curve
         )];
         let (lat, lon, alt) = home.to_geodetic(&home_w);
-        let yaw_ned = euler_ned_frd(attitude_to_ned_frd([q0.w, q0.i, q0.j, q0.k]))[2].to_degrees().rem_euclid(360.0);
+        let yaw_ned = euler_ned_frd(attitude_to_ned_frd([q0.w, q0.i, q0.j, q0.k]))[2]
+            .to_degrees()
+            .rem_euclid(360.0);
         intro.push(format!(
             "home (origin of the NED positions) = the vehicle's start; matching ArduPilot option: --home {lat:.7},{lon:.7},{alt:.2},{yaw_ned:.1}"
         ));
@@ -246,7 +255,9 @@ impl Bridge {
         let end_tick = match opts.duration_s {
             Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns, d)),
             Some(d) => {
-                return Err(BridgeError::Config(format!("duration {d} s: must be a positive number of seconds")))
+                return Err(BridgeError::Config(format!(
+                    "duration {d} s: must be a positive number of seconds"
+                )))
             }
             None => None,
         };
@@ -258,7 +269,9 @@ impl Bridge {
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
         let socket = UdpSocket::bind(bind).map_err(|e| BridgeError::Socket(format!("cannot listen on {bind}: {e}")))?;
-        socket.set_read_timeout(Some(POLL)).map_err(|e| BridgeError::Socket(e.to_string()))?;
+        socket
+            .set_read_timeout(Some(POLL))
+            .map_err(|e| BridgeError::Socket(e.to_string()))?;
         let addr = socket.local_addr().map_err(|e| BridgeError::Socket(e.to_string()))?;
         let commands = runner.sim().motor_commands(vehicle).to_vec();
         let mut bridge = Bridge {
@@ -278,7 +291,11 @@ impl Bridge {
             commands,
             steps_per_frame: 0,
             end_tick,
-            report: BridgeReport { vehicle: name, address: addr.to_string(), ..Default::default() },
+            report: BridgeReport {
+                vehicle: name,
+                address: addr.to_string(),
+                ..Default::default()
+            },
             opts,
             latencies_ns: Vec::new(),
             last_count: None,
@@ -335,11 +352,17 @@ impl Bridge {
         if tick.is_multiple_of(self.record_every) {
             let dt_ns = self.runner.world().dt_ns;
             for v in 0..self.pending.len() {
-                let Some(mut f) = self.pending[v].take() else { continue };
+                let Some(mut f) = self.pending[v].take() else {
+                    continue;
+                };
                 f.clock.control_period_ns = dt_ns * self.record_every;
                 let est = GroundTruth.update(&f);
                 let cmds = self.runner.sim().motor_commands(v);
-                let limits = self.runner.world().vehicles[v].model.rotors.iter().map(|r| r.max_speed_rad_s);
+                let limits = self.runner.world().vehicles[v]
+                    .model
+                    .rotors
+                    .iter()
+                    .map(|r| r.max_speed_rad_s);
                 let saturated = cmds.iter().zip(limits).any(|(c, m)| *c >= m);
                 let armed = cmds.iter().any(|c| *c > 0.0);
                 let out = ControlOutput {
@@ -364,7 +387,10 @@ impl Bridge {
         self.frame_imu = ImuSum::default();
         for _ in 0..steps {
             let tick = self.runner.tick();
-            let stamp = crate::transport::messages::Stamp { tick, time_ns: tick * self.runner.world().dt_ns };
+            let stamp = crate::transport::messages::Stamp {
+                tick,
+                time_ns: tick * self.runner.world().dt_ns,
+            };
             let cmd = ActuatorMotors::new(stamp, &self.commands, true);
             self.runner.apply(self.vehicle, &cmd)?;
             self.runner.advance()?;
@@ -490,7 +516,8 @@ impl Bridge {
         self.last_reply = Some(bytes);
         self.last_count = Some(p.frame_count);
         self.report.frames += 1;
-        self.latencies_ns.push(arrived.elapsed().as_nanos().min(u32::MAX as u128) as u32);
+        self.latencies_ns
+            .push(arrived.elapsed().as_nanos().min(u32::MAX as u128) as u32);
         Ok(())
     }
 
@@ -524,7 +551,10 @@ impl Bridge {
             }
             if let Some(t) = last_packet {
                 if t.elapsed() > timeout {
-                    break Ok(format!("ArduPilot went away: no servo packet for {} s", self.opts.timeout_s));
+                    break Ok(format!(
+                        "ArduPilot went away: no servo packet for {} s",
+                        self.opts.timeout_s
+                    ));
                 }
             }
             match self.socket.recv_from(&mut buf) {
@@ -564,7 +594,10 @@ impl Bridge {
         // The recording is finished on every path, so a failed run leaves readable logs.
         let finished = self.recorder.finish(&self.runner, "ardupilot", wall, None);
         outcome?;
-        Ok(BridgeOutcome { summary: finished?, report: self.report })
+        Ok(BridgeOutcome {
+            summary: finished?,
+            report: self.report,
+        })
     }
 }
 

@@ -178,7 +178,11 @@ pub(crate) fn solve(
             chol = Some(Chol4::new(&masked(h, &free)).ok_or(NotPositiveDefinite)?);
         }
         let Some(c) = chol.as_ref() else { break };
-        let gnorm: f64 = (0..4).filter(|&i| free[i]).map(|i| grad[i] * grad[i]).sum::<f64>().sqrt();
+        let gnorm: f64 = (0..4)
+            .filter(|&i| free[i])
+            .map(|i| grad[i] * grad[i])
+            .sum::<f64>()
+            .sqrt();
         if gnorm < MIN_GRADIENT {
             break;
         }
@@ -226,7 +230,11 @@ pub(crate) fn solve(
         Some(c) if final_free == free => c,
         _ => Chol4::new(&masked(h, &final_free)).ok_or(NotPositiveDefinite)?,
     };
-    Ok(BoxQp { x, free: final_free, chol })
+    Ok(BoxQp {
+        x,
+        free: final_free,
+        chol,
+    })
 }
 
 #[cfg(test)]
@@ -237,7 +245,14 @@ mod tests {
     fn interior_minimum_is_the_newton_step() {
         let h = Matrix4::from_diagonal(&Vector4::new(1.0, 2.0, 3.0, 4.0));
         let g = Vector4::new(-1.0, -2.0, 3.0, 0.0);
-        let r = solve(&h, &g, &Vector4::repeat(-10.0), &Vector4::repeat(10.0), &Vector4::zeros()).unwrap();
+        let r = solve(
+            &h,
+            &g,
+            &Vector4::repeat(-10.0),
+            &Vector4::repeat(10.0),
+            &Vector4::zeros(),
+        )
+        .unwrap();
         assert!((r.x - Vector4::new(1.0, 1.0, -1.0, 0.0)).norm() < 1e-12);
         assert!(r.free.iter().all(|f| *f));
     }

@@ -42,7 +42,10 @@ pub struct TerminalDerivatives {
 
 impl Default for TerminalDerivatives {
     fn default() -> Self {
-        TerminalDerivatives { lx: ErrorState::zeros(), lxx: StateJacobian::zeros() }
+        TerminalDerivatives {
+            lx: ErrorState::zeros(),
+            lxx: StateJacobian::zeros(),
+        }
     }
 }
 
@@ -145,7 +148,13 @@ impl TrackingCost {
         check_weights(&weights.q, "q")?;
         check_weights(&weights.r, "r")?;
         check_weights(&weights.q_terminal, "q_terminal")?;
-        Ok(TrackingCost { states, controls, q_scale: vec![ErrorState::repeat(1.0)], weights, offset: 0 })
+        Ok(TrackingCost {
+            states,
+            controls,
+            q_scale: vec![ErrorState::repeat(1.0)],
+            weights,
+            offset: 0,
+        })
     }
 
     /// Per-stage multipliers of the stage weights Q (component-wise), indexed like the reference.
@@ -223,14 +232,18 @@ impl TrackingCost {
             let et: Vec3 = e.fixed_rows::<3>(ITHETA).into_owned();
             let jinv = so3::right_jacobian_inv(&et);
             let wq = Mat3::from_diagonal(&q.fixed_rows::<3>(ITHETA).into_owned());
-            lx.fixed_rows_mut::<3>(ITHETA).copy_from(&(jinv.transpose() * qe.fixed_rows::<3>(ITHETA) * 2.0));
-            lxx.fixed_view_mut::<3, 3>(ITHETA, ITHETA).copy_from(&(jinv.transpose() * wq * jinv * 2.0));
+            lx.fixed_rows_mut::<3>(ITHETA)
+                .copy_from(&(jinv.transpose() * qe.fixed_rows::<3>(ITHETA) * 2.0));
+            lxx.fixed_view_mut::<3, 3>(ITHETA, ITHETA)
+                .copy_from(&(jinv.transpose() * wq * jinv * 2.0));
         }
         e.dot(&qe)
     }
 
     fn stage_q(&self, k: usize) -> ErrorState {
-        self.weights.q.component_mul(at(&self.q_scale, self.offset.saturating_add(k)))
+        self.weights
+            .q
+            .component_mul(at(&self.q_scale, self.offset.saturating_add(k)))
     }
 }
 
@@ -256,7 +269,12 @@ impl Cost for TrackingCost {
     }
 
     fn terminal_derivatives(&self, n: usize, x: &QuadState, d: &mut TerminalDerivatives) -> f64 {
-        self.state_term(x, self.reference_state(n), &self.weights.q_terminal, Some((&mut d.lx, &mut d.lxx)))
+        self.state_term(
+            x,
+            self.reference_state(n),
+            &self.weights.q_terminal,
+            Some((&mut d.lx, &mut d.lxx)),
+        )
     }
 }
 
@@ -305,7 +323,11 @@ impl RawQuaternionCost {
         check_weights(&weights.q, "q")?;
         check_weights(&weights.r, "r")?;
         check_weights(&weights.q_terminal, "q_terminal")?;
-        Ok(RawQuaternionCost { states, controls, weights })
+        Ok(RawQuaternionCost {
+            states,
+            controls,
+            weights,
+        })
     }
 
     fn raw(x: &QuadState) -> SVector<f64, 13> {
@@ -335,7 +357,8 @@ impl RawQuaternionCost {
             let qv = q.imag();
             let mut g = SMatrix::<f64, 4, 3>::zeros();
             g.row_mut(0).copy_from(&(-qv.transpose() * 0.5));
-            g.fixed_view_mut::<3, 3>(1, 0).copy_from(&((Mat3::identity() * q.w + so3::skew(&qv)) * 0.5));
+            g.fixed_view_mut::<3, 3>(1, 0)
+                .copy_from(&((Mat3::identity() * q.w + so3::skew(&qv)) * 0.5));
             let mut jz = SMatrix::<f64, 13, NX>::zeros();
             jz.fixed_view_mut::<6, 6>(0, 0).fill_with_identity();
             jz.fixed_view_mut::<4, 3>(6, ITHETA).copy_from(&g);
@@ -369,6 +392,11 @@ impl Cost for RawQuaternionCost {
     }
 
     fn terminal_derivatives(&self, n: usize, x: &QuadState, d: &mut TerminalDerivatives) -> f64 {
-        Self::state_term(x, at(&self.states, n), &self.weights.q_terminal, Some((&mut d.lx, &mut d.lxx)))
+        Self::state_term(
+            x,
+            at(&self.states, n),
+            &self.weights.q_terminal,
+            Some((&mut d.lx, &mut d.lxx)),
+        )
     }
 }

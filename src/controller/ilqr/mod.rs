@@ -91,7 +91,11 @@ const GRADIENT_TEST_MAX_MU: f64 = 1e-5;
 #[inline]
 fn line_search_accepts(j_old: f64, j_new: f64, expected: f64, accept_ratio: f64) -> bool {
     let actual = j_old - j_new;
-    let z = if expected > 0.0 { actual / expected } else { actual.signum() };
+    let z = if expected > 0.0 {
+        actual / expected
+    } else {
+        actual.signum()
+    };
     j_new.is_finite() && actual > 0.0 && z > accept_ratio
 }
 
@@ -398,7 +402,10 @@ impl Ilqr {
     /// Warm start from `controls` (N of them, rad/s).
     pub fn set_controls(&mut self, controls: &[Control]) -> Result<(), IlqrError> {
         if controls.len() != self.n {
-            return Err(IlqrError::ControlsLength { expected: self.n, got: controls.len() });
+            return Err(IlqrError::ControlsLength {
+                expected: self.n,
+                got: controls.len(),
+            });
         }
         if controls.iter().any(|u| !u.iter().all(|x| x.is_finite())) {
             return Err(IlqrError::NonFiniteControl);
@@ -505,7 +512,10 @@ impl Ilqr {
         let mut x = *x0;
         (first..(first + n).min(self.n))
             .map(|k| {
-                let relative = QuadState { p_w: x.p_w - offset_w, ..x };
+                let relative = QuadState {
+                    p_w: x.p_w - offset_w,
+                    ..x
+                };
                 let u = self.control_at(k, &relative);
                 x = model.step(&x, &u);
                 u
@@ -553,7 +563,8 @@ impl Ilqr {
 
     fn derivatives<C: Cost + ?Sized>(&mut self, cost: &C) {
         for k in 0..self.n {
-            self.model.step_with_jacobians(&self.xs[k], &self.us[k], &mut self.a[k], &mut self.b[k]);
+            self.model
+                .step_with_jacobians(&self.xs[k], &self.us[k], &mut self.a[k], &mut self.b[k]);
             cost.stage_derivatives(k, &self.xs[k], &self.us[k], &mut self.stage[k]);
         }
         cost.terminal_derivatives(self.n, &self.xs[self.n], &mut self.terminal);
@@ -784,6 +795,12 @@ impl Ilqr {
         }
         self.has_policy = stats.backward_passes > stats.backward_failures;
         stats.total_ns = self.now() - t_start;
-        Ok(SolveReport { status, initial_cost, cost: self.cost, iterations, stats })
+        Ok(SolveReport {
+            status,
+            initial_cost,
+            cost: self.cost,
+            iterations,
+            stats,
+        })
     }
 }

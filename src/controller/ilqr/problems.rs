@@ -73,15 +73,23 @@ impl ThesisSetup {
         let model = QuadModel::thesis_plus(&self.params, self.dt_s)?.with_integrator(self.integrator);
         let hover = model.hover_control();
         let p0 = Vec3::new(0.0, 0.0, self.start_altitude_m);
-        let rate = if self.reference_roll_rate { TAU / self.flip_duration_s } else { 0.0 };
+        let rate = if self.reference_roll_rate {
+            TAU / self.flip_duration_s
+        } else {
+            0.0
+        };
         let states = (0..=self.horizon)
             .map(|k| {
                 let t = k as f64 * self.dt_s;
                 let roll = TAU * (t / self.flip_duration_s).min(1.0);
                 // The quaternion "from the roll angle", its sign as the formula gives it:
                 // (cos ½φ, sin ½φ, 0, 0), which ends at (−1, 0, 0, 0) for φ = 2π.
-                let q =
-                    Quat::new_unchecked(nalgebra::Quaternion::new((0.5 * roll).cos(), (0.5 * roll).sin(), 0.0, 0.0));
+                let q = Quat::new_unchecked(nalgebra::Quaternion::new(
+                    (0.5 * roll).cos(),
+                    (0.5 * roll).sin(),
+                    0.0,
+                    0.0,
+                ));
                 QuadState {
                     p_w: p0,
                     v_w: Vec3::zeros(),
@@ -94,7 +102,13 @@ impl ThesisSetup {
         let mut w = RawWeights::thesis();
         w.r *= self.r_scale;
         let cost = RawQuaternionCost::new(states, vec![hover], w)?;
-        Ok(ThesisProblem { x0: model.hover_state(p0), model, cost, horizon: self.horizon, hover })
+        Ok(ThesisProblem {
+            x0: model.hover_state(p0),
+            model,
+            cost,
+            horizon: self.horizon,
+            hover,
+        })
     }
 
     /// Solve from hover controls and report.
@@ -384,8 +398,11 @@ impl FlipSetup {
             x = model.step(&x, &u);
         }
         let scale = self.dt_s / WEIGHT_STEP_S;
-        let weights =
-            TrackingWeights { q: self.q * scale, r: Control::repeat(self.r * scale), q_terminal: self.q_terminal };
+        let weights = TrackingWeights {
+            q: self.q * scale,
+            r: Control::repeat(self.r * scale),
+            q_terminal: self.q_terminal,
+        };
         let scales: Vec<ErrorState> = (0..=n)
             .map(|k| match self.segment(k as f64 * self.dt_s) {
                 0 => self.climb_q_scale,
@@ -397,7 +414,10 @@ impl FlipSetup {
         let steps = self.continuation_steps;
         let continuation = (0..steps)
             .map(|i| {
-                let f = self.continuation_ratio.max(1.0).powf(-((steps - i) as f64) / steps as f64);
+                let f = self
+                    .continuation_ratio
+                    .max(1.0)
+                    .powf(-((steps - i) as f64) / steps as f64);
                 let mut w = weights;
                 w.q[0] *= f;
                 w.q[1] *= f;
@@ -406,7 +426,14 @@ impl FlipSetup {
                 Ok(c)
             })
             .collect::<Result<Vec<_>, IlqrError>>()?;
-        Ok(FlipProblem { x0, model, cost, horizon: n, warm_start, continuation })
+        Ok(FlipProblem {
+            x0,
+            model,
+            cost,
+            horizon: n,
+            warm_start,
+            continuation,
+        })
     }
 
     /// Build, solve from the tracking-law warm start and report.
@@ -458,10 +485,13 @@ impl FlipSetup {
 }
 
 /// MPC stage weights on the deviation from the plan per 20 ms step, [δp, δv, δθ, δω, δw].
-pub const MPC_Q: [f64; 16] = [50.0, 300.0, 30.0, 100.0, 30.0, 1.0, 20.0, 20.0, 20.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0, 0.0];
+pub const MPC_Q: [f64; 16] = [
+    50.0, 300.0, 30.0, 100.0, 30.0, 1.0, 20.0, 20.0, 20.0, 0.2, 0.2, 0.2, 0.0, 0.0, 0.0, 0.0,
+];
 /// MPC terminal weights (the window's last stage), [δp, δv, δθ, δω, δw].
-pub const MPC_Q_TERMINAL: [f64; 16] =
-    [50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 200.0, 200.0, 200.0, 20.0, 20.0, 20.0, 0.0, 0.0, 0.0, 0.0];
+pub const MPC_Q_TERMINAL: [f64; 16] = [
+    50.0, 50.0, 50.0, 20.0, 20.0, 20.0, 200.0, 200.0, 200.0, 20.0, 20.0, 20.0, 0.0, 0.0, 0.0, 0.0,
+];
 
 /// A planned flip and its figures (open loop on the controller model).
 #[derive(Debug, Clone, serde::Serialize)]
@@ -523,7 +553,10 @@ impl FlipPlan {
             max_horizontal_deviation_m: xs.iter().map(|x| (x.p_w - p.x0.p_w).xy().norm()).fold(0.0, f64::max),
             saturated_fraction: sat as f64 / (4 * us.len()) as f64,
             min_command_rad_s: us.iter().flat_map(|u| u.iter().copied()).fold(f64::INFINITY, f64::min),
-            max_command_rad_s: us.iter().flat_map(|u| u.iter().copied()).fold(f64::NEG_INFINITY, f64::max),
+            max_command_rad_s: us
+                .iter()
+                .flat_map(|u| u.iter().copied())
+                .fold(f64::NEG_INFINITY, f64::max),
             peak_rate_rad_s: xs.iter().map(|x| x.omega_b.norm()).fold(0.0, f64::max),
             states: xs.to_vec(),
             controls: us.to_vec(),
@@ -552,7 +585,10 @@ struct Allocator {
 impl Allocator {
     fn new(model: &QuadModel) -> Option<Self> {
         let inv = model.thrust_torque_map().try_inverse()?;
-        Some(Allocator { inv, max_sq: model.max_speed().component_mul(model.max_speed()) })
+        Some(Allocator {
+            inv,
+            max_sq: model.max_speed().component_mul(model.max_speed()),
+        })
     }
 
     /// Range of collective shifts δ (N) with 0 ≤ σ + δ n ≤ max.

@@ -181,7 +181,14 @@ pub(crate) fn expand(
             }
         }
     }
-    QExpansion { qxx, qx, qu, quu, quxt: qux.transpose(), qux }
+    QExpansion {
+        qxx,
+        qx,
+        qu,
+        quu,
+        quxt: qux.transpose(),
+        qux,
+    }
 }
 
 /// V_xx' = Q_xx + Kᵀ M + Q_uxᵀ K with M = Q_uu K + Q_ux (lower blocks, mirrored), and

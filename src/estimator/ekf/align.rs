@@ -15,7 +15,9 @@ pub fn triad(up_b: &Vec3, mag_b: &Vec3, up_w: &Vec3, mag_w: &Vec3) -> Option<Qua
     let body = frame(up_b, mag_b)?;
     let world = frame(up_w, mag_w)?;
     let r = world * body.transpose();
-    Some(Quat::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(r)))
+    Some(Quat::from_rotation_matrix(&nalgebra::Rotation3::from_matrix_unchecked(
+        r,
+    )))
 }
 
 /// Running means of specific force and field while the filter waits to align.

@@ -121,7 +121,15 @@ pub fn transition(x: &Nominal, d: &ImuDelta) -> Cov {
     block3(&mut f, V, TH, &v_th);
     block3(&mut f, V, BA, &v_ba);
     block3(&mut f, V, BG, &v_bg);
-    block3(&mut f, TH, TH, &Quat::from_scaled_axis(dth).to_rotation_matrix().into_inner().transpose());
+    block3(
+        &mut f,
+        TH,
+        TH,
+        &Quat::from_scaled_axis(dth)
+            .to_rotation_matrix()
+            .into_inner()
+            .transpose(),
+    );
     block3(&mut f, TH, BG, &(-right_jacobian(&dth) * dt));
     f
 }
@@ -146,7 +154,10 @@ pub fn compose<'a>(intervals: impl IntoIterator<Item = &'a ImuDelta>) -> Option<
         w.clipped |= d.clipped;
         turned *= Quat::from_scaled_axis(d.dtheta);
     }
-    window.map(|w| ImuDelta { dtheta: turned.scaled_axis(), ..w })
+    window.map(|w| ImuDelta {
+        dtheta: turned.scaled_axis(),
+        ..w
+    })
 }
 
 /// Process noise of one interval.
@@ -304,7 +315,12 @@ mod tests {
             fm.inject(&(-e));
             let col = (minus(&propagate(&fp.x, &d, &g), &x1) - minus(&propagate(&fm.x, &d, &g), &x1)) / (2.0 * eps);
             for i in 0..N {
-                assert!((col[i] - f[(i, j)]).abs() < 2e-6, "F[{i},{j}] = {} vs {}", f[(i, j)], col[i]);
+                assert!(
+                    (col[i] - f[(i, j)]).abs() < 2e-6,
+                    "F[{i},{j}] = {} vs {}",
+                    f[(i, j)],
+                    col[i]
+                );
             }
         }
     }

@@ -74,17 +74,37 @@ pub struct DragModel {
 
 impl DragModel {
     pub fn from_model(m: &crate::model::VehicleModel) -> Option<Self> {
-        let linear_xy = if m.effects.body_drag { [m.aero.linear_drag_b.x, m.aero.linear_drag_b.y] } else { [0.0; 2] };
-        let rotor_drag: Vec<f64> =
-            m.rotors.iter().map(|r| if m.effects.rotor_drag { r.rotor_drag_coefficient } else { 0.0 }).collect();
+        let linear_xy = if m.effects.body_drag {
+            [m.aero.linear_drag_b.x, m.aero.linear_drag_b.y]
+        } else {
+            [0.0; 2]
+        };
+        let rotor_drag: Vec<f64> = m
+            .rotors
+            .iter()
+            .map(|r| {
+                if m.effects.rotor_drag {
+                    r.rotor_drag_coefficient
+                } else {
+                    0.0
+                }
+            })
+            .collect();
         let any = linear_xy.iter().chain(&rotor_drag).any(|c| *c > 0.0);
-        any.then_some(DragModel { mass_kg: m.mass_kg, linear_xy, rotor_drag })
+        any.then_some(DragModel {
+            mass_kg: m.mass_kg,
+            linear_xy,
+            rotor_drag,
+        })
     }
 
     /// Drag per unit body velocity, x and y, at these rotor speeds, 1/s (divided by mass).
     fn per_mass(&self, speeds: &[f64]) -> [f64; 2] {
         let rotor: f64 = self.rotor_drag.iter().zip(speeds).map(|(c, w)| c * w.abs()).sum();
-        [(self.linear_xy[0] + rotor) / self.mass_kg, (self.linear_xy[1] + rotor) / self.mass_kg]
+        [
+            (self.linear_xy[0] + rotor) / self.mass_kg,
+            (self.linear_xy[1] + rotor) / self.mass_kg,
+        ]
     }
 }
 
@@ -118,7 +138,11 @@ impl EkfConfig {
             mag_sigma: (cfg.mag.noise.noise_density / mag_period.sqrt()).max(1e-3),
             baro_sigma_pa: cfg.baro.noise_pa.max(0.1),
             gps_enabled: cfg.gps.enabled,
-            horizon_ns: if cfg.gps.enabled { (cfg.gps.delay_s * 1e9).round() as u64 } else { 0 },
+            horizon_ns: if cfg.gps.enabled {
+                (cfg.gps.delay_s * 1e9).round() as u64
+            } else {
+                0
+            },
             delayed_fusion: true,
             imu_period_ns,
             align_samples: 10,
@@ -246,7 +270,13 @@ impl Ekf {
         cov.fixed_view_mut::<3, 3>(BA, TH).copy_from(&cross.transpose());
         let z = self.alignment.altitude.unwrap_or(0.0);
         cov[(P + 2, P + 2)] = 1.0;
-        let x = Nominal { p: Vec3::new(0.0, 0.0, z), v: Vec3::zeros(), q, bg: Vec3::zeros(), ba: Vec3::zeros() };
+        let x = Nominal {
+            p: Vec3::new(0.0, 0.0, z),
+            v: Vec3::zeros(),
+            q,
+            bg: Vec3::zeros(),
+            ba: Vec3::zeros(),
+        };
         self.filter = Some(Filter { x, cov });
         self.t_filter_ns = t_ns;
         self.last = None;
@@ -279,7 +309,11 @@ impl Ekf {
     }
 
     fn queue(&mut self, t_ns: u64, m: Measurement) {
-        let at = self.pending.iter().position(|(t, _)| *t > t_ns).unwrap_or(self.pending.len());
+        let at = self
+            .pending
+            .iter()
+            .position(|(t, _)| *t > t_ns)
+            .unwrap_or(self.pending.len());
         self.pending.insert(at, (t_ns, m));
     }
 
@@ -323,7 +357,13 @@ impl Ekf {
                 let r = SMatrix::<f64, 3, 3>::identity() * self.cfg.mag_sigma.powi(2);
                 f.update(&y, &h, &r, CHI2_9999[2])
             }
-            Measurement::Gps { p, v, sigma_h, sigma_v, sigma_vel } => {
+            Measurement::Gps {
+                p,
+                v,
+                sigma_h,
+                sigma_v,
+                sigma_vel,
+            } => {
                 if !self.position_set || self.gps_rejected_in_a_row >= GPS_RESET_AFTER {
                     // The first fix sets the position; a fix the filter keeps refusing means the
                     // filter lost track (e.g. a clipped impact), not that the GPS is wrong.
@@ -366,13 +406,23 @@ impl Ekf {
                     h[(a, BA + a)] = 1.0;
                 }
                 let sigma = 0.05;
-                f.update(&y, &h, &(SMatrix::<f64, 2, 2>::identity() * sigma * sigma), CHI2_9999[1])
+                f.update(
+                    &y,
+                    &h,
+                    &(SMatrix::<f64, 2, 2>::identity() * sigma * sigma),
+                    CHI2_9999[1],
+                )
             }
             Measurement::ZeroVelocity => {
                 let y = -at.v;
                 let mut h = SMatrix::<f64, 3, N>::zeros();
                 h.fixed_view_mut::<3, 3>(0, V).copy_from(&nalgebra::Matrix3::identity());
-                f.update(&y, &h, &(SMatrix::<f64, 3, 3>::identity() * 0.03f64.powi(2)), CHI2_9999[2])
+                f.update(
+                    &y,
+                    &h,
+                    &(SMatrix::<f64, 3, 3>::identity() * 0.03f64.powi(2)),
+                    CHI2_9999[2],
+                )
             }
         };
         let accepted = matches!(outcome, Fusion::Accepted { .. });
@@ -473,7 +523,11 @@ impl Ekf {
                 };
                 if aligned {
                     // The naive variant pretends the fix is current.
-                    let t = if self.cfg.delayed_fusion { g.timestamp_sample_ns } else { now };
+                    let t = if self.cfg.delayed_fusion {
+                        g.timestamp_sample_ns
+                    } else {
+                        now
+                    };
                     self.queue(t, meas);
                 }
             } else if !validate::gps_ok(g) {
@@ -493,7 +547,13 @@ impl Ekf {
             if let (false, true, true, Some(drag)) = (self.cfg.gps_enabled, aligned, spinning, &self.cfg.drag) {
                 if d.dtheta.norm() / d.dt < 1.0 {
                     let f = d.dvel / d.dt;
-                    self.queue(d.t_end_ns, Measurement::Drag { force_xy: [f.x, f.y], per_mass: drag.per_mass(speeds) });
+                    self.queue(
+                        d.t_end_ns,
+                        Measurement::Drag {
+                            force_xy: [f.x, f.y],
+                            per_mass: drag.per_mass(speeds),
+                        },
+                    );
                 }
             }
         }
@@ -507,7 +567,12 @@ impl Ekf {
             health |= health_bits::RESET;
         }
         let (Some(cov), Some(out)) = (&self.output_cov, &self.output) else {
-            return VehicleStateEstimate { stamp, health, source: estimate_source::EKF, ..Default::default() };
+            return VehicleStateEstimate {
+                stamp,
+                health,
+                source: estimate_source::EKF,
+                ..Default::default()
+            };
         };
         health |= health_bits::ALIGNED;
         if self.position_set {
@@ -613,7 +678,11 @@ impl Estimator for Ekf {
             _ => {}
         }
         if self.filter.is_some() {
-            let horizon = if self.cfg.delayed_fusion { now.saturating_sub(self.cfg.horizon_ns) } else { now };
+            let horizon = if self.cfg.delayed_fusion {
+                now.saturating_sub(self.cfg.horizon_ns)
+            } else {
+                now
+            };
             self.advance_to(horizon);
             let f = self.filter.as_ref().expect("aligned");
             if !f.healthy() || !f.x.p.iter().chain(f.x.v.iter()).all(|x| x.is_finite()) {

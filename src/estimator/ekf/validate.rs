@@ -30,8 +30,14 @@ pub fn mag_ok(m: &SensorMag) -> bool {
 }
 
 pub fn gps_ok(m: &SensorGps) -> bool {
-    finite(&[m.latitude_deg, m.longitude_deg, m.altitude_m, m.eph_m, m.epv_m, m.speed_accuracy_m_s])
-        && finite(&m.velocity_enu_m_s)
+    finite(&[
+        m.latitude_deg,
+        m.longitude_deg,
+        m.altitude_m,
+        m.eph_m,
+        m.epv_m,
+        m.speed_accuracy_m_s,
+    ]) && finite(&m.velocity_enu_m_s)
         && m.latitude_deg.abs() <= 90.0
         && m.longitude_deg.abs() <= 180.0
         && m.fix_type >= 3
