@@ -24,10 +24,10 @@ use rotorsim::actuators::MotorLag;
 use rotorsim::controller::ilqr::problems::{FlipPlan, FlipSetup, ThesisSetup};
 use rotorsim::controller::ilqr::{Ilqr, IlqrError, IlqrSettings};
 use rotorsim::controller::model::{
-    attitude, so3, Control, ControllerModelError, ErrorState, InputJacobian, Integrator, QuadModel, QuadState,
-    StateJacobian, ThesisParams, A_NONZERO_ROWS, IROTOR, NU, NX,
+    Control, ControllerModelError, ErrorState, InputJacobian, Integrator, QuadModel, QuadState, StateJacobian,
+    ThesisParams, A_NONZERO_ROWS, IROTOR, NU, NX,
 };
-use rotorsim::math::{Quat, Vec3, STANDARD_GRAVITY};
+use rotorsim::math::{attitude, so3, Quat, Vec3, STANDARD_GRAVITY};
 use rotorsim::model::{load_vehicle, VehicleModel};
 use rotorsim::sim::dynamics::{rk4_step, BodyState, Surroundings};
 
@@ -267,11 +267,11 @@ fn error_state_retract_and_local_are_inverse_and_ignore_the_quaternion_sign() {
 }
 
 #[test]
-fn unwrapped_roll_counts_a_full_turn_where_euler_roll_wraps() {
+fn cumulative_roll_counts_a_full_turn_where_euler_roll_wraps() {
     let qs: Vec<Quat> = (0..=40)
         .map(|k| so3::exp(&Vec3::new(std::f64::consts::TAU * k as f64 / 40.0, 0.0, 0.0)))
         .collect();
-    let roll = attitude::unwrapped_roll(qs.iter());
+    let roll = attitude::cumulative_roll(qs.iter());
     assert!((roll[40] - std::f64::consts::TAU).abs() < 1e-9, "{}", roll[40]);
     assert!(attitude::euler_roll(&qs[40]).abs() < 1e-9);
     assert!((attitude::tilt(&qs[20]) - std::f64::consts::PI).abs() < 1e-9);

@@ -2,8 +2,8 @@
 //! tick from feedback and says when the rotation is complete. Implementations: the iLQR plan
 //! tracked by MPC (`ilqr_flip`) and the Clover-style open-loop baseline (`clover`).
 //!
-//! The adaptive gain of SPEC.md §7 is computed from the unwrapped cumulative roll (Euler roll
-//! wraps at ±π): gain = base + 0.3 tanh(roll_expected − roll), roll_expected = 2π t / T.
+//! The adaptive gain of SPEC.md §7 is computed from the cumulative roll
+//! ([`crate::math::attitude`]): gain = base + 0.3 tanh(roll_expected − roll), roll_expected = 2π t / T.
 
 use super::cascade::FlightState;
 
@@ -37,43 +37,9 @@ pub fn adaptive_gain(base: f64, t_since_start: f64, duration: f64, rolled: f64) 
     base + 0.3 * (expected - rolled).tanh()
 }
 
-/// Unwrapped roll: accumulates the body-x component of each tick's rotation.
-#[derive(Debug, Clone, Default)]
-pub struct RollCounter {
-    last: Option<crate::math::Quat>,
-    pub total: f64,
-}
-
-impl RollCounter {
-    pub fn reset(&mut self, q: &crate::math::Quat) {
-        self.last = Some(*q);
-        self.total = 0.0;
-    }
-
-    pub fn update(&mut self, q: &crate::math::Quat) -> f64 {
-        if let Some(prev) = self.last {
-            self.total += (prev.inverse() * q).scaled_axis().x;
-        }
-        self.last = Some(*q);
-        self.total
-    }
-}
-
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::math::{Quat, Vec3};
-
-    #[test]
-    fn roll_counter_unwraps_past_pi() {
-        let mut c = RollCounter::default();
-        c.reset(&Quat::identity());
-        let mut total = 0.0;
-        for k in 1..=100 {
-            total = c.update(&Quat::from_axis_angle(&Vec3::x_axis(), k as f64 * 0.07));
-        }
-        assert!((total - 7.0).abs() < 1e-9, "{total}");
-    }
 
     #[test]
     fn adaptive_gain_pushes_a_lagging_roll() {

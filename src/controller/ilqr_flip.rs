@@ -41,10 +41,11 @@
 
 use super::cascade::FlightState;
 use super::effectiveness::RollEffectiveness;
-use super::flip::{adaptive_gain, FlipExecutor, FlipStep, RollCounter};
+use super::flip::{adaptive_gain, FlipExecutor, FlipStep};
 use super::ilqr::problems::FlipSetup;
 use super::ilqr::{Ilqr, IlqrError, IlqrSettings, TrackingCost};
 use super::model::{Control, QuadModel, QuadState};
+use crate::math::attitude::RollCounter;
 use crate::math::Vec3;
 use crate::model::VehicleModel;
 

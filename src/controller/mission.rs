@@ -4,10 +4,11 @@
 //! rates, no vertical motion while descending); timeouts exist only as failsafes.
 
 use super::cascade::{Cascade, FlightState, PositionSetpoint};
-use super::flip::{adaptive_gain, FlipExecutor, RollCounter};
+use super::flip::{adaptive_gain, FlipExecutor};
 use super::hold::flight_state;
 use super::{ControlOutput, Controller};
-use crate::math::{Quat, Vec3};
+use crate::math::attitude::{tilt, RollCounter};
+use crate::math::Vec3;
 use crate::model::VehicleModel;
 use crate::transport::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
 use crate::world::mission::MissionConfig;
@@ -69,10 +70,6 @@ enum Step {
     Waypoint(usize),
     Flip,
     Land,
-}
-
-fn tilt(q: &Quat) -> f64 {
-    (q * Vec3::z()).angle(&Vec3::z())
 }
 
 impl Mission {

@@ -64,7 +64,7 @@ use std::ops::AddAssign;
 use nalgebra::{Matrix3x4, Matrix4, SMatrix, SVector, Vector4};
 use thiserror::Error;
 
-use crate::math::{Mat3, Quat, Vec3};
+use crate::math::{so3, Mat3, Quat, Vec3};
 use crate::model::VehicleModel;
 
 /// Error-state dimension: δp, δv, δθ, δω (3 each) and δw (4).
@@ -186,93 +186,6 @@ impl QuadState {
             .chain(self.rotor_speed.iter())
             .all(|x| x.is_finite())
             && self.q_wb.coords.iter().all(|x| x.is_finite())
-    }
-}
-
-/// Rotation-group helpers (rotation vectors, quaternions, right Jacobians).
-pub mod so3 {
-    use crate::math::{Mat3, Quat, Vec3};
-    use nalgebra::Quaternion;
-
-    /// [v]×, the cross-product matrix: [v]× w = v × w.
-    #[inline]
-    pub fn skew(v: &Vec3) -> Mat3 {
-        Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-    }
-
-    /// Exp: rotation vector (axis × angle, rad) → unit quaternion (cos ½θ, sin ½θ n).
-    #[inline]
-    pub fn exp(phi: &Vec3) -> Quat {
-        let t2 = phi.norm_squared();
-        let t = t2.sqrt();
-        let (c, s) = if t < 1e-6 {
-            (1.0 - t2 / 8.0, 0.5 - t2 / 48.0)
-        } else {
-            ((0.5 * t).cos(), (0.5 * t).sin() / t)
-        };
-        Quat::new_unchecked(Quaternion::new(c, s * phi.x, s * phi.y, s * phi.z))
-    }
-
-    /// Log: unit quaternion → rotation vector with angle in [0, π]; q and −q give the same
-    /// result (the attitude, not the double-cover sign, is what counts).
-    #[inline]
-    pub fn log(q: &Quat) -> Vec3 {
-        let (w, v) = if q.w < 0.0 { (-q.w, -q.imag()) } else { (q.w, q.imag()) };
-        let n = v.norm();
-        if n < 1e-9 {
-            // θ ≈ 2n/w: φ = 2 v / w (1 − n²/(3 w²)).
-            return v * (2.0 / w) * (1.0 - n * n / (3.0 * w * w));
-        }
-        v * (2.0 * n.atan2(w) / n)
-    }
-
-    /// Right Jacobian of SO(3): Exp(φ + δ) ≈ Exp(φ) Exp(J_r(φ) δ).
-    /// J_r = I − (1 − cos θ)/θ² [φ]× + (θ − sin θ)/θ³ [φ]×².
-    #[inline]
-    pub fn right_jacobian(phi: &Vec3) -> Mat3 {
-        let t2 = phi.norm_squared();
-        let (a, b) = if t2 < 1e-8 {
-            (0.5 - t2 / 24.0, 1.0 / 6.0 - t2 / 120.0)
-        } else {
-            let t = t2.sqrt();
-            ((1.0 - t.cos()) / t2, (t - t.sin()) / (t2 * t))
-        };
-        let k = skew(phi);
-        Mat3::identity() - k * a + k * k * b
-    }
-
-    /// Inverse right Jacobian: Log(Exp(φ) Exp(δ)) ≈ φ + J_r⁻¹(φ) δ, valid for θ = |φ| < 2π.
-    /// J_r⁻¹ = I + ½ [φ]× + (1/θ² − cot(θ/2)/(2θ)) [φ]×².
-    #[inline]
-    pub fn right_jacobian_inv(phi: &Vec3) -> Mat3 {
-        let t2 = phi.norm_squared();
-        let c = if t2 < 1e-6 {
-            1.0 / 12.0 + t2 / 720.0
-        } else {
-            let t = t2.sqrt();
-            1.0 / t2 - (0.5 * t).cos() / (0.5 * t).sin() / (2.0 * t)
-        };
-        let k = skew(phi);
-        Mat3::identity() + k * 0.5 + k * k * c
-    }
-
-    /// Rotation matrix of a unit quaternion.
-    #[inline]
-    pub fn matrix(q: &Quat) -> Mat3 {
-        let (w, x, y, z) = (q.w, q.i, q.j, q.k);
-        let (xx, yy, zz) = (x * x, y * y, z * z);
-        let (xy, xz, yz, wx, wy, wz) = (x * y, x * z, y * z, w * x, w * y, w * z);
-        Mat3::new(
-            1.0 - 2.0 * (yy + zz),
-            2.0 * (xy - wz),
-            2.0 * (xz + wy),
-            2.0 * (xy + wz),
-            1.0 - 2.0 * (xx + zz),
-            2.0 * (yz - wx),
-            2.0 * (xz - wy),
-            2.0 * (yz + wx),
-            1.0 - 2.0 * (xx + yy),
-        )
     }
 }
 
@@ -1063,42 +976,4 @@ struct AssembleArgs {
     lag_up: [LagConsts; 4],
     lag_down: [LagConsts; 4],
     layout: TorqueLayout,
-}
-
-/// Attitude helpers for reports.
-pub mod attitude {
-    use crate::math::{Quat, Vec3};
-
-    /// Tilt: angle between body z and world z, rad.
-    pub fn tilt(q_wb: &Quat) -> f64 {
-        (q_wb * Vec3::z()).z.clamp(-1.0, 1.0).acos()
-    }
-
-    /// Euler roll (ZYX convention) atan2(R₃₂, R₃₃) ∈ (−π, π], rad.
-    pub fn euler_roll(q_wb: &Quat) -> f64 {
-        let (w, x, y, z) = (q_wb.w, q_wb.i, q_wb.j, q_wb.k);
-        (2.0 * (w * x + y * z)).atan2(1.0 - 2.0 * (x * x + y * y))
-    }
-
-    /// Cumulative (unwrapped) roll along a sequence of attitudes, rad: the Euler roll with its
-    /// ±2π jumps removed, so a full flip reads 2π (Euler roll alone wraps at ±π). Requires less
-    /// than π of roll between consecutive samples.
-    pub fn unwrapped_roll<'a>(attitudes: impl IntoIterator<Item = &'a Quat>) -> Vec<f64> {
-        let mut out: Vec<f64> = Vec::new();
-        let mut prev: Option<f64> = None;
-        for q in attitudes {
-            let r = euler_roll(q);
-            let v = match (prev, out.last()) {
-                (Some(p), Some(&last)) => {
-                    let mut d = r - p;
-                    d -= (d / std::f64::consts::TAU).round() * std::f64::consts::TAU;
-                    last + d
-                }
-                _ => r,
-            };
-            prev = Some(r);
-            out.push(v);
-        }
-        out
-    }
 }

@@ -6,7 +6,7 @@
 
 use serde::{Deserialize, Serialize};
 
-use crate::controller::flip::RollCounter;
+use crate::math::attitude::{tilt, RollCounter};
 use crate::math::{Quat, Vec3};
 use crate::transport::messages::{phase_ids, FlightPhase, VehicleOdometry};
 
@@ -142,8 +142,8 @@ impl FlipTracker {
         if self.t360.is_none() && roll >= 2.0 * std::f64::consts::PI {
             self.t360 = Some(t);
         }
-        let tilt = (q * Vec3::z()).angle(&Vec3::z()).to_degrees();
-        if self.t360.is_some() && tilt < UPRIGHT_TILT_DEG && rate < UPRIGHT_RATE_RAD_S {
+        let tilt_deg = tilt(&q).to_degrees();
+        if self.t360.is_some() && tilt_deg < UPRIGHT_TILT_DEG && rate < UPRIGHT_RATE_RAD_S {
             self.upright = Some(t);
         }
     }
@@ -172,7 +172,7 @@ impl FlipTracker {
             },
             start_s: t0,
             duration_s: end - t0,
-            total_roll_deg: self.roll.total.to_degrees(),
+            total_roll_deg: self.roll.total_rad().to_degrees(),
             timing: FlipTiming {
                 mpc_solves: self.solve_us.len() as u64,
                 iterations_median: it_med,

@@ -158,20 +158,6 @@ fn quats(c: &Columns, prefix: &str) -> Vec<Quat> {
         .collect()
 }
 
-/// Unwrapped cumulative rotation about body x (deg): the roll a flip accumulates, not the Euler
-/// roll that wraps at ±180°.
-pub fn cumulative_roll_deg(q: &[Quat]) -> Vec<f64> {
-    let mut out = Vec::with_capacity(q.len());
-    let mut acc = 0.0;
-    for (i, qi) in q.iter().enumerate() {
-        if i > 0 {
-            acc += (q[i - 1].inverse() * qi).scaled_axis().x;
-        }
-        out.push(acc.to_degrees());
-    }
-    out
-}
-
 const COLORS: [RGBColor; 8] = [
     RGBColor(31, 119, 180),
     RGBColor(255, 127, 14),
@@ -251,7 +237,13 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
         let s = vec![
             Series {
                 name: "cumulative roll (unwrapped)".into(),
-                points: zip(t, &cumulative_roll_deg(&q)),
+                points: zip(
+                    t,
+                    &crate::math::attitude::cumulative_roll(&q)
+                        .iter()
+                        .map(|r| r.to_degrees())
+                        .collect::<Vec<_>>(),
+                ),
                 color: &COLORS[3],
             },
             Series {

@@ -8,8 +8,8 @@
 
 use nalgebra::{Matrix4, SMatrix, SVector};
 
-use crate::controller::model::{so3, Control, ErrorState, QuadState, StateJacobian, ITHETA, NX};
-use crate::math::{Mat3, Vec3};
+use crate::controller::model::{Control, ErrorState, QuadState, StateJacobian, ITHETA, NX};
+use crate::math::{so3, Mat3, Vec3};
 
 /// ∂ℓ/∂δx, ∂ℓ/∂u, ∂²ℓ/∂δx², ∂²ℓ/∂u², ∂²ℓ/∂u∂δx of one stage.
 #[derive(Debug, Clone, PartialEq)]

@@ -4,8 +4,8 @@
 use std::f64::consts::TAU;
 
 use super::{Ilqr, IlqrError, IlqrSettings, RawQuaternionCost, RawWeights, SolveReport, TrackingCost, TrackingWeights};
-use crate::controller::model::{attitude, so3, Control, ErrorState, Integrator, QuadModel, QuadState, ThesisParams};
-use crate::math::{Quat, Vec3};
+use crate::controller::model::{Control, ErrorState, Integrator, QuadModel, QuadState, ThesisParams};
+use crate::math::{attitude, so3, Quat, Vec3};
 use crate::model::VehicleModel;
 
 /// The thesis's flip problem (thesis §2.4, issue 5): cost on raw quaternion components, roll
@@ -118,7 +118,7 @@ impl ThesisSetup {
         solver.set_constant_controls(p.hover)?;
         let report = solver.solve(&p.x0, &p.cost)?;
         let xs = solver.states();
-        let roll = attitude::unwrapped_roll(xs.iter().map(|x| &x.q_wb));
+        let roll = attitude::cumulative_roll(xs.iter().map(|x| &x.q_wb));
         let z0 = p.x0.p_w.z;
         let z_min = xs.iter().map(|x| x.p_w.z).fold(f64::INFINITY, f64::min);
         Ok(ThesisReport {
@@ -531,7 +531,7 @@ impl FlipPlan {
     fn evaluate(solver: &Ilqr, p: &FlipProblem, report: SolveReport) -> FlipPlan {
         let xs = solver.states();
         let us = solver.controls();
-        let roll = attitude::unwrapped_roll(xs.iter().map(|x| &x.q_wb));
+        let roll = attitude::cumulative_roll(xs.iter().map(|x| &x.q_wb));
         let last = xs[xs.len() - 1];
         let z0 = p.x0.p_w.z;
         let (lo, hi) = solver.control_bounds();

@@ -9,6 +9,7 @@
 
 use nalgebra::{SMatrix, SVector};
 
+use crate::math::so3::{right_jacobian, skew};
 use crate::math::{Mat3, Quat, Vec3};
 
 pub const N: usize = 15;
@@ -63,10 +64,6 @@ pub struct ProcessNoise {
     pub gyro_bias_walk: f64,
 }
 
-pub fn skew(v: &Vec3) -> Mat3 {
-    Mat3::new(0.0, -v.z, v.y, v.z, 0.0, -v.x, -v.y, v.x, 0.0)
-}
-
 fn block3(m: &mut Cov, r: usize, c: usize, b: &Mat3) {
     m.fixed_view_mut::<3, 3>(r, c).copy_from(b);
 }
@@ -90,16 +87,6 @@ pub fn propagate(x: &Nominal, d: &ImuDelta, gravity_w: &Vec3) -> Nominal {
         bg: x.bg,
         ba: x.ba,
     }
-}
-
-/// Right Jacobian of SO(3): Exp(φ + δ) ≈ Exp(φ) Exp(J_r(φ) δ).
-pub fn right_jacobian(phi: &Vec3) -> Mat3 {
-    let t = phi.norm();
-    let k = skew(phi);
-    if t < 1e-6 {
-        return Mat3::identity() - k * 0.5;
-    }
-    Mat3::identity() - k * ((1.0 - t.cos()) / (t * t)) + k * k * ((t - t.sin()) / (t * t * t))
 }
 
 /// Error-state transition of one interval (Solà §5.4, exact in the midpoint attitude and the

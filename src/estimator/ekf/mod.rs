@@ -22,13 +22,14 @@ use std::collections::VecDeque;
 use nalgebra::{SMatrix, SVector};
 
 use super::Estimator;
+use crate::math::so3::skew;
 use crate::math::{Quat, Vec3};
 use crate::sensors::baro::{altitude_from_pressure, P0_PA};
 use crate::sensors::geo::Home;
 use crate::sensors::SensorConfig;
 use crate::transport::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 use align::Alignment;
-use filter::{skew, Cov, Filter, Fusion, ImuDelta, Nominal, ProcessNoise, BA, BG, CHI2_9999, N, P, TH, V};
+use filter::{Cov, Filter, Fusion, ImuDelta, Nominal, ProcessNoise, BA, BG, CHI2_9999, N, P, TH, V};
 
 /// Heading uncertainty right after alignment (the field gives it to about a degree), rad.
 const YAW_ALIGN_SIGMA: f64 = 0.035;

@@ -7,6 +7,9 @@
 //! rotorsim's own linear algebra is nalgebra in f64; the physics engine's glam types appear only
 //! inside `sim::physics`.
 
+pub mod attitude;
+pub mod so3;
+
 use nalgebra::{Matrix3, UnitQuaternion, Vector3};
 
 /// A 3-vector in whichever frame its name says (`_w` world ENU, `_b` body FLU).
