@@ -88,11 +88,11 @@ fn bench(c: &mut Criterion) {
     .unwrap();
     let v = &world.vehicles[0];
     let cfg = EkfConfig::new(&v.sensors, Some(&v.model), world.gravity_w, world.control_period_ns());
-    let mut runner = rotorsim::sitl::WorldRunner::new(world.clone()).unwrap();
+    let mut runner = rotorsim::run::WorldRunner::new(world.clone()).unwrap();
     let mut frames = Vec::new();
     for _ in 0..2500 {
         frames.push(runner.frame(0));
-        let cmd = rotorsim::transport::messages::ActuatorMotors::new(
+        let cmd = rotorsim::messages::ActuatorMotors::new(
             frames.last().unwrap().clock.stamp,
             runner.sim().rotor_speeds(0),
             true,

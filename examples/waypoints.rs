@@ -6,9 +6,9 @@
 mod common;
 use common::*;
 use rotorsim::math::Vec3;
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
-use rotorsim::sitl::{recorder::RecordPaths, run_observed};
-use rotorsim::transport::messages::phase_ids;
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_observed};
+use rotorsim::messages::phase_ids;
 use rotorsim::world::WorldModel;
 
 fn main() -> std::process::ExitCode {

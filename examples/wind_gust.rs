@@ -7,8 +7,8 @@
 mod common;
 use common::*;
 use rotorsim::math::Vec3;
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
-use rotorsim::sitl::{recorder::RecordPaths, run_observed};
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::{EventKind, WorldModel};
 
 fn main() -> std::process::ExitCode {

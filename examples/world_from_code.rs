@@ -9,9 +9,9 @@ use rotorsim::math::{Quat, Transform, Vec3};
 use rotorsim::model::load_vehicle;
 use rotorsim::sensors::SensorConfig;
 use rotorsim::shape::{Geometry, PlacedShape};
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
-use rotorsim::sitl::{recorder::RecordPaths, run_observed};
-use rotorsim::transport::messages::phase_ids;
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_observed};
+use rotorsim::messages::phase_ids;
 use rotorsim::world::{Obstacle, VehicleSpec, WorldModel};
 
 fn main() -> std::process::ExitCode {

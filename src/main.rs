@@ -162,7 +162,7 @@ fn main() -> ExitCode {
             commands::ardupilot(a, &recording, verbosity)
         }
         Command::Messages => {
-            print!("{}", rotorsim::transport::layout::layout_markdown());
+            print!("{}", rotorsim::messages::layout::layout_markdown());
             Ok(())
         }
     };

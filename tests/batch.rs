@@ -6,8 +6,8 @@
 mod common;
 
 use common::repo_path;
-use rotorsim::sitl::batch::{batch, variations, varied_world, BatchOptions, BatchReport};
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::batch::{batch, variations, varied_world, BatchOptions, BatchReport};
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::world::{EventKind, WorldModel};
 
 fn options(runs: usize) -> BatchOptions {
@@ -23,7 +23,7 @@ fn options(runs: usize) -> BatchOptions {
     }
 }
 
-fn stats<'a>(r: &'a BatchReport, controller: &str) -> &'a rotorsim::sitl::batch::ControllerStats {
+fn stats<'a>(r: &'a BatchReport, controller: &str) -> &'a rotorsim::run::batch::ControllerStats {
     r.stats
         .iter()
         .find(|s| s.controller == controller)
@@ -47,13 +47,13 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     }
     let (ilqr, clover) = (stats(&report, "mission"), stats(&report, "clover"));
     assert_eq!(ilqr.completed_rate, 1.0, "every iLQR flip completes");
-    let median = |d: &Option<rotorsim::sitl::batch::Distribution>| d.as_ref().expect("flip figures").median;
+    let median = |d: &Option<rotorsim::run::batch::Distribution>| d.as_ref().expect("flip figures").median;
     assert!(median(&ilqr.over_rotation_deg) < median(&clover.over_rotation_deg));
     assert!(median(&ilqr.max_horizontal_deviation_m) < median(&clover.max_horizontal_deviation_m));
     assert!(ilqr.success_rate >= clover.success_rate);
     // The re-plan on the identified roll effectiveness keeps a mismatched vehicle from swinging
     // past 360° (without it: median 10°, up to 17°).
-    let max = |d: &Option<rotorsim::sitl::batch::Distribution>| d.as_ref().expect("flip figures").max;
+    let max = |d: &Option<rotorsim::run::batch::Distribution>| d.as_ref().expect("flip figures").max;
     assert!(max(&ilqr.over_rotation_deg) <= 10.0, "{:?}", ilqr.over_rotation_deg);
     assert!(max(&ilqr.time_to_upright_s) <= 0.5, "{:?}", ilqr.time_to_upright_s);
 
@@ -150,7 +150,7 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
     for (name, scale) in [
         (
             "mass",
-            (|v: &rotorsim::sitl::batch::Variation| v.mass_scale) as fn(&_) -> f64,
+            (|v: &rotorsim::run::batch::Variation| v.mass_scale) as fn(&_) -> f64,
         ),
         ("inertia", |v| v.inertia_scale),
         ("motor constant", |v| v.motor_constant_scale),

@@ -15,8 +15,8 @@ use common::repo_path;
 use procs::{patient_world, TempDir, TestInstance};
 use rotorsim::record::flip::FlipReport;
 use rotorsim::record::RunSummary;
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
-use rotorsim::sitl::{recorder::RecordPaths, run_in_process};
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_in_process};
 use rotorsim::world::WorldModel;
 
 const CHECKED_IN: &str = "tests/data/flip_default.json";

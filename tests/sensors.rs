@@ -16,7 +16,7 @@ use rotorsim::sensors::config::ImuConfig;
 use rotorsim::sensors::imu::Imu;
 use rotorsim::sensors::noise::{ChannelNoise, NoisyChannel};
 use rotorsim::sensors::SensorConfig;
-use rotorsim::sitl::WorldRunner;
+use rotorsim::run::WorldRunner;
 use rotorsim::world::WorldModel;
 
 fn resting_world(extra: &str) -> WorldModel {

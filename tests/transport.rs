@@ -9,7 +9,7 @@ mod procs;
 use std::time::Duration;
 
 use procs::TestInstance;
-use rotorsim::transport::messages::{ActuatorMotors, Clock, Stamp};
+use rotorsim::messages::{ActuatorMotors, Clock, Stamp};
 use rotorsim::transport::{Bus, Topic, Wake, Woke};
 
 #[test]

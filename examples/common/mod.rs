@@ -4,7 +4,7 @@
 use std::path::PathBuf;
 use std::process::ExitCode;
 
-use rotorsim::transport::messages::phase_ids;
+use rotorsim::messages::phase_ids;
 
 /// A file of this repository (worlds/, models/), wherever the example is run from.
 pub fn repo(relative: &str) -> PathBuf {
@@ -57,6 +57,6 @@ impl Timeline {
 }
 
 /// Seconds of a frame's tick.
-pub fn seconds(frame: &rotorsim::transport::messages::SensorFrame) -> f64 {
+pub fn seconds(frame: &rotorsim::messages::SensorFrame) -> f64 {
     frame.clock.stamp.time_ns as f64 * 1e-9
 }

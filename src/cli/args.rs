@@ -5,7 +5,7 @@ use std::path::PathBuf;
 
 use clap::{Args, Parser, Subcommand};
 
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
 
 #[derive(Parser)]
 #[command(

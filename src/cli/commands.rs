@@ -7,9 +7,9 @@ use rotorsim::model::load_vehicle;
 use rotorsim::record::rundir::RunDir;
 use rotorsim::record::RunSummary;
 use rotorsim::sim::{Sim, StepOutcome};
-use rotorsim::sitl::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::sitl::processes;
-use rotorsim::sitl::recorder::RecordPaths;
+use rotorsim::run::recorder::RecordPaths;
 use rotorsim::sitl::supervisor::{SitlError, SitlOptions};
 use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
@@ -50,7 +50,7 @@ fn load_world_unbuilt(path: &Path) -> Result<WorldModel, Failure> {
 /// Refuses a controller that cannot fly one of the vehicles, before anything runs.
 fn check_controller(path: &Path, w: &WorldModel, kind: ControllerKind, vehicles: std::ops::Range<usize>) -> Outcome {
     for v in vehicles {
-        rotorsim::sitl::components::check_controller(kind, w, v)
+        rotorsim::run::components::check_controller(kind, w, v)
             .map_err(|e| Failure::BadInput(format!("{}: {e}", path.display())))?;
     }
     Ok(())
@@ -249,7 +249,7 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
     let (dir, paths, _) = recording_paths(rec, &w.name)?;
-    let s = rotorsim::sitl::run_in_process(w, c.estimator, c.controller, &paths)
+    let s = rotorsim::run::run_in_process(w, c.estimator, c.controller, &paths)
         .map_err(|e| Failure::Run(e.to_string()))?;
     print_summary(&s);
     finish_records(&s, dir.as_ref(), rec, verbosity)
@@ -368,7 +368,7 @@ fn peer(
     vehicle: Option<&str>,
     inst: Option<&str>,
     controller: Option<ControllerKind>,
-    body: impl FnOnce(&WorldModel, usize, &Instance) -> Result<u64, rotorsim::sitl::RunError>,
+    body: impl FnOnce(&WorldModel, usize, &Instance) -> Result<u64, rotorsim::run::RunError>,
 ) -> Outcome {
     let w = load_world_unbuilt(world)?;
     let i = instance(inst)?;
@@ -418,7 +418,7 @@ pub struct BatchArgs {
 }
 
 pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
-    use rotorsim::sitl::batch::{batch, table, BatchOptions};
+    use rotorsim::run::batch::{batch, table, BatchOptions};
     let w = load_world(&a.world)?;
     // Every figure of a batch is about the flip: refuse a batch that cannot fly one.
     if w.vehicles[0].mission.flip.is_none() {

@@ -6,7 +6,7 @@ use super::ControlOutput;
 use super::Controller;
 use crate::math::{Quat, Vec3};
 use crate::model::VehicleModel;
-use crate::transport::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
+use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
 
 #[derive(Debug, Clone)]
 pub struct PositionHold {

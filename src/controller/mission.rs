@@ -10,7 +10,7 @@ use super::{ControlOutput, Controller};
 use crate::math::attitude::{tilt, RollCounter};
 use crate::math::Vec3;
 use crate::model::VehicleModel;
-use crate::transport::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
+use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
 use crate::world::mission::MissionConfig;
 
 /// Thresholds of the transitions.

@@ -12,7 +12,7 @@ pub mod mission;
 pub mod mixer;
 pub mod model;
 
-use crate::transport::messages::{ActuatorMotors, FlightPhase, VehicleStateEstimate};
+use crate::messages::{ActuatorMotors, FlightPhase, VehicleStateEstimate};
 
 pub use hold::PositionHold;
 

@@ -6,7 +6,7 @@
 use serde::{Deserialize, Serialize};
 
 use crate::math::{Quat, Vec3};
-use crate::transport::messages::{health_bits, VehicleOdometry, VehicleStateEstimate};
+use crate::messages::{health_bits, VehicleOdometry, VehicleStateEstimate};
 
 /// RMS and maximum of one error quantity.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]

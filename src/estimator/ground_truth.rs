@@ -3,7 +3,7 @@
 //! estimation problems; never a substitute for an estimator.
 
 use super::Estimator;
-use crate::transport::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
+use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 
 #[derive(Debug, Default, Clone)]
 pub struct GroundTruth;

@@ -7,7 +7,7 @@ pub mod ekf;
 pub mod evaluate;
 pub mod ground_truth;
 
-use crate::transport::messages::{SensorFrame, VehicleStateEstimate};
+use crate::messages::{SensorFrame, VehicleStateEstimate};
 
 pub use dead_reckoning::DeadReckoning;
 pub use ekf::{Ekf, EkfConfig};

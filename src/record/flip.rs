@@ -8,7 +8,7 @@ use serde::{Deserialize, Serialize};
 
 use crate::math::attitude::{tilt, RollCounter};
 use crate::math::{Quat, Vec3};
-use crate::transport::messages::{phase_ids, FlightPhase, VehicleOdometry};
+use crate::messages::{phase_ids, FlightPhase, VehicleOdometry};
 
 const UPRIGHT_TILT_DEG: f64 = 5.0;
 const UPRIGHT_RATE_RAD_S: f64 = 0.5;
@@ -187,7 +187,7 @@ impl FlipTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::transport::messages::Stamp;
+    use crate::messages::Stamp;
 
     fn at(t_s: f64, z: f64) -> VehicleOdometry {
         VehicleOdometry {

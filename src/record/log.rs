@@ -12,7 +12,7 @@ use std::fs::File;
 use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 
-use crate::transport::messages::{ActuatorMotors, FlightPhase, SensorFrame, VehicleStateEstimate};
+use crate::messages::{ActuatorMotors, FlightPhase, SensorFrame, VehicleStateEstimate};
 
 pub struct RunLog {
     out: BufWriter<File>,

@@ -147,7 +147,7 @@ impl std::fmt::Display for RunSummary {
 pub struct VehicleTracker {
     name: String,
     start: [f64; 3],
-    last: Option<crate::transport::messages::VehicleOdometry>,
+    last: Option<crate::messages::VehicleOdometry>,
     min_z: f64,
     max_z: f64,
     max_xy: f64,
@@ -165,7 +165,7 @@ impl VehicleTracker {
         }
     }
 
-    pub fn observe(&mut self, o: &crate::transport::messages::VehicleOdometry) {
+    pub fn observe(&mut self, o: &crate::messages::VehicleOdometry) {
         let p = o.position_m;
         self.min_z = self.min_z.min(p[2]);
         self.max_z = self.max_z.max(p[2]);
@@ -194,7 +194,7 @@ mod tests {
     use super::*;
     use crate::estimator::evaluate::Evaluator;
     use crate::math::Vec3;
-    use crate::transport::messages::{VehicleOdometry, VehicleStateEstimate};
+    use crate::messages::{VehicleOdometry, VehicleStateEstimate};
 
     #[test]
     fn an_estimator_that_never_gave_a_valid_estimate_is_reported_so_not_as_zero_error() {

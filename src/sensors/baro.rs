@@ -8,7 +8,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::BaroConfig;
 use super::noise::gaussian;
-use crate::transport::messages::{SensorBaro, Stamp};
+use crate::messages::{SensorBaro, Stamp};
 
 /// Sea-level standard pressure, Pa.
 pub const P0_PA: f64 = 101_325.0;

@@ -4,7 +4,7 @@ use rand_chacha::ChaCha8Rng;
 
 use super::config::EscConfig;
 use super::noise::gaussian;
-use crate::transport::messages::{EscStatus, Stamp, MAX_ROTORS};
+use crate::messages::{EscStatus, Stamp, MAX_ROTORS};
 
 #[derive(Debug, Clone)]
 pub struct Esc {

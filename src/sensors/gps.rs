@@ -10,7 +10,7 @@ use super::config::GpsConfig;
 use super::geo::Home;
 use super::noise::gaussian;
 use crate::math::Vec3;
-use crate::transport::messages::{SensorGps, Stamp};
+use crate::messages::{SensorGps, Stamp};
 
 #[derive(Debug, Clone)]
 pub struct Gps {

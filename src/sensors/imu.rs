@@ -11,7 +11,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::ImuConfig;
 use super::noise::NoisyChannel;
 use crate::math::{Quat, Vec3};
-use crate::transport::messages::{Stamp, VehicleImu};
+use crate::messages::{Stamp, VehicleImu};
 
 #[derive(Debug, Clone)]
 pub struct Imu {

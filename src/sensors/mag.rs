@@ -5,7 +5,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::MagConfig;
 use super::noise::NoisyChannel;
 use crate::math::{Quat, Vec3};
-use crate::transport::messages::{SensorMag, Stamp};
+use crate::messages::{SensorMag, Stamp};
 
 #[derive(Debug, Clone)]
 pub struct Mag {

@@ -21,7 +21,7 @@ pub use config::{SensorConfig, SensorConfigError, SensorsSection};
 
 use crate::math::{Quat, Vec3};
 use crate::time::steps_per_period;
-use crate::transport::messages::{Clock, SensorFrame, Stamp, VehicleOdometry};
+use crate::messages::{Clock, SensorFrame, Stamp, VehicleOdometry};
 use imu::StepMotion;
 use noise::{stream, SensorKind};
 
@@ -75,9 +75,9 @@ pub struct SensorSuite {
     gps: gps::Gps,
     range: Option<rangefinder::Rangefinder>,
     esc: esc::Esc,
-    pending_baro: Option<crate::transport::messages::SensorBaro>,
-    pending_mag: Option<crate::transport::messages::SensorMag>,
-    pending_range: Option<crate::transport::messages::SensorRange>,
+    pending_baro: Option<crate::messages::SensorBaro>,
+    pending_mag: Option<crate::messages::SensorMag>,
+    pending_range: Option<crate::messages::SensorRange>,
     q_prev: Quat,
     control_steps: u64,
     gps_enabled: bool,

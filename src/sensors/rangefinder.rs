@@ -6,7 +6,7 @@ use rand_chacha::ChaCha8Rng;
 use super::config::RangefinderConfig;
 use super::noise::gaussian;
 use crate::math::{Quat, Vec3};
-use crate::transport::messages::{SensorRange, Stamp};
+use crate::messages::{SensorRange, Stamp};
 
 #[derive(Debug, Clone)]
 pub struct Rangefinder {

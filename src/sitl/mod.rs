@@ -1,13 +1,6 @@
-//! Running a world with its estimators and controllers: in one process (`run`) or as separate
-//! lockstep processes over iceoryx2 (`world`, `estimator`, `controller`, spawned by `sitl`).
+//! Lockstep software in the loop over iceoryx2: the `world`, `estimator` and `controller`
+//! processes ([`processes`]) and the supervisor that spawns and watches them (`rotorsim sitl`).
+//! The world side they run is [`crate::run::WorldRunner`], the same as a one-process run's.
 
-pub mod batch;
-pub mod components;
-pub mod in_process;
 pub mod processes;
-pub mod recorder;
-pub mod runner;
 pub mod supervisor;
-
-pub use in_process::{run_in_process, run_observed, TickView};
-pub use runner::{RunError, WorldRunner};

@@ -14,12 +14,12 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
-use super::components::{make_controller, make_estimator, ControllerKind, EstimatorKind};
-use super::recorder::{RecordPaths, Recorder};
-use super::{RunError, WorldRunner};
+use crate::run::components::{make_controller, make_estimator, ControllerKind, EstimatorKind};
+use crate::run::recorder::{RecordPaths, Recorder};
+use crate::run::{RunError, WorldRunner};
 use crate::record::{LockstepStats, RunSummary};
 use crate::transport::ipc::Notify;
-use crate::transport::messages::*;
+use crate::messages::*;
 use crate::transport::{Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
 use crate::world::WorldModel;
 

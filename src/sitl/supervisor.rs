@@ -12,7 +12,7 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
-use super::components::{ControllerKind, EstimatorKind};
+use crate::run::components::{ControllerKind, EstimatorKind};
 use super::processes::current_cpu;
 use crate::record::RunSummary;
 use crate::transport::ipc::remove_instance;

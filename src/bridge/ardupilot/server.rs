@@ -31,9 +31,9 @@ use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
 use crate::math::Vec3;
 use crate::record::{LockstepStats, RunSummary};
-use crate::sitl::recorder::{RecordPaths, Recorder};
-use crate::sitl::{RunError, WorldRunner};
-use crate::transport::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, VehicleImu};
+use crate::run::recorder::{RecordPaths, Recorder};
+use crate::run::{RunError, WorldRunner};
+use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, VehicleImu};
 use crate::world::WorldModel;
 
 /// ArduPilot's JSON backend sends to this port of the physics host.
@@ -387,7 +387,7 @@ impl Bridge {
         self.frame_imu = ImuSum::default();
         for _ in 0..steps {
             let tick = self.runner.tick();
-            let stamp = crate::transport::messages::Stamp {
+            let stamp = crate::messages::Stamp {
                 tick,
                 time_ns: tick * self.runner.world().dt_ns,
             };

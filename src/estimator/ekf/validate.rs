@@ -1,7 +1,7 @@
 //! Sanity checks on incoming sensor messages: a NaN, an infinity or an impossible value is
 //! rejected (and counted), never propagated into the filter.
 
-use crate::transport::messages::{SensorBaro, SensorGps, SensorMag, VehicleImu};
+use crate::messages::{SensorBaro, SensorGps, SensorMag, VehicleImu};
 
 fn finite(v: &[f64]) -> bool {
     v.iter().all(|x| x.is_finite())

@@ -6,7 +6,7 @@ use super::recorder::{RecordPaths, Recorder};
 use super::{RunError, WorldRunner};
 use crate::controller::ControlOutput;
 use crate::record::RunSummary;
-use crate::transport::messages::{SensorFrame, VehicleStateEstimate};
+use crate::messages::{SensorFrame, VehicleStateEstimate};
 use crate::world::WorldModel;
 
 /// What happened to one vehicle in one control tick, for an observer of a run.

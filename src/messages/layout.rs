@@ -5,7 +5,7 @@
 use std::fmt::Write;
 use std::mem::{offset_of, size_of};
 
-use super::messages::*;
+use super::*;
 
 struct Field {
     name: &'static str,

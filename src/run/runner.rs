@@ -6,7 +6,7 @@ use thiserror::Error;
 
 use crate::sensors::{SensorConfigError, SensorSuite, VehicleTruth};
 use crate::sim::{Sim, SimError, StepOutcome};
-use crate::transport::messages::{clock_flags, ActuatorMotors, SensorFrame};
+use crate::messages::{clock_flags, ActuatorMotors, SensorFrame};
 use crate::world::WorldModel;
 
 #[derive(Debug, Error)]

@@ -12,7 +12,7 @@ use crate::record::live::LiveView;
 use crate::record::mcap::McapRecorder;
 use crate::record::summary::VehicleTracker;
 use crate::record::{LockstepStats, RunLog, RunSummary};
-use crate::transport::messages::{estimate_source, SensorFrame, VehicleStateEstimate};
+use crate::messages::{estimate_source, SensorFrame, VehicleStateEstimate};
 use crate::world::WorldModel;
 
 /// Where a run's records go.

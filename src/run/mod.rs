@@ -1,0 +1,13 @@
+//! Running a world with its estimators and controllers: the world side ([`WorldRunner`]), the
+//! per-vehicle components built from the world file, one-process runs ([`run_in_process`]), the
+//! recorder every mode records through, and Monte-Carlo batches. The multi-process lockstep mode
+//! over iceoryx2 is in [`crate::sitl`] and drives these same types.
+
+pub mod batch;
+pub mod components;
+pub mod in_process;
+pub mod recorder;
+pub mod runner;
+
+pub use in_process::{run_in_process, run_observed, TickView};
+pub use runner::{RunError, WorldRunner};
