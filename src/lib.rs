@@ -9,6 +9,7 @@
 
 pub mod actuators;
 pub mod aero;
+#[cfg(feature = "ardupilot")]
 pub mod bridge;
 pub mod controller;
 pub mod estimator;

@@ -3,6 +3,7 @@
 use std::net::SocketAddr;
 use std::path::PathBuf;
 
+use clap::builder::{PossibleValue, PossibleValuesParser, TypedValueParser};
 use clap::{Args, Parser, Subcommand};
 
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
@@ -85,9 +86,9 @@ impl Pacing {
 
 #[derive(Args, Clone, Debug)]
 pub struct Components {
-    #[arg(long, value_enum, default_value = "ekf")]
+    #[arg(long, value_parser = estimator_kind(), default_value = "ekf")]
     pub estimator: EstimatorKind,
-    #[arg(long, value_enum, default_value = "mission")]
+    #[arg(long, value_parser = controller_kind(), default_value = "mission")]
     pub controller: ControllerKind,
 }
 
@@ -161,7 +162,7 @@ pub enum Command {
         /// Vehicle name (default: the first).
         #[arg(long)]
         vehicle: Option<String>,
-        #[arg(long, value_enum, default_value = "ekf")]
+        #[arg(long, value_parser = estimator_kind(), default_value = "ekf")]
         estimator: EstimatorKind,
         /// Instance id of the world process to join.
         #[arg(long)]
@@ -176,7 +177,7 @@ pub enum Command {
         /// Vehicle name (default: the first).
         #[arg(long)]
         vehicle: Option<String>,
-        #[arg(long, value_enum, default_value = "mission")]
+        #[arg(long, value_parser = controller_kind(), default_value = "mission")]
         controller: ControllerKind,
         /// Instance id of the world process to join.
         #[arg(long)]
@@ -196,9 +197,9 @@ pub enum Command {
         #[arg(long, default_value_t = 1)]
         seed: u64,
         /// Controllers flown on the same variations.
-        #[arg(long, value_enum, value_delimiter = ',', default_values_t = [ControllerKind::Mission, ControllerKind::Clover])]
+        #[arg(long, value_parser = controller_kind(), value_delimiter = ',', default_values_t = [ControllerKind::Mission, ControllerKind::Clover])]
         controllers: Vec<ControllerKind>,
-        #[arg(long, value_enum, default_value = "ekf")]
+        #[arg(long, value_parser = estimator_kind(), default_value = "ekf")]
         estimator: EstimatorKind,
         /// Mass / inertia / kf mismatch half-width in [0, 0.5) (0.1 = ±10 %).
         #[arg(long, default_value_t = 0.1, value_parser = mismatch_fraction, allow_negative_numbers = true)]
@@ -332,4 +333,22 @@ fn cpu_index(s: &str) -> Result<usize, String> {
         Ok(c) if c < max => Ok(c),
         _ => Err(format!("a CPU index below {max}")),
     }
+}
+
+/// A parser for one of a library kind's names, listing each with its description in `--help`.
+fn kind_parser<K: Copy + Send + Sync + 'static>(
+    all: &'static [K],
+    name: fn(K) -> &'static str,
+    description: fn(K) -> &'static str,
+) -> impl TypedValueParser<Value = K> {
+    PossibleValuesParser::new(all.iter().map(|&k| PossibleValue::new(name(k)).help(description(k))))
+        .map(move |s| *all.iter().find(|&&k| name(k) == s).expect("clap only passes listed names"))
+}
+
+fn estimator_kind() -> impl TypedValueParser<Value = EstimatorKind> {
+    kind_parser(EstimatorKind::ALL, EstimatorKind::name, EstimatorKind::description)
+}
+
+fn controller_kind() -> impl TypedValueParser<Value = ControllerKind> {
+    kind_parser(ControllerKind::ALL, ControllerKind::name, ControllerKind::description)
 }

@@ -286,6 +286,7 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         foxglove,
         pin: !no_pin,
         forward_output: verbosity == Verbosity::Verbose,
+        stop: Some(super::signals::stop_flag()),
     };
     if let (Some(a), true) = (foxglove, verbosity != Verbosity::Quiet) {
         println!(
@@ -497,7 +498,6 @@ pub struct ArdupilotArgs {
 
 pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Outcome {
     use rotorsim::bridge::ardupilot::{params, Bridge, BridgeError, BridgeOptions};
-    use std::sync::atomic::{AtomicBool, Ordering};
     let w = load_world(&a.world)?;
     let file = a.world.display();
     let vehicle = match &a.vehicle {
@@ -512,9 +512,7 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
         print!("{text}");
         return Ok(());
     }
-    let stop = std::sync::Arc::new(AtomicBool::new(false));
-    let flag = stop.clone();
-    let _ = ctrlc::set_handler(move || flag.store(true, Ordering::SeqCst));
+    let stop = super::signals::stop_flag();
     let (dir, mut paths, _) = recording_paths(rec, &w.name)?;
     paths.live = a.foxglove;
     let opts = BridgeOptions {

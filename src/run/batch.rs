@@ -117,9 +117,7 @@ pub struct BatchReport {
 }
 
 fn controller_name(c: ControllerKind) -> String {
-    clap::ValueEnum::to_possible_value(&c)
-        .map(|p| p.get_name().to_string())
-        .unwrap_or_default()
+    c.name().to_string()
 }
 
 /// The variations of a batch, from its seed.

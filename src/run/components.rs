@@ -10,7 +10,7 @@ use crate::math::STANDARD_GRAVITY;
 use crate::world::WorldModel;
 
 /// Which estimator a run uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum EstimatorKind {
     /// The error-state EKF over IMU, baro, mag and GPS.
@@ -22,7 +22,7 @@ pub enum EstimatorKind {
 }
 
 /// Which controller a run uses.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum, serde::Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
 #[serde(rename_all = "kebab-case")]
 pub enum ControllerKind {
     /// The world file's mission (takeoff, waypoints, flip, landing) with the iLQR flip.
@@ -47,6 +47,72 @@ pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -
     })
 }
 
+/// A name given for a component kind that does not exist.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("unknown {what} {given:?} (expected one of: {})", .expected.join(", "))]
+pub struct UnknownKind {
+    /// "estimator" or "controller".
+    pub what: &'static str,
+    /// The name given.
+    pub given: String,
+    /// The names that exist.
+    pub expected: Vec<&'static str>,
+}
+
+/// Names, descriptions and parsing of a component kind, shared by the command line, the
+/// processes `sitl` spawns (which get the kind by name) and the reports.
+macro_rules! named_kinds {
+    ($kind:ident, $what:literal, $($variant:ident => $name:literal, $help:literal;)+) => {
+        impl $kind {
+            /// Every kind, in the order the help lists them.
+            pub const ALL: &'static [$kind] = &[$($kind::$variant),+];
+
+            /// The kind's name on the command line and in reports (kebab-case).
+            pub fn name(self) -> &'static str {
+                match self {
+                    $($kind::$variant => $name),+
+                }
+            }
+
+            /// One line on what the kind does.
+            pub fn description(self) -> &'static str {
+                match self {
+                    $($kind::$variant => $help),+
+                }
+            }
+        }
+
+        impl std::fmt::Display for $kind {
+            fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+                f.write_str(self.name())
+            }
+        }
+
+        impl std::str::FromStr for $kind {
+            type Err = UnknownKind;
+            fn from_str(s: &str) -> Result<Self, UnknownKind> {
+                $kind::ALL.iter().copied().find(|k| k.name() == s).ok_or_else(|| UnknownKind {
+                    what: $what,
+                    given: s.to_string(),
+                    expected: $kind::ALL.iter().map(|k| k.name()).collect(),
+                })
+            }
+        }
+    };
+}
+
+named_kinds!(EstimatorKind, "estimator",
+    Ekf => "ekf", "The error-state EKF over IMU, baro, mag and GPS";
+    DeadReckoning => "dead-reckoning", "The thesis's baseline: integrated IMU plus barometric altitude (drifts)";
+    GroundTruth => "ground-truth", "Debugging only: the world's ground truth passed through";
+);
+
+named_kinds!(ControllerKind, "controller",
+    Mission => "mission", "The world file's mission (takeoff, waypoints, flip, landing) with the iLQR flip";
+    Clover => "clover", "The same mission with the Clover-style open-loop flip (the baseline)";
+    Hold => "hold", "Hold the start position with the cascaded controller";
+);
+
 /// Whether controller `kind` can fly `vehicle` of `world`, checked before anything starts (the
 /// CLI reports a refusal as bad input). Every controller here flies: with no thrust to spare
 /// over the weight its gains and hover feed-forward would only saturate (or overflow to NaN for
@@ -58,7 +124,7 @@ pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize
         return Err(format!(
             "vehicle {}: thrust/weight is {thrust_to_weight:.3}: the `{}` controller cannot fly a vehicle that cannot hover",
             v.name,
-            clap::ValueEnum::to_possible_value(&kind).map(|p| p.get_name().to_string()).unwrap_or_default()
+            kind.name()
         ));
     }
     Ok(())

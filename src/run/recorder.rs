@@ -8,7 +8,9 @@ use super::{RunError, WorldRunner};
 use crate::controller::ControlOutput;
 use crate::estimator::evaluate::Evaluator;
 use crate::record::flip::FlipTracker;
+#[cfg(feature = "live")]
 use crate::record::live::LiveView;
+#[cfg(feature = "mcap")]
 use crate::record::mcap::McapRecorder;
 use crate::record::summary::VehicleTracker;
 use crate::record::{LockstepStats, RunLog, RunSummary};
@@ -26,7 +28,9 @@ pub struct RecordPaths {
 
 pub struct Recorder {
     log: Option<RunLog>,
+    #[cfg(feature = "mcap")]
     mcap: Option<McapRecorder>,
+    #[cfg(feature = "live")]
     live: Option<LiveView>,
     trackers: Vec<VehicleTracker>,
     evaluators: Vec<Option<Evaluator>>,
@@ -55,17 +59,29 @@ impl Recorder {
             }
             None => None,
         };
+        #[cfg(feature = "mcap")]
         let mcap = match &paths.mcap {
             Some(p) => Some(McapRecorder::create(p).map_err(RunError::Io)?),
             None => None,
         };
+        #[cfg(not(feature = "mcap"))]
+        if paths.mcap.is_some() {
+            return Err(RunError::Config("MCAP recording needs rotorsim built with the `mcap` feature".into()));
+        }
+        #[cfg(feature = "live")]
         let live = match paths.live {
             Some(a) => Some(LiveView::start(a, world).map_err(RunError::Io)?),
             None => None,
         };
+        #[cfg(not(feature = "live"))]
+        if paths.live.is_some() {
+            return Err(RunError::Config("the live view needs rotorsim built with the `live` feature".into()));
+        }
         Ok(Recorder {
             log,
+            #[cfg(feature = "mcap")]
             mcap,
+            #[cfg(feature = "live")]
             live,
             trackers: world
                 .vehicles
@@ -102,9 +118,11 @@ impl Recorder {
             log.record(vehicle, frame, est, cmd, &out.phase)
                 .map_err(|e| RunError::Io(format!("{}: {e}", log.path().display())))?;
         }
+        #[cfg(feature = "mcap")]
         if let Some(m) = self.mcap.as_mut() {
             record_mcap(m, &self.names[vehicle], frame, est, out, runner.contacts()).map_err(RunError::Io)?;
         }
+        #[cfg(feature = "live")]
         if let Some(l) = self.live.as_mut() {
             l.update_obstacles(|i| runner.sim().obstacle_pose(i));
             let o = &frame.odometry;
@@ -141,6 +159,7 @@ impl Recorder {
     }
 }
 
+#[cfg(feature = "mcap")]
 /// One vehicle's tick into the MCAP file: every sensor message, ground truth and its pose, the
 /// estimate, the command, and contacts that began.
 fn record_mcap(

@@ -47,6 +47,9 @@ pub struct SitlOptions {
     pub pin: bool,
     /// Print the processes' output (prefixed).
     pub forward_output: bool,
+    /// Set from outside (a signal handler, a test) to stop the run: the children are stopped
+    /// and the run ends with [`SitlError::Interrupted`].
+    pub stop: Option<Arc<AtomicBool>>,
 }
 
 /// A child process and what it is.
@@ -74,24 +77,6 @@ impl Drop for InstanceGuard {
     fn drop(&mut self) {
         remove_instance(&self.0);
     }
-}
-
-fn interrupted_flag() -> Arc<AtomicBool> {
-    static FLAG: std::sync::OnceLock<Arc<AtomicBool>> = std::sync::OnceLock::new();
-    FLAG.get_or_init(|| {
-        let f = Arc::new(AtomicBool::new(false));
-        let g = f.clone();
-        // Only the first supervisor in a process installs the handler; tests share it.
-        let _ = ctrlc::set_handler(move || g.store(true, Ordering::SeqCst));
-        f
-    })
-    .clone()
-}
-
-fn value_name<T: clap::ValueEnum>(v: &T) -> String {
-    v.to_possible_value()
-        .map(|p| p.get_name().to_string())
-        .unwrap_or_default()
 }
 
 fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc, SitlError> {
@@ -216,8 +201,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
         world_args.extend(["--foxglove".to_string(), a.to_string()]);
     }
     let mut procs = Vec::new();
-    let interrupted = interrupted_flag();
-    interrupted.store(false, Ordering::SeqCst);
+    let interrupted = opts.stop.clone().unwrap_or_default();
     let started = (|| -> Result<(), SitlError> {
         for v in &world.vehicles {
             let mut e = vec![
@@ -226,7 +210,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
                 "--vehicle".into(),
                 v.name.clone(),
                 "--estimator".into(),
-                value_name(&opts.estimator),
+                opts.estimator.name().into(),
             ];
             e.extend(common.clone());
             procs.push(spawn(&exe, &format!("estimator:{}", v.name), &e, opts.forward_output)?);
@@ -236,7 +220,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
                 "--vehicle".into(),
                 v.name.clone(),
                 "--controller".into(),
-                value_name(&opts.controller),
+                opts.controller.name().into(),
             ];
             c.extend(common.clone());
             procs.push(spawn(&exe, &format!("controller:{}", v.name), &c, opts.forward_output)?);

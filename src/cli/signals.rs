@@ -1,0 +1,20 @@
+//! The process's one Ctrl-C / SIGTERM handler: it only sets a flag that the long-running
+//! commands (`sitl`, `ardupilot`) poll, so they stop their children, finish their records and
+//! exit with a message instead of dying mid-write.
+
+use std::sync::atomic::AtomicBool;
+use std::sync::{Arc, OnceLock};
+
+/// The stop flag, with the handler installed on first use (a process has one handler).
+pub fn stop_flag() -> Arc<AtomicBool> {
+    static FLAG: OnceLock<Arc<AtomicBool>> = OnceLock::new();
+    FLAG.get_or_init(|| {
+        let flag = Arc::new(AtomicBool::new(false));
+        let set = flag.clone();
+        // An error means another handler is already installed; the flag then never fires,
+        // which only loses the clean stop, not the run.
+        let _ = ctrlc::set_handler(move || set.store(true, std::sync::atomic::Ordering::SeqCst));
+        flag
+    })
+    .clone()
+}
