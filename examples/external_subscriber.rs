@@ -14,10 +14,10 @@ use std::time::{Duration, Instant};
 
 use common::*;
 use rotorsim::math::Vec3;
+use rotorsim::messages::{clock_flags, Clock, VehicleImu};
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::sitl::processes::{controller_process, estimator_process, world_process, WorldOptions};
 use rotorsim::transport::ipc::{remove_instance, Bus, Woke};
-use rotorsim::messages::{clock_flags, Clock, VehicleImu};
 use rotorsim::transport::names::{Instance, Topic, Wake};
 use rotorsim::world::WorldModel;
 

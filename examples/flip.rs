@@ -6,7 +6,7 @@
 
 mod common;
 use common::*;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::WorldModel;
 
@@ -15,16 +15,16 @@ fn main() -> std::process::ExitCode {
         let world = WorldModel::load(&repo("worlds/default.toml")).map_err(|e| e.to_string())?;
         let mut timeline = Timeline::default();
         let mut peak_roll_rate = 0.0f64;
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Mission,
-            &RecordPaths::default(),
-            &mut |t| {
-                timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint);
-                peak_roll_rate = peak_roll_rate.max(t.frame.odometry.angular_velocity_rad_s[0].abs());
-            },
-        )
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            timeline.observe(
+                seconds(t.frame),
+                t.output.phase_or_idle().phase,
+                t.output.phase_or_idle().waypoint,
+            );
+            peak_roll_rate = peak_roll_rate.max(t.frame.odometry.angular_velocity_rad_s[0].abs());
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         timeline.print();

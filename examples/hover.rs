@@ -5,7 +5,7 @@
 
 mod common;
 use common::*;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::WorldModel;
 
@@ -16,22 +16,18 @@ fn main() -> std::process::ExitCode {
         let closed_form = model.hover_speed(world.gravity_w.norm());
         let start = world.vehicles[0].pose.translation;
         let (mut speed_sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Hold,
-            &RecordPaths::default(),
-            &mut |t| {
-                // After the first 2 s (the filter converges, the integrators settle).
-                if seconds(t.frame) >= 2.0 {
-                    let speeds = t.runner.sim().rotor_speeds(t.vehicle);
-                    speed_sum += speeds.iter().sum::<f64>() / speeds.len() as f64;
-                    n += 1;
-                    let p = rotorsim::math::Vec3::from(t.frame.odometry.position_m);
-                    worst = worst.max((p - start).norm());
-                }
-            },
-        )
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Hold).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            // After the first 2 s (the filter converges, the integrators settle).
+            if seconds(t.frame) >= 2.0 {
+                let speeds = t.runner.sim().rotor_speeds(t.vehicle);
+                speed_sum += speeds.iter().sum::<f64>() / speeds.len() as f64;
+                n += 1;
+                let p = rotorsim::math::Vec3::from(t.frame.odometry.position_m);
+                worst = worst.max((p - start).norm());
+            }
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         let mean = speed_sum / n.max(1) as f64;

@@ -6,7 +6,7 @@
 
 mod common;
 use common::*;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::{EventKind, WorldModel};
 
@@ -21,21 +21,17 @@ fn main() -> std::process::ExitCode {
             .ok_or("the world has no motor_failure event")?;
         let mut peak_yaw_rate = 0.0f64;
         let mut impact = None;
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Hold,
-            &RecordPaths::default(),
-            &mut |t| {
-                peak_yaw_rate = peak_yaw_rate.max(t.frame.odometry.angular_velocity_rad_s[2].abs());
-                // Contacts that began during the last control period.
-                for c in t.runner.contacts() {
-                    if impact.is_none() && c.other == "ground" {
-                        impact = Some(((c.tick + 1) as f64 * t.runner.world().dt_s, c.impulse, c.point_w));
-                    }
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Hold).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            peak_yaw_rate = peak_yaw_rate.max(t.frame.odometry.angular_velocity_rad_s[2].abs());
+            // Contacts that began during the last control period.
+            for c in t.runner.contacts() {
+                if impact.is_none() && c.other == "ground" {
+                    impact = Some(((c.tick + 1) as f64 * t.runner.world().dt_s, c.impulse, c.point_w));
                 }
-            },
-        )
+            }
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         println!("rotor failed at {failure_t:.2} s; peak yaw rate afterwards {peak_yaw_rate:.1} rad/s");

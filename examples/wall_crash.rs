@@ -7,7 +7,7 @@
 
 mod common;
 use common::*;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::WorldModel;
 
@@ -45,21 +45,17 @@ fn main() -> std::process::ExitCode {
         let world = WorldModel::from_str(WORLD, &repo("wall_crash.toml")).map_err(|e| e.to_string())?;
         let mut contacts = Vec::new();
         let mut speed_at_impact = None;
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Mission,
-            &RecordPaths::default(),
-            &mut |t| {
-                for c in t.runner.contacts() {
-                    if c.other == "wall" && speed_at_impact.is_none() {
-                        let v = t.frame.odometry.velocity_m_s;
-                        speed_at_impact = Some((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
-                    }
-                    contacts.push(c.clone());
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            for c in t.runner.contacts() {
+                if c.other == "wall" && speed_at_impact.is_none() {
+                    let v = t.frame.odometry.velocity_m_s;
+                    speed_at_impact = Some((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
                 }
-            },
-        )
+                contacts.push(c.clone());
+            }
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         for c in &contacts {

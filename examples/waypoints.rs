@@ -6,9 +6,9 @@
 mod common;
 use common::*;
 use rotorsim::math::Vec3;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::messages::phase_ids;
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::WorldModel;
 
 fn main() -> std::process::ExitCode {
@@ -22,19 +22,19 @@ fn main() -> std::process::ExitCode {
             .collect();
         let mut closest = vec![f64::INFINITY; waypoints.len()];
         let mut timeline = Timeline::default();
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Mission,
-            &RecordPaths::default(),
-            &mut |t| {
-                timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint);
-                let p = Vec3::from(t.frame.odometry.position_m);
-                for (c, w) in closest.iter_mut().zip(&waypoints) {
-                    *c = c.min((p - w).norm());
-                }
-            },
-        )
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            timeline.observe(
+                seconds(t.frame),
+                t.output.phase_or_idle().phase,
+                t.output.phase_or_idle().waypoint,
+            );
+            let p = Vec3::from(t.frame.odometry.position_m);
+            for (c, w) in closest.iter_mut().zip(&waypoints) {
+                *c = c.min((p - w).norm());
+            }
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         timeline.print();

@@ -7,7 +7,7 @@
 mod common;
 use common::*;
 use rotorsim::math::Vec3;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::{EventKind, WorldModel};
 
@@ -26,23 +26,19 @@ fn main() -> std::process::ExitCode {
             .collect();
         let mut pushed = vec![0.0f64; gusts.len()];
         let mut peak_wind = 0.0f64;
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Mission,
-            &RecordPaths::default(),
-            &mut |t| {
-                let time = seconds(t.frame);
-                let p = Vec3::from(t.frame.odometry.position_m);
-                let target = Vec3::from(t.output.phase.target_m);
-                peak_wind = peak_wind.max(t.runner.sim().wind_w().norm());
-                for (k, (a, b)) in gusts.iter().enumerate() {
-                    if (*a..*b).contains(&time) {
-                        pushed[k] = pushed[k].max((p - target).norm());
-                    }
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            let time = seconds(t.frame);
+            let p = Vec3::from(t.frame.odometry.position_m);
+            let target = Vec3::from(t.output.phase_or_idle().target_m);
+            peak_wind = peak_wind.max(t.runner.sim().wind_w().norm());
+            for (k, (a, b)) in gusts.iter().enumerate() {
+                if (*a..*b).contains(&time) {
+                    pushed[k] = pushed[k].max((p - target).norm());
                 }
-            },
-        )
+            }
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         println!("peak wind speed {peak_wind:.2} m/s");

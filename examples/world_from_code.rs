@@ -6,12 +6,12 @@
 mod common;
 use common::*;
 use rotorsim::math::{Quat, Transform, Vec3};
+use rotorsim::messages::phase_ids;
 use rotorsim::model::load_vehicle;
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::sensors::SensorConfig;
 use rotorsim::shape::{Geometry, PlacedShape};
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_observed};
-use rotorsim::messages::phase_ids;
 use rotorsim::world::{Obstacle, VehicleSpec, WorldModel};
 
 fn main() -> std::process::ExitCode {
@@ -47,13 +47,15 @@ fn main() -> std::process::ExitCode {
 
         println!("{}", rotorsim::summary::world_summary(&world));
         let mut timeline = Timeline::default();
-        let summary = run_observed(
-            world,
-            EstimatorKind::Ekf,
-            ControllerKind::Mission,
-            &RecordPaths::default(),
-            &mut |t| timeline.observe(seconds(t.frame), t.output.phase.phase, t.output.phase.waypoint),
-        )
+        let components =
+            Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).map_err(|e| e.to_string())?;
+        let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+            timeline.observe(
+                seconds(t.frame),
+                t.output.phase_or_idle().phase,
+                t.output.phase_or_idle().waypoint,
+            )
+        })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
         timeline.print();

@@ -13,8 +13,8 @@ use rotorsim::estimator::ekf::filter::{Nominal, N};
 use rotorsim::estimator::evaluate::Evaluator;
 use rotorsim::estimator::{Ekf, EkfConfig, Estimator, GroundTruth};
 use rotorsim::math::{Quat, Vec3};
-use rotorsim::run::WorldRunner;
 use rotorsim::messages::{health_bits, ActuatorMotors, SensorFrame, VehicleOdometry};
+use rotorsim::run::WorldRunner;
 use rotorsim::world::WorldModel;
 
 fn world(extra_sensors: &str, seed: u64, z0: f64, hover: bool) -> WorldModel {

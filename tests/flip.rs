@@ -15,7 +15,7 @@ use common::repo_path;
 use procs::{patient_world, TempDir, TestInstance};
 use rotorsim::record::flip::FlipReport;
 use rotorsim::record::RunSummary;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_in_process};
 use rotorsim::world::WorldModel;
 
@@ -38,13 +38,8 @@ fn blessing() -> bool {
 /// The flip report of the default world flown in one process.
 fn in_process_flip() -> serde_json::Value {
     let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
-    let s = run_in_process(
-        world,
-        EstimatorKind::Ekf,
-        ControllerKind::Mission,
-        &RecordPaths::default(),
-    )
-    .unwrap();
+    let components = Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).unwrap();
+    let s = run_in_process(world, components, &RecordPaths::default()).unwrap();
     deterministic(s.flip.first().expect("a flip report"))
 }
 

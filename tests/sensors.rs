@@ -11,12 +11,12 @@ mod common;
 use common::*;
 use rand::SeedableRng;
 use rotorsim::math::{Vec3, STANDARD_GRAVITY};
+use rotorsim::run::WorldRunner;
 use rotorsim::sensors::baro::{altitude_from_pressure, pressure_at};
 use rotorsim::sensors::config::ImuConfig;
 use rotorsim::sensors::imu::Imu;
 use rotorsim::sensors::noise::{ChannelNoise, NoisyChannel};
 use rotorsim::sensors::SensorConfig;
-use rotorsim::run::WorldRunner;
 use rotorsim::world::WorldModel;
 
 fn resting_world(extra: &str) -> WorldModel {

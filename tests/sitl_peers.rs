@@ -12,9 +12,9 @@ use std::time::{Duration, Instant};
 
 use procs::{patient_world, TempDir, TestInstance};
 use rotorsim::controller::{ControlOutput, Controller};
+use rotorsim::messages::VehicleStateEstimate;
 use rotorsim::run::components::{make_controller, ControllerKind};
 use rotorsim::sitl::processes::serve_controller;
-use rotorsim::messages::VehicleStateEstimate;
 use rotorsim::world::WorldModel;
 
 /// The bundled hold controller until `bad_tick`, then a NaN on rotor 1.

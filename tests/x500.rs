@@ -6,9 +6,9 @@ mod common;
 
 use common::repo_path;
 use rotorsim::math::Vec3;
-use rotorsim::run::components::{ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::messages::phase_ids;
+use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
+use rotorsim::run::{recorder::RecordPaths, run_observed};
 use rotorsim::world::WorldModel;
 
 #[test]
@@ -23,27 +23,22 @@ fn the_x500_takes_off_holds_flies_its_waypoints_and_lands() {
     let mut phases = Vec::new();
     let mut hold_error = 0.0f64;
     let mut max_z = f64::NEG_INFINITY;
-    let summary = run_observed(
-        world,
-        EstimatorKind::Ekf,
-        ControllerKind::Mission,
-        &RecordPaths::default(),
-        &mut |t| {
-            let phase = t.output.phase.phase;
-            if phases.last() != Some(&phase) {
-                phases.push(phase);
-            }
-            let p = Vec3::from(t.frame.odometry.position_m);
-            max_z = max_z.max(p.z);
-            for (c, w) in closest.iter_mut().zip(&waypoints) {
-                *c = c.min((p - w).norm());
-            }
-            // The hold after takeoff (before the first waypoint): at the takeoff point.
-            if phase == phase_ids::HOLD && !phases.contains(&phase_ids::WAYPOINT) {
-                hold_error = hold_error.max((p - Vec3::new(start.x, start.y, takeoff_z)).norm());
-            }
-        },
-    )
+    let components = Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).unwrap();
+    let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
+        let phase = t.output.phase_or_idle().phase;
+        if phases.last() != Some(&phase) {
+            phases.push(phase);
+        }
+        let p = Vec3::from(t.frame.odometry.position_m);
+        max_z = max_z.max(p.z);
+        for (c, w) in closest.iter_mut().zip(&waypoints) {
+            *c = c.min((p - w).norm());
+        }
+        // The hold after takeoff (before the first waypoint): at the takeoff point.
+        if phase == phase_ids::HOLD && !phases.contains(&phase_ids::WAYPOINT) {
+            hold_error = hold_error.max((p - Vec3::new(start.x, start.y, takeoff_z)).norm());
+        }
+    })
     .unwrap();
     for want in [
         phase_ids::TAKEOFF,

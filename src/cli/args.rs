@@ -341,8 +341,11 @@ fn kind_parser<K: Copy + Send + Sync + 'static>(
     name: fn(K) -> &'static str,
     description: fn(K) -> &'static str,
 ) -> impl TypedValueParser<Value = K> {
-    PossibleValuesParser::new(all.iter().map(|&k| PossibleValue::new(name(k)).help(description(k))))
-        .map(move |s| *all.iter().find(|&&k| name(k) == s).expect("clap only passes listed names"))
+    PossibleValuesParser::new(all.iter().map(|&k| PossibleValue::new(name(k)).help(description(k)))).map(move |s| {
+        *all.iter()
+            .find(|&&k| name(k) == s)
+            .expect("clap only passes listed names")
+    })
 }
 
 fn estimator_kind() -> impl TypedValueParser<Value = EstimatorKind> {

@@ -6,10 +6,10 @@ use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::model::load_vehicle;
 use rotorsim::record::rundir::RunDir;
 use rotorsim::record::RunSummary;
-use rotorsim::sim::{Sim, StepOutcome};
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
-use rotorsim::sitl::processes;
 use rotorsim::run::recorder::RecordPaths;
+use rotorsim::sim::{Sim, StepOutcome};
+use rotorsim::sitl::processes;
 use rotorsim::sitl::supervisor::{SitlError, SitlOptions};
 use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
@@ -249,8 +249,9 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
     let (dir, paths, _) = recording_paths(rec, &w.name)?;
-    let s = rotorsim::run::run_in_process(w, c.estimator, c.controller, &paths)
-        .map_err(|e| Failure::Run(e.to_string()))?;
+    let components = rotorsim::run::components::Components::built_in(&w, c.estimator, c.controller)
+        .map_err(|e| Failure::BadInput(format!("{}: {e}", world.display())))?;
+    let s = rotorsim::run::run_in_process(w, components, &paths).map_err(|e| Failure::Run(e.to_string()))?;
     print_summary(&s);
     finish_records(&s, dir.as_ref(), rec, verbosity)
 }

@@ -5,8 +5,8 @@ use super::cascade::{Cascade, FlightState, PositionSetpoint};
 use super::ControlOutput;
 use super::Controller;
 use crate::math::{Quat, Vec3};
-use crate::model::VehicleModel;
 use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
+use crate::model::VehicleModel;
 
 #[derive(Debug, Clone)]
 pub struct PositionHold {
@@ -55,16 +55,16 @@ impl Controller for PositionHold {
             self.cascade.reset();
             return ControlOutput {
                 motors: ActuatorMotors::new(e.stamp, &vec![self.hover_speed; self.rotors], true),
-                phase,
+                phase: Some(phase),
             };
         }
         let mix = self.cascade.position(&self.setpoint, &flight_state(e));
         ControlOutput {
             motors: ActuatorMotors::new(e.stamp, &mix.speeds, true),
-            phase: FlightPhase {
+            phase: Some(FlightPhase {
                 flags: mix.saturated as u32,
                 ..phase
-            },
+            }),
         }
     }
 }

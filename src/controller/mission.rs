@@ -9,8 +9,8 @@ use super::hold::flight_state;
 use super::{ControlOutput, Controller};
 use crate::math::attitude::{tilt, RollCounter};
 use crate::math::Vec3;
-use crate::model::VehicleModel;
 use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
+use crate::model::VehicleModel;
 use crate::world::mission::MissionConfig;
 
 /// Thresholds of the transitions.
@@ -209,7 +209,7 @@ impl Controller for Mission {
             };
             return ControlOutput {
                 motors: ActuatorMotors::new(stamp, &vec![idle; self.rotors], true),
-                phase: phase_msg,
+                phase: Some(phase_msg),
             };
         }
         let s = flight_state(e);
@@ -359,7 +359,7 @@ impl Controller for Mission {
         phase_msg.flags = saturated as u32;
         ControlOutput {
             motors: ActuatorMotors::new(stamp, &mix.speeds, armed),
-            phase: phase_msg,
+            phase: Some(phase_msg),
         }
     }
 }

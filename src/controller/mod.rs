@@ -16,11 +16,32 @@ use crate::messages::{ActuatorMotors, FlightPhase, VehicleStateEstimate};
 
 pub use hold::PositionHold;
 
-/// What a controller answers to a tick: the motor command and its flight phase.
+/// What a controller answers to a tick: the motor command and, if the controller has them,
+/// its flight phase and internals (rotorsim's mission controllers do; yours need not: return
+/// `ActuatorMotors::new(..).into()`).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ControlOutput {
+    /// Rotor speed commands, stamped with the estimate's tick.
     pub motors: ActuatorMotors,
-    pub phase: FlightPhase,
+    /// Published on the `flight_phase` topic and logged; `None` logs an idle phase.
+    pub phase: Option<FlightPhase>,
+}
+
+impl From<ActuatorMotors> for ControlOutput {
+    fn from(motors: ActuatorMotors) -> Self {
+        ControlOutput { motors, phase: None }
+    }
+}
+
+impl ControlOutput {
+    /// The flight phase to record for this output: the controller's, or an idle phase with
+    /// the command's stamp.
+    pub fn phase_or_idle(&self) -> FlightPhase {
+        self.phase.unwrap_or(FlightPhase {
+            stamp: self.motors.stamp,
+            ..Default::default()
+        })
+    }
 }
 
 /// One controller instance per vehicle.

@@ -7,9 +7,9 @@ use super::ekf::align::Alignment;
 use super::ekf::filter::{propagate, ImuDelta, Nominal};
 use super::Estimator;
 use crate::math::Vec3;
+use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 use crate::sensors::baro::altitude_from_pressure;
 use crate::sensors::SensorConfig;
-use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 
 #[derive(Debug, Clone)]
 pub struct DeadReckoning {

@@ -198,6 +198,8 @@ pub mod estimate_source {
     pub const GROUND_TRUTH: u32 = 0;
     pub const EKF: u32 = 1;
     pub const DEAD_RECKONING: u32 = 2;
+    /// Any other value: an estimator of your own (evaluated against ground truth as "custom").
+    pub const CUSTOM: u32 = 3;
 }
 
 /// The estimator's output, which the controller flies on.

@@ -10,7 +10,7 @@ use std::sync::Mutex;
 use rand::{Rng, SeedableRng};
 use serde::Serialize;
 
-use super::components::{ControllerKind, EstimatorKind};
+use super::components::{Components, ControllerKind, EstimatorKind};
 use super::recorder::RecordPaths;
 use super::{run_in_process, RunError};
 use crate::math::Vec3;
@@ -215,8 +215,10 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
                         .map(|d| d.join(format!("{}-{i}.csv", controller_name(controller)))),
                     ..Default::default()
                 };
-                let outcome =
-                    varied_world(world, &vars[i]).and_then(|w| run_in_process(w, opts.estimator, controller, &paths));
+                let outcome = varied_world(world, &vars[i]).and_then(|w| {
+                    let components = Components::built_in(&w, opts.estimator, controller)?;
+                    run_in_process(w, components, &paths)
+                });
                 let run = match outcome {
                     Ok(summary) => {
                         let flip = summary.flip.into_iter().next();

@@ -182,3 +182,61 @@ fn monotonic_ns() -> u64 {
     static START: std::sync::OnceLock<std::time::Instant> = std::sync::OnceLock::new();
     START.get_or_init(std::time::Instant::now).elapsed().as_nanos() as u64
 }
+
+/// The estimator and controller of every vehicle of a run, in the world's vehicle order: the
+/// built-in kinds ([`Components::built_in`]) or any of your own ([`Components::new`]).
+pub struct Components {
+    estimators: Vec<Box<dyn Estimator>>,
+    controllers: Vec<Box<dyn Controller>>,
+}
+
+impl Components {
+    /// The built-in estimator and controller kinds for every vehicle of `world`.
+    pub fn built_in(
+        world: &WorldModel,
+        estimator: EstimatorKind,
+        controller: ControllerKind,
+    ) -> Result<Components, RunError> {
+        Components::new(world, |v| {
+            Ok((
+                make_estimator(estimator, world, v)?,
+                make_controller(controller, world, v)?,
+            ))
+        })
+    }
+
+    /// Components from `make`, called once per vehicle index of `world`.
+    pub fn new(
+        world: &WorldModel,
+        mut make: impl FnMut(usize) -> Result<(Box<dyn Estimator>, Box<dyn Controller>), RunError>,
+    ) -> Result<Components, RunError> {
+        let mut estimators = Vec::new();
+        let mut controllers = Vec::new();
+        for v in 0..world.vehicles.len() {
+            let (e, c) = make(v)?;
+            estimators.push(e);
+            controllers.push(c);
+        }
+        Ok(Components {
+            estimators,
+            controllers,
+        })
+    }
+
+    /// Vehicles these components fly.
+    pub fn len(&self) -> usize {
+        self.estimators.len()
+    }
+
+    /// True for a world without vehicles.
+    pub fn is_empty(&self) -> bool {
+        self.estimators.is_empty()
+    }
+
+    /// The estimator and controller of `vehicle`.
+    pub fn get_mut(&mut self, vehicle: usize) -> Option<(&mut dyn Estimator, &mut dyn Controller)> {
+        let e = self.estimators.get_mut(vehicle)?;
+        let c = self.controllers.get_mut(vehicle)?;
+        Some((e.as_mut(), c.as_mut()))
+    }
+}

@@ -7,6 +7,7 @@ use std::path::Path;
 use super::{RunError, WorldRunner};
 use crate::controller::ControlOutput;
 use crate::estimator::evaluate::Evaluator;
+use crate::messages::{estimate_source, SensorFrame, VehicleStateEstimate};
 use crate::record::flip::FlipTracker;
 #[cfg(feature = "live")]
 use crate::record::live::LiveView;
@@ -14,7 +15,6 @@ use crate::record::live::LiveView;
 use crate::record::mcap::McapRecorder;
 use crate::record::summary::VehicleTracker;
 use crate::record::{LockstepStats, RunLog, RunSummary};
-use crate::messages::{estimate_source, SensorFrame, VehicleStateEstimate};
 use crate::world::WorldModel;
 
 /// Where a run's records go.
@@ -44,7 +44,8 @@ fn estimator_name(source: u32) -> &'static str {
     match source {
         estimate_source::EKF => "ekf",
         estimate_source::DEAD_RECKONING => "dead-reckoning",
-        _ => "ground-truth",
+        estimate_source::GROUND_TRUTH => "ground-truth",
+        _ => "custom",
     }
 }
 
@@ -66,7 +67,9 @@ impl Recorder {
         };
         #[cfg(not(feature = "mcap"))]
         if paths.mcap.is_some() {
-            return Err(RunError::Config("MCAP recording needs rotorsim built with the `mcap` feature".into()));
+            return Err(RunError::Config(
+                "MCAP recording needs rotorsim built with the `mcap` feature".into(),
+            ));
         }
         #[cfg(feature = "live")]
         let live = match paths.live {
@@ -75,7 +78,9 @@ impl Recorder {
         };
         #[cfg(not(feature = "live"))]
         if paths.live.is_some() {
-            return Err(RunError::Config("the live view needs rotorsim built with the `live` feature".into()));
+            return Err(RunError::Config(
+                "the live view needs rotorsim built with the `live` feature".into(),
+            ));
         }
         Ok(Recorder {
             log,
@@ -107,7 +112,8 @@ impl Recorder {
     ) -> Result<(), RunError> {
         let cmd = &out.motors;
         self.trackers[vehicle].observe(&frame.odometry);
-        self.flips[vehicle].observe(&frame.odometry, &out.phase);
+        let phase = out.phase_or_idle();
+        self.flips[vehicle].observe(&frame.odometry, &phase);
         if est.source != estimate_source::GROUND_TRUTH {
             let name = &self.names[vehicle];
             self.evaluators[vehicle]
@@ -115,7 +121,7 @@ impl Recorder {
                 .observe(&frame.odometry, est, runner.true_imu_biases(vehicle));
         }
         if let Some(log) = self.log.as_mut() {
-            log.record(vehicle, frame, est, cmd, &out.phase)
+            log.record(vehicle, frame, est, cmd, &phase)
                 .map_err(|e| RunError::Io(format!("{}: {e}", log.path().display())))?;
         }
         #[cfg(feature = "mcap")]
@@ -201,7 +207,9 @@ fn record_mcap(
         est,
     )?;
     m.write(&topic("actuator_motors"), "rotorsim.ActuatorMotors", t, cmd)?;
-    m.write(&topic("flight_phase"), "rotorsim.FlightPhase", t, &out.phase)?;
+    if let Some(phase) = &out.phase {
+        m.write(&topic("flight_phase"), "rotorsim.FlightPhase", t, phase)?;
+    }
     for c in contacts.iter().filter(|c| c.tick < t) {
         m.write(&topic("contact"), "rotorsim.ContactEvent", t, c)?;
     }

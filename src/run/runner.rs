@@ -4,9 +4,9 @@
 
 use thiserror::Error;
 
+use crate::messages::{clock_flags, ActuatorMotors, SensorFrame};
 use crate::sensors::{SensorConfigError, SensorSuite, VehicleTruth};
 use crate::sim::{Sim, SimError, StepOutcome};
-use crate::messages::{clock_flags, ActuatorMotors, SensorFrame};
 use crate::world::WorldModel;
 
 #[derive(Debug, Error)]

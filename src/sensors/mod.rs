@@ -20,8 +20,8 @@ pub mod rangefinder;
 pub use config::{SensorConfig, SensorConfigError, SensorsSection};
 
 use crate::math::{Quat, Vec3};
-use crate::time::steps_per_period;
 use crate::messages::{Clock, SensorFrame, Stamp, VehicleOdometry};
+use crate::time::steps_per_period;
 use imu::StepMotion;
 use noise::{stream, SensorKind};
 

@@ -14,12 +14,12 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use crate::messages::*;
+use crate::record::{LockstepStats, RunSummary};
 use crate::run::components::{make_controller, make_estimator, ControllerKind, EstimatorKind};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
-use crate::record::{LockstepStats, RunSummary};
 use crate::transport::ipc::Notify;
-use crate::messages::*;
 use crate::transport::{Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
 use crate::world::WorldModel;
 
@@ -352,10 +352,7 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
                     timeout.as_secs_f64()
                 ))
             })?;
-            let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?.unwrap_or(FlightPhase {
-                stamp: cmd.stamp,
-                ..Default::default()
-            });
+            let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?;
             recorder.record(
                 &runner,
                 i,
@@ -567,7 +564,9 @@ pub fn serve_controller(
             .map(|c| c.flags & clock_flags::END != 0)
             .unwrap_or(false);
         let out = controller.update(&est);
-        phase.send(&out.phase).map_err(t)?;
+        if let Some(p) = &out.phase {
+            phase.send(p).map_err(t)?;
+        }
         motors.send(&out.motors).map_err(t)?;
         wake_world.notify().map_err(t)?;
         ticks += 1;

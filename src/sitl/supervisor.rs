@@ -12,9 +12,9 @@ use std::time::{Duration, Instant};
 
 use thiserror::Error;
 
-use crate::run::components::{ControllerKind, EstimatorKind};
 use super::processes::current_cpu;
 use crate::record::RunSummary;
+use crate::run::components::{ControllerKind, EstimatorKind};
 use crate::transport::ipc::remove_instance;
 use crate::transport::Instance;
 use crate::world::WorldModel;

@@ -30,10 +30,10 @@ use crate::controller::ControlOutput;
 use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
 use crate::math::Vec3;
+use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, VehicleImu};
 use crate::record::{LockstepStats, RunSummary};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
-use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, VehicleImu};
 use crate::world::WorldModel;
 
 /// ArduPilot's JSON backend sends to this port of the physics host.
@@ -367,12 +367,12 @@ impl Bridge {
                 let armed = cmds.iter().any(|c| *c > 0.0);
                 let out = ControlOutput {
                     motors: ActuatorMotors::new(f.clock.stamp, cmds, armed),
-                    phase: FlightPhase {
+                    phase: Some(FlightPhase {
                         stamp: f.clock.stamp,
                         phase: phase_ids::IDLE,
                         flags: saturated as u32,
                         ..Default::default()
-                    },
+                    }),
                 };
                 self.recorder.record(&self.runner, v, &f, &est, &out)?;
             }

@@ -24,10 +24,10 @@ use nalgebra::{SMatrix, SVector};
 use super::Estimator;
 use crate::math::so3::skew;
 use crate::math::{Quat, Vec3};
+use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 use crate::sensors::baro::{altitude_from_pressure, P0_PA};
 use crate::sensors::geo::Home;
 use crate::sensors::SensorConfig;
-use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 use align::Alignment;
 use filter::{Cov, Filter, Fusion, ImuDelta, Nominal, ProcessNoise, BA, BG, CHI2_9999, N, P, TH, V};
 
