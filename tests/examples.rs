@@ -138,3 +138,10 @@ fn ardupilot_client_climbs_and_lands_through_the_json_bridge() {
     let z: f64 = accel.split(',').nth(2).unwrap().parse().unwrap();
     assert!((z + 9.81).abs() < 0.05, "{out}");
 }
+
+#[test]
+fn own_controller_flies_in_one_process_and_as_a_sitl_peer_with_identical_logs() {
+    let out = run("own_controller", &[]);
+    assert!(out.contains("logs identical: true"), "{out}");
+    assert!(number_after(&out, "max horizontal excursion") < 0.5, "{out}");
+}

@@ -4,7 +4,7 @@
 use super::cascade::{Cascade, FlightState, PositionSetpoint};
 use super::ControlOutput;
 use super::Controller;
-use crate::math::{Quat, Vec3};
+use crate::math::Vec3;
 use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
 use crate::model::VehicleModel;
 
@@ -18,12 +18,11 @@ pub struct PositionHold {
 
 /// The estimate as the cascade's state.
 pub fn flight_state(e: &VehicleStateEstimate) -> FlightState {
-    let [w, x, y, z] = e.q_wxyz;
     FlightState {
-        position_w: Vec3::from(e.position_m),
-        velocity_w: Vec3::from(e.velocity_m_s),
-        q_wb: Quat::new_normalize(nalgebra::Quaternion::new(w, x, y, z)),
-        omega_b: Vec3::from(e.angular_velocity_rad_s),
+        position_w: e.position_w(),
+        velocity_w: e.velocity_w(),
+        q_wb: e.q_wb(),
+        omega_b: e.omega_b(),
     }
 }
 

@@ -77,7 +77,7 @@ pub struct Evaluator {
 }
 
 fn quat(wxyz: &[f64; 4]) -> Quat {
-    Quat::new_normalize(nalgebra::Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]))
+    crate::math::quat_from_wxyz(*wxyz)
 }
 
 /// Error state (estimate ⊖ truth) in the filter's coordinates: position, velocity (world),

@@ -32,6 +32,12 @@ pub fn quat_wxyz(q: &Quat) -> [f64; 4] {
     [q.w, q.i, q.j, q.k]
 }
 
+/// The unit quaternion of components in the file/wire order w, x, y, z (normalised: wire
+/// values are only as unit as their rounding).
+pub fn quat_from_wxyz(wxyz: [f64; 4]) -> Quat {
+    Quat::new_normalize(nalgebra::Quaternion::new(wxyz[0], wxyz[1], wxyz[2], wxyz[3]))
+}
+
 /// Rigid transform (rotation then translation) used while walking the URDF tree.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {

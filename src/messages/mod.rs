@@ -331,6 +331,55 @@ impl SensorFrame {
     }
 }
 
+impl VehicleOdometry {
+    /// Base link origin, world ENU, m.
+    pub fn position_w(&self) -> crate::math::Vec3 {
+        self.position_m.into()
+    }
+
+    /// Velocity of the base link origin, world ENU, m/s.
+    pub fn velocity_w(&self) -> crate::math::Vec3 {
+        self.velocity_m_s.into()
+    }
+
+    /// Attitude, body → world.
+    pub fn q_wb(&self) -> crate::math::Quat {
+        crate::math::quat_from_wxyz(self.q_wxyz)
+    }
+
+    /// Body rates, FLU, rad/s.
+    pub fn omega_b(&self) -> crate::math::Vec3 {
+        self.angular_velocity_rad_s.into()
+    }
+}
+
+impl VehicleStateEstimate {
+    /// The estimate is usable for control ([`health_bits::VALID`]).
+    pub fn is_valid(&self) -> bool {
+        self.health & health_bits::VALID != 0
+    }
+
+    /// Base link origin, world ENU, m.
+    pub fn position_w(&self) -> crate::math::Vec3 {
+        self.position_m.into()
+    }
+
+    /// Velocity, world ENU, m/s.
+    pub fn velocity_w(&self) -> crate::math::Vec3 {
+        self.velocity_m_s.into()
+    }
+
+    /// Attitude, body → world.
+    pub fn q_wb(&self) -> crate::math::Quat {
+        crate::math::quat_from_wxyz(self.q_wxyz)
+    }
+
+    /// Bias-corrected body rates, FLU, rad/s.
+    pub fn omega_b(&self) -> crate::math::Vec3 {
+        self.angular_velocity_rad_s.into()
+    }
+}
+
 impl ActuatorMotors {
     /// The commands as a slice of `count` values.
     pub fn commands(&self) -> &[f64] {

@@ -68,12 +68,7 @@ pub struct FlipTracker {
 }
 
 fn quat(o: &VehicleOdometry) -> Quat {
-    Quat::new_normalize(nalgebra::Quaternion::new(
-        o.q_wxyz[0],
-        o.q_wxyz[1],
-        o.q_wxyz[2],
-        o.q_wxyz[3],
-    ))
+    o.q_wb()
 }
 
 fn median_max(v: &mut [f64]) -> (f64, f64) {

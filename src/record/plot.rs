@@ -154,7 +154,7 @@ fn quats(c: &Columns, prefix: &str) -> Vec<Quat> {
         c.get(&format!("{prefix}qz")),
     );
     (0..w.len())
-        .map(|i| Quat::new_normalize(nalgebra::Quaternion::new(w[i], x[i], y[i], z[i])))
+        .map(|i| crate::math::quat_from_wxyz([w[i], x[i], y[i], z[i]]))
         .collect()
 }
 

@@ -408,12 +408,7 @@ impl Bridge {
             (self.frame_imu.delta_angle / t, self.frame_imu.delta_velocity / t)
         } else {
             // No IMU sample (cannot happen with the IMU published every step): ground truth.
-            let q = crate::math::Quat::from_quaternion(nalgebra::Quaternion::new(
-                o.q_wxyz[0],
-                o.q_wxyz[1],
-                o.q_wxyz[2],
-                o.q_wxyz[3],
-            ));
+            let q = o.q_wb();
             let f_w = Vec3::from(o.acceleration_m_s2) - self.gravity_w;
             (Vec3::from(o.angular_velocity_rad_s), q.inverse_transform_vector(&f_w))
         };
