@@ -179,9 +179,17 @@ fn check_output_file(path: &Path, flag: &str) -> Result<(), Failure> {
 
 /// The run directory: one the user named that cannot be made is their input's fault.
 fn create_run_dir(asked: Option<&Path>, scenario: &str) -> Result<RunDir, Failure> {
-    RunDir::create(asked, scenario).map_err(|e| match asked {
-        Some(_) => Failure::BadInput(format!("--run-dir {e}")),
-        None => Failure::Run(e),
+    RunDir::create(asked, scenario).map_err(|e| {
+        let why = match &e {
+            rotorsim::record::RecordError::File { path, source } => {
+                format!("{}: cannot create the run directory: {source}", path.display())
+            }
+            other => other.to_string(),
+        };
+        match asked {
+            Some(_) => Failure::BadInput(format!("--run-dir {why}")),
+            None => Failure::Run(why),
+        }
     })
 }
 
@@ -393,7 +401,7 @@ pub fn plot(dir: &Path) -> Outcome {
             dir.display()
         )));
     }
-    let made = rotorsim::record::plot::plot_run(dir).map_err(Failure::Run)?;
+    let made = rotorsim::record::plot::plot_run(dir).map_err(|e| Failure::Run(e.to_string()))?;
     if made.is_empty() {
         return Err(Failure::BadInput(format!(
             "{}: log.csv has no rows, nothing to plot",

@@ -13,7 +13,7 @@ mod urdf;
 
 pub use allocation::AllocationMatrix;
 pub use error::ModelError;
-pub use overrides::{EffectOverrides, ModelOverrides};
+pub use overrides::{EffectOverrides, ModelOverrides, OverrideError};
 pub use urdf::load_vehicle;
 
 use std::path::PathBuf;

@@ -67,7 +67,7 @@ struct MovableObstacle {
 
 impl LiveView {
     /// Serves the view of `world` on `address` (port 0: any free port, see [`LiveView::address`]).
-    pub fn start(address: SocketAddr, world: &WorldModel) -> Result<LiveView, String> {
+    pub fn start(address: SocketAddr, world: &WorldModel) -> Result<LiveView, super::RecordError> {
         let context = Context::new();
         let tf = ChannelBuilder::new("/tf").context(&context).build::<FrameTransforms>();
         let scene = ChannelBuilder::new("/scene").context(&context).build::<SceneUpdate>();
@@ -76,7 +76,10 @@ impl LiveView {
             .bind(address.ip().to_string(), address.port())
             .context(&context)
             .start_blocking()
-            .map_err(|e| format!("foxglove live view on {address}: {e}"))?;
+            .map_err(|e| super::RecordError::Live {
+                address,
+                source: Box::new(e),
+            })?;
         let address = SocketAddr::new(address.ip(), server.port());
         let frames = world.vehicles.iter().map(|v| format!("{}/base_link", v.name)).collect();
         let scene_message = scene_of(world);

@@ -9,6 +9,8 @@ use std::io::BufWriter;
 use std::path::{Path, PathBuf};
 
 use serde::Serialize;
+
+use super::RecordError;
 use serde_json::{json, Value};
 
 const FRAME_TRANSFORM_SCHEMA: &str = r#"{
@@ -50,12 +52,12 @@ pub struct McapRecorder {
     buffer: Vec<u8>,
 }
 
-fn err(path: &Path, e: impl std::fmt::Display) -> String {
-    format!("{}: {e}", path.display())
+fn err(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> RecordError {
+    RecordError::file(path, e)
 }
 
 impl McapRecorder {
-    pub fn create(path: &Path) -> Result<Self, String> {
+    pub fn create(path: &Path) -> Result<Self, RecordError> {
         let file = File::create(path).map_err(|e| err(path, e))?;
         let writer = mcap::WriteOptions::new()
             .profile("rotorsim")
@@ -71,7 +73,7 @@ impl McapRecorder {
         })
     }
 
-    fn channel(&mut self, topic: &str, schema_name: &str, schema: &[u8]) -> Result<u16, String> {
+    fn channel(&mut self, topic: &str, schema_name: &str, schema: &[u8]) -> Result<u16, RecordError> {
         if let Some(id) = self.channels.get(topic) {
             return Ok(*id);
         }
@@ -94,7 +96,7 @@ impl McapRecorder {
         time_ns: u64,
         value: &Value,
         schema: Option<&str>,
-    ) -> Result<(), String> {
+    ) -> Result<(), RecordError> {
         let id = match schema {
             Some(s) => self.channel(topic, schema_name, s.as_bytes())?,
             None => {
@@ -122,7 +124,7 @@ impl McapRecorder {
         type_name: &str,
         time_ns: u64,
         message: &T,
-    ) -> Result<(), String> {
+    ) -> Result<(), RecordError> {
         let Some(&id) = self.channels.get(topic) else {
             // First message of the topic: derive its schema from it.
             let value = serde_json::to_value(message).map_err(|e| err(&self.path, e))?;
@@ -149,7 +151,7 @@ impl McapRecorder {
         time_ns: u64,
         position: &[f64; 3],
         q_wxyz: &[f64; 4],
-    ) -> Result<(), String> {
+    ) -> Result<(), RecordError> {
         let value = json!({
             "timestamp": {"sec": time_ns / 1_000_000_000, "nsec": time_ns % 1_000_000_000},
             "parent_frame_id": "world",
@@ -166,14 +168,14 @@ impl McapRecorder {
         )
     }
 
-    pub fn finish(&mut self) -> Result<(), String> {
+    pub fn finish(&mut self) -> Result<(), RecordError> {
         self.writer.finish().map(|_| ()).map_err(|e| err(&self.path, e))
     }
 }
 
 /// Messages of an MCAP file: (topic, log time ns, JSON value), in file order (for tests and
 /// tools).
-pub fn read_messages(path: &Path) -> Result<Vec<(String, u64, Value)>, String> {
+pub fn read_messages(path: &Path) -> Result<Vec<(String, u64, Value)>, RecordError> {
     let bytes = std::fs::read(path).map_err(|e| err(path, e))?;
     let mut out = Vec::new();
     for m in mcap::MessageStream::new(&bytes).map_err(|e| err(path, e))? {

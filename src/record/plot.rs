@@ -8,6 +8,8 @@ use std::path::{Path, PathBuf};
 
 use plotters::prelude::*;
 
+use super::RecordError;
+
 use crate::math::Quat;
 
 static FONT: &[u8] = include_bytes!("../../assets/fonts/DejaVuSans.ttf");
@@ -31,21 +33,24 @@ impl Columns {
 }
 
 /// Reads `log.csv` into per-vehicle columns (empty cells read as NaN).
-fn read_log(path: &Path) -> Result<BTreeMap<String, Columns>, String> {
-    let mut reader = csv::Reader::from_path(path).map_err(|e| format!("{}: {e}", path.display()))?;
+fn read_log(path: &Path) -> Result<BTreeMap<String, Columns>, RecordError> {
+    let mut reader = csv::Reader::from_path(path).map_err(|e| RecordError::file(path, e))?;
     let headers: Vec<String> = reader
         .headers()
-        .map_err(|e| format!("{}: {e}", path.display()))?
+        .map_err(|e| RecordError::file(path, e))?
         .iter()
         .map(String::from)
         .collect();
     let vehicle_col = headers
         .iter()
         .position(|h| h == "vehicle")
-        .ok_or(format!("{}: no vehicle column", path.display()))?;
+        .ok_or(RecordError::Content {
+            path: path.to_path_buf(),
+            reason: "no vehicle column",
+        })?;
     let mut out: BTreeMap<String, Columns> = BTreeMap::new();
     for record in reader.records() {
-        let record = record.map_err(|e| format!("{}: {e}", path.display()))?;
+        let record = record.map_err(|e| RecordError::file(path, e))?;
         let vehicle = record.get(vehicle_col).unwrap_or("").to_string();
         let cols = out.entry(vehicle).or_insert_with(|| Columns { data: BTreeMap::new() });
         for (h, v) in headers.iter().zip(record.iter()) {
@@ -94,10 +99,10 @@ fn chart(
     y_label: &str,
     series: &[Series],
     equal_axes: bool,
-) -> Result<(), String> {
+) -> Result<(), RecordError> {
     register_font();
     let root = BitMapBackend::new(path, (1000, 600)).into_drawing_area();
-    let e = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let e = |e: &dyn std::fmt::Display| RecordError::file(path, e.to_string());
     root.fill(&WHITE).map_err(|x| e(&x))?;
     let (mut x0, mut x1) = range(series, |p| p.0);
     let (mut y0, mut y1) = range(series, |p| p.1);
@@ -170,10 +175,10 @@ const COLORS: [RGBColor; 8] = [
 ];
 
 /// Renders every plot of a run directory into `<dir>/plots/`; returns the files written.
-pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
+pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, RecordError> {
     let log = read_log(&dir.join("log.csv"))?;
     let out_dir = dir.join("plots");
-    std::fs::create_dir_all(&out_dir).map_err(|e| format!("{}: {e}", out_dir.display()))?;
+    std::fs::create_dir_all(&out_dir).map_err(|e| RecordError::file(&out_dir, e))?;
     let mut written = Vec::new();
     for (vehicle, c) in &log {
         let t = c.get("t");

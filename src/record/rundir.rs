@@ -11,7 +11,7 @@ pub struct RunDir {
 
 impl RunDir {
     /// `dir` if given, else a fresh `runs/<name>-<UTC timestamp>` under the working directory.
-    pub fn create(dir: Option<&Path>, name: &str) -> Result<RunDir, String> {
+    pub fn create(dir: Option<&Path>, name: &str) -> Result<RunDir, super::RecordError> {
         let path = match dir {
             Some(d) => d.to_path_buf(),
             None => {
@@ -29,8 +29,7 @@ impl RunDir {
                 p
             }
         };
-        std::fs::create_dir_all(&path)
-            .map_err(|e| format!("{}: cannot create the run directory: {e}", path.display()))?;
+        std::fs::create_dir_all(&path).map_err(|e| super::RecordError::file(&path, e))?;
         Ok(RunDir { path })
     }
 

@@ -164,9 +164,10 @@ pub fn varied_world(world: &WorldModel, v: &Variation) -> Result<WorldModel, Run
         ..Default::default()
     };
     for spec in &mut w.vehicles {
-        spec.model = mismatch
-            .apply(&spec.model)
-            .map_err(|e| RunError::Io(format!("mismatch {}: {}", e.field, e.message)))?;
+        spec.model = mismatch.apply(&spec.model).map_err(|error| RunError::Mismatch {
+            vehicle: spec.name.clone(),
+            error,
+        })?;
     }
     let tick = crate::time::step_at_or_after(w.dt_ns, v.gust_start_s);
     let end_tick = crate::time::step_at_or_after(w.dt_ns, v.gust_start_s + 2.0);

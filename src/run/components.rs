@@ -1,6 +1,7 @@
 //! Building the per-vehicle estimator and controller from the world file and the command line,
 //! the same way in every process.
 
+use super::runner::ComponentError;
 use super::RunError;
 use crate::controller::clover::CloverFlip;
 use crate::controller::mission::Mission;
@@ -117,15 +118,17 @@ named_kinds!(ControllerKind, "controller",
 /// CLI reports a refusal as bad input). Every controller here flies: with no thrust to spare
 /// over the weight its gains and hover feed-forward would only saturate (or overflow to NaN for
 /// absurd models).
-pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize) -> Result<(), String> {
+pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize) -> Result<(), RunError> {
     let v = &world.vehicles[vehicle];
     let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / world.gravity_w.norm();
     if thrust_to_weight.is_nan() || thrust_to_weight <= 1.0 {
-        return Err(format!(
-            "vehicle {}: thrust/weight is {thrust_to_weight:.3}: the `{}` controller cannot fly a vehicle that cannot hover",
-            v.name,
-            kind.name()
-        ));
+        return Err(RunError::Component {
+            vehicle: v.name.clone(),
+            source: ComponentError::CannotHover {
+                controller: kind.name(),
+                thrust_to_weight,
+            },
+        });
     }
     Ok(())
 }
@@ -135,7 +138,7 @@ pub fn make_controller(
     world: &WorldModel,
     vehicle: usize,
 ) -> Result<Box<dyn Controller>, RunError> {
-    check_controller(kind, world, vehicle).map_err(RunError::Config)?;
+    check_controller(kind, world, vehicle)?;
     let v = &world.vehicles[vehicle];
     let g = world.gravity_w.norm();
     let dt = world.control_period_ns() as f64 * 1e-9;
@@ -146,7 +149,10 @@ pub fn make_controller(
             let flip: Option<Box<dyn crate::controller::flip::FlipExecutor>> = match &v.mission.flip {
                 Some(f) => Some(Box::new(
                     crate::controller::ilqr_flip::IlqrFlip::new(&v.nominal, g, dt, f.duration_s)
-                        .map_err(|e| RunError::Config(format!("iLQR flip: {e}")))?
+                        .map_err(|e| RunError::Component {
+                            vehicle: v.name.clone(),
+                            source: e.into(),
+                        })?
                         .with_clock(std::sync::Arc::new(monotonic_ns)),
                 )),
                 None => None,

@@ -35,10 +35,10 @@ pub fn run_observed(
 ) -> Result<RunSummary, RunError> {
     let n = world.vehicles.len();
     if components.len() != n {
-        return Err(RunError::Config(format!(
-            "{} estimator/controller pairs for a world of {n} vehicles",
-            components.len()
-        )));
+        return Err(RunError::ComponentCount {
+            components: components.len(),
+            vehicles: n,
+        });
     }
     let mut recorder = Recorder::new(&world, paths)?;
     let mut runner = WorldRunner::new(world)?;

@@ -10,4 +10,4 @@ pub mod recorder;
 pub mod runner;
 
 pub use in_process::{run_in_process, run_observed, TickView};
-pub use runner::{RunError, WorldRunner};
+pub use runner::{ComponentError, LockstepError, RunError, WorldRunner};

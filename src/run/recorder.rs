@@ -55,32 +55,29 @@ impl Recorder {
         let names: Vec<String> = world.vehicles.iter().map(|v| v.name.clone()).collect();
         let max_rotors = world.vehicles.iter().map(|v| v.model.rotors.len()).max().unwrap_or(0);
         let log = match log_path {
-            Some(p) => {
-                Some(RunLog::create(p, &names, max_rotors).map_err(|e| RunError::Io(format!("{}: {e}", p.display())))?)
-            }
+            Some(p) => Some(RunLog::create(p, &names, max_rotors).map_err(|source| RunError::Io {
+                path: p.to_path_buf(),
+                source,
+            })?),
             None => None,
         };
         #[cfg(feature = "mcap")]
         let mcap = match &paths.mcap {
-            Some(p) => Some(McapRecorder::create(p).map_err(RunError::Io)?),
+            Some(p) => Some(McapRecorder::create(p)?),
             None => None,
         };
         #[cfg(not(feature = "mcap"))]
         if paths.mcap.is_some() {
-            return Err(RunError::Config(
-                "MCAP recording needs rotorsim built with the `mcap` feature".into(),
-            ));
+            return Err(RunError::Unsupported("MCAP recording", "mcap"));
         }
         #[cfg(feature = "live")]
         let live = match paths.live {
-            Some(a) => Some(LiveView::start(a, world).map_err(RunError::Io)?),
+            Some(a) => Some(LiveView::start(a, world)?),
             None => None,
         };
         #[cfg(not(feature = "live"))]
         if paths.live.is_some() {
-            return Err(RunError::Config(
-                "the live view needs rotorsim built with the `live` feature".into(),
-            ));
+            return Err(RunError::Unsupported("the live view", "live"));
         }
         Ok(Recorder {
             log,
@@ -122,11 +119,14 @@ impl Recorder {
         }
         if let Some(log) = self.log.as_mut() {
             log.record(vehicle, frame, est, cmd, &phase)
-                .map_err(|e| RunError::Io(format!("{}: {e}", log.path().display())))?;
+                .map_err(|source| RunError::Io {
+                    path: log.path().to_path_buf(),
+                    source,
+                })?;
         }
         #[cfg(feature = "mcap")]
         if let Some(m) = self.mcap.as_mut() {
-            record_mcap(m, &self.names[vehicle], frame, est, out, runner.contacts()).map_err(RunError::Io)?;
+            record_mcap(m, &self.names[vehicle], frame, est, out, runner.contacts())?;
         }
         #[cfg(feature = "live")]
         if let Some(l) = self.live.as_mut() {
@@ -145,8 +145,10 @@ impl Recorder {
         lockstep: Option<LockstepStats>,
     ) -> Result<RunSummary, RunError> {
         if let Some(log) = self.log.as_mut() {
-            log.flush()
-                .map_err(|e| RunError::Io(format!("{}: {e}", log.path().display())))?;
+            log.flush().map_err(|source| RunError::Io {
+                path: log.path().to_path_buf(),
+                source,
+            })?;
         }
         let sim_time = runner.sim().time_s();
         Ok(RunSummary {
@@ -175,7 +177,7 @@ fn record_mcap(
     est: &VehicleStateEstimate,
     out: &ControlOutput,
     contacts: &[crate::sim::ContactEvent],
-) -> Result<(), String> {
+) -> Result<(), crate::record::RecordError> {
     let cmd = &out.motors;
     let t = f.clock.stamp.time_ns;
     let topic = |name: &str| format!("/{vehicle}/{name}");

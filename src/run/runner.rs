@@ -9,8 +9,10 @@ use crate::sensors::{SensorConfigError, SensorSuite, VehicleTruth};
 use crate::sim::{Sim, SimError, StepOutcome};
 use crate::world::WorldModel;
 
+/// Why a run (in one process, as a SITL process, or under a bridge) failed.
 #[derive(Debug, Error)]
 pub enum RunError {
+    /// The world could not be built or was driven wrongly.
     #[error(transparent)]
     Sim(#[from] SimError),
     #[error("vehicle {vehicle}: sensors.{}: {}", .error.field, .error.message)]
@@ -19,13 +21,90 @@ pub enum RunError {
     WrongTick { vehicle: String, expected: u64, got: u64 },
     #[error("vehicle {vehicle} diverged (non-finite state) at t = {t_s} s")]
     Diverged { vehicle: String, t_s: f64 },
-    /// The world asks for something the chosen estimator or controller cannot do.
-    #[error("{0}")]
-    Config(String),
-    #[error("{0}")]
-    Transport(String),
-    #[error("{0}")]
-    Io(String),
+    /// A vehicle asks for something its estimator or controller cannot do.
+    #[error("vehicle {vehicle}: {source}")]
+    Component {
+        vehicle: String,
+        #[source]
+        source: ComponentError,
+    },
+    #[error("{components} estimator/controller pairs for a world of {vehicles} vehicles")]
+    ComponentCount { components: usize, vehicles: usize },
+    /// A model mismatch (batch variation) that makes the model invalid.
+    #[error("vehicle {vehicle}: mismatch {}: {}", .error.field, .error.message)]
+    Mismatch {
+        vehicle: String,
+        error: crate::model::OverrideError,
+    },
+    /// Something this build of rotorsim leaves out (a Cargo feature).
+    #[error("{0} needs rotorsim built with the `{1}` feature")]
+    Unsupported(&'static str, &'static str),
+    #[error(transparent)]
+    Transport(#[from] crate::transport::TransportError),
+    /// The lockstep between processes broke (a peer died, stalled or left).
+    #[error(transparent)]
+    Lockstep(#[from] LockstepError),
+    /// A record (log, summary) could not be written.
+    #[error("{}: {source}", .path.display())]
+    Io {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// The MCAP recording or the live view failed.
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordError),
+}
+
+/// Why an estimator or controller cannot fly a vehicle.
+#[derive(Debug, Error)]
+pub enum ComponentError {
+    #[error(
+        "thrust/weight is {thrust_to_weight:.3}: the `{controller}` controller cannot fly a vehicle that cannot hover"
+    )]
+    CannotHover {
+        controller: &'static str,
+        thrust_to_weight: f64,
+    },
+    #[error("iLQR flip: {0}")]
+    Flip(#[from] crate::controller::ilqr::IlqrError),
+}
+
+/// How the lockstep between the SITL processes broke: each names the process or vehicle.
+#[derive(Debug, Error)]
+pub enum LockstepError {
+    #[error("timed out after {} s waiting for {waiting_for}", .after.as_secs())]
+    ConnectTimeout {
+        waiting_for: String,
+        after: std::time::Duration,
+    },
+    #[error("tick {tick}: the clock arrived without odometry")]
+    MissingOdometry { tick: u64 },
+    #[error("tick {tick}: sensors {announced:#x} announced, {received:#x} received")]
+    MissingSensors { tick: u64, announced: u32, received: u32 },
+    #[error("tick {tick}: no estimate for {vehicle} within {:.1} s although its controller answered", .timeout.as_secs_f64())]
+    MissingEstimate {
+        tick: u64,
+        vehicle: String,
+        timeout: std::time::Duration,
+    },
+    #[error("process {process} (pid {pid}) died; no motor command for tick {tick}")]
+    PeerDied { process: String, pid: u32, tick: u64 },
+    #[error("no motor command for tick {tick} from the controller of {} within {:.3} s (alive: {})", .vehicles.join(", "), .timeout.as_secs_f64(), .alive.join(", "))]
+    NoCommand {
+        tick: u64,
+        vehicles: Vec<String>,
+        timeout: std::time::Duration,
+        alive: Vec<String>,
+    },
+    #[error("interrupted")]
+    Interrupted,
+    #[error("the world process is gone")]
+    WorldGone,
+    #[error("no world process in this instance: start `rotorsim world` with the same --instance first")]
+    NoWorld,
+    #[error("no tick for {} s", .after.as_secs())]
+    Silent { after: std::time::Duration },
 }
 
 pub struct WorldRunner {

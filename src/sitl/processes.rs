@@ -18,7 +18,7 @@ use crate::messages::*;
 use crate::record::{LockstepStats, RunSummary};
 use crate::run::components::{make_controller, make_estimator, ControllerKind, EstimatorKind};
 use crate::run::recorder::{RecordPaths, Recorder};
-use crate::run::{RunError, WorldRunner};
+use crate::run::{LockstepError, RunError, WorldRunner};
 use crate::transport::ipc::Notify;
 use crate::transport::{Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
 use crate::world::WorldModel;
@@ -75,7 +75,7 @@ const WORLD_START_GRACE: Duration = Duration::from_secs(5);
 const PEER_SILENCE_LIMIT: Duration = Duration::from_secs(30);
 
 fn t(e: crate::transport::TransportError) -> RunError {
-    RunError::Transport(e.to_string())
+    RunError::Transport(e)
 }
 
 /// Pins this process to one CPU: the lockstep chain runs one process at a time, and a wake-up
@@ -116,10 +116,11 @@ fn wait_until(what: &str, mut ready: impl FnMut() -> bool) -> Result<(), RunErro
     let start = Instant::now();
     while !ready() {
         if start.elapsed() > CONNECT_TIMEOUT {
-            return Err(RunError::Transport(format!(
-                "timed out after {} s waiting for {what}",
-                CONNECT_TIMEOUT.as_secs()
-            )));
+            return Err(LockstepError::ConnectTimeout {
+                waiting_for: what.to_string(),
+                after: CONNECT_TIMEOUT,
+            }
+            .into());
         }
         std::thread::sleep(Duration::from_millis(1));
     }
@@ -242,8 +243,8 @@ impl SensorSubs {
     fn frame(&self, clock: Clock) -> Result<SensorFrame, RunError> {
         let k = clock.stamp.tick;
         let has = |bit| clock.sensors & bit != 0;
-        let odometry = take_tick(&self.odometry, k, |m| m.stamp.tick)?
-            .ok_or_else(|| RunError::Transport(format!("tick {k}: the clock arrived without odometry")))?;
+        let odometry =
+            take_tick(&self.odometry, k, |m| m.stamp.tick)?.ok_or(LockstepError::MissingOdometry { tick: k })?;
         let mut f = SensorFrame {
             clock,
             odometry,
@@ -268,11 +269,12 @@ impl SensorSubs {
             f.esc = take_tick(&self.esc, k, |m| m.stamp.tick)?;
         }
         if f.mask() != clock.sensors {
-            return Err(RunError::Transport(format!(
-                "tick {k}: sensors {:#x} announced, {:#x} received",
-                clock.sensors,
-                f.mask()
-            )));
+            return Err(LockstepError::MissingSensors {
+                tick: k,
+                announced: clock.sensors,
+                received: f.mask(),
+            }
+            .into());
         }
         Ok(f)
     }
@@ -346,11 +348,11 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         cycles_ns.push(cycle_start.elapsed().as_nanos() as u64);
         for (i, cmd) in commands.iter().enumerate() {
             let est = take_tick_within(&estimates[i], tick, |m| m.stamp.tick, timeout)?.ok_or_else(|| {
-                RunError::Transport(format!(
-                    "tick {tick}: no estimate for {} within {:.1} s although its controller answered",
-                    names[i],
-                    timeout.as_secs_f64()
-                ))
+                LockstepError::MissingEstimate {
+                    tick,
+                    vehicle: names[i].clone(),
+                    timeout,
+                }
             })?;
             let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?;
             recorder.record(
@@ -380,9 +382,10 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         LockstepStats::from_ns(cycles_ns),
     )?;
     if let Some(p) = &opts.summary {
-        summary
-            .write(p)
-            .map_err(|e| RunError::Io(format!("{}: {e}", p.display())))?;
+        summary.write(p).map_err(|source| RunError::Io {
+            path: p.clone(),
+            source,
+        })?;
     }
     // After a failure the error goes out at once (a supervisor reports the first process to
     // fail, and the peers may be why); after a run the peers are leaving anyway.
@@ -419,7 +422,7 @@ fn collect_commands(
         };
         match woke {
             Woke::Notified => continue,
-            Woke::Interrupted => return Err(RunError::Transport("interrupted".into())),
+            Woke::Interrupted => return Err(LockstepError::Interrupted.into()),
             Woke::TimedOut => {
                 let late: Vec<&String> = names
                     .iter()
@@ -429,17 +432,20 @@ fn collect_commands(
                     .collect();
                 let dead = bus.dead_nodes();
                 if let Some(d) = dead.first() {
-                    return Err(RunError::Transport(format!(
-                        "process {} (pid {}) died; no motor command for tick {tick}",
-                        d.name, d.pid
-                    )));
+                    return Err(LockstepError::PeerDied {
+                        process: d.name.clone(),
+                        pid: d.pid,
+                        tick,
+                    }
+                    .into());
                 }
-                return Err(RunError::Transport(format!(
-                    "no motor command for tick {tick} from the controller of {} within {:.3} s (alive: {})",
-                    late.iter().map(|s| s.as_str()).collect::<Vec<_>>().join(", "),
-                    timeout.as_secs_f64(),
-                    bus.alive_nodes().join(", ")
-                )));
+                return Err(LockstepError::NoCommand {
+                    tick,
+                    vehicles: late.into_iter().cloned().collect(),
+                    timeout,
+                    alive: bus.alive_nodes(),
+                }
+                .into());
             }
         }
     }
@@ -461,25 +467,25 @@ fn next<T: crate::transport::ipc::Message>(
         }
         match waiter.wait(LIVENESS_SLICE).map_err(t)? {
             Woke::Notified => silent = Duration::ZERO,
-            Woke::Interrupted => return Err(RunError::Transport("interrupted".into())),
+            Woke::Interrupted => return Err(LockstepError::Interrupted.into()),
             Woke::TimedOut => {
                 silent += LIVENESS_SLICE;
                 let world_alive = bus.alive_nodes().iter().any(|n| n == "world");
                 seen_world |= world_alive;
                 // A peer started together with its world may look before the world is up.
                 if !world_alive && (seen_world || silent >= WORLD_START_GRACE) {
-                    return Err(RunError::Transport(if seen_world {
-                        "the world process is gone".into()
+                    return Err(if seen_world {
+                        LockstepError::WorldGone
                     } else {
-                        "no world process in this instance: start `rotorsim world` with the same --instance first"
-                            .into()
-                    }));
+                        LockstepError::NoWorld
+                    }
+                    .into());
                 }
                 if silent > PEER_SILENCE_LIMIT {
-                    return Err(RunError::Transport(format!(
-                        "no tick for {} s",
-                        PEER_SILENCE_LIMIT.as_secs()
-                    )));
+                    return Err(LockstepError::Silent {
+                        after: PEER_SILENCE_LIMIT,
+                    }
+                    .into());
                 }
             }
         }

@@ -19,17 +19,106 @@ use thiserror::Error;
 
 use super::names::{Instance, Topic, Wake};
 
+/// A failure of the shared-memory transport, with iceoryx2's own error as its source. The
+/// message names what failed (node, service, port) so that the one line a user sees says where.
 #[derive(Debug, Error)]
-#[error("iceoryx2 ({what}): {detail}")]
-pub struct TransportError {
-    pub what: String,
-    pub detail: String,
+pub enum TransportError {
+    /// The instance's root directory could not be made.
+    #[error("iceoryx2: instance root {path}: {source}")]
+    Root {
+        path: std::path::PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    /// A name iceoryx2 does not accept (too long, bad characters).
+    #[error("iceoryx2: invalid {what} {value:?} ({reason})")]
+    InvalidName {
+        what: &'static str,
+        value: String,
+        /// iceoryx2's reason, as it prints it (its name errors do not implement `Error`).
+        reason: String,
+    },
+    #[error("iceoryx2: node {name}: {source}")]
+    Node {
+        name: String,
+        #[source]
+        source: iceoryx2::node::NodeCreationFailure,
+    },
+    #[error("iceoryx2: service {service}: {source}")]
+    Service {
+        service: String,
+        #[source]
+        source: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError,
+    },
+    #[error("iceoryx2: event {service}: {source}")]
+    Event {
+        service: String,
+        #[source]
+        source: iceoryx2::service::builder::event::EventOpenOrCreateError,
+    },
+    #[error("iceoryx2: publisher of {service}: {source}")]
+    Publisher {
+        service: String,
+        #[source]
+        source: iceoryx2::port::publisher::PublisherCreateError,
+    },
+    #[error("iceoryx2: subscriber of {service}: {source}")]
+    Subscriber {
+        service: String,
+        #[source]
+        source: iceoryx2::port::subscriber::SubscriberCreateError,
+    },
+    #[error("iceoryx2: notifier of {service}: {source}")]
+    Notifier {
+        service: String,
+        #[source]
+        source: iceoryx2::port::notifier::NotifierCreateError,
+    },
+    #[error("iceoryx2: listener of {service}: {source}")]
+    Listener {
+        service: String,
+        #[source]
+        source: iceoryx2::port::listener::ListenerCreateError,
+    },
+    #[error("iceoryx2: wait set: {0}")]
+    WaitSet(#[source] iceoryx2::waitset::WaitSetCreateError),
+    #[error("iceoryx2: wait set attachment: {0}")]
+    Attach(#[source] iceoryx2::waitset::WaitSetAttachmentError),
+    #[error("iceoryx2: wait: {0}")]
+    Wait(#[source] iceoryx2::waitset::WaitSetRunError),
+    #[error("iceoryx2: listener wait: {0}")]
+    ListenerWait(#[source] iceoryx2::port::listener::ListenerWaitError),
+    #[error("iceoryx2: loan on {service}: {source}")]
+    Loan {
+        service: String,
+        #[source]
+        source: iceoryx2::port::LoanError,
+    },
+    #[error("iceoryx2: send on {service}: {source}")]
+    Send {
+        service: String,
+        #[source]
+        source: iceoryx2::port::SendError,
+    },
+    #[error("iceoryx2: receive on {service}: {source}")]
+    Receive {
+        service: String,
+        #[source]
+        source: iceoryx2::port::ReceiveError,
+    },
+    #[error("iceoryx2: notify {service}: {source}")]
+    Notify {
+        service: String,
+        #[source]
+        source: iceoryx2::port::notifier::NotifierNotifyError,
+    },
 }
 
-fn err(what: impl Into<String>, e: impl std::fmt::Display) -> TransportError {
-    TransportError {
-        what: what.into(),
-        detail: e.to_string(),
+fn invalid_name(what: &'static str, value: &str, reason: impl std::fmt::Debug) -> TransportError {
+    TransportError::InvalidName {
+        what,
+        value: value.to_string(),
+        reason: format!("{reason:?}"),
     }
 }
 
@@ -44,12 +133,16 @@ const MAX_NODES: usize = 16;
 /// The iceoryx2 configuration of an instance.
 pub fn config(instance: &Instance) -> Result<Config, TransportError> {
     let mut cfg = Config::default();
-    cfg.global.prefix = FileName::new(instance.prefix().as_bytes()).map_err(|e| err("prefix", format!("{e:?}")))?;
+    let prefix = instance.prefix();
+    cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| invalid_name("prefix", &prefix, e))?;
     let root = instance.root();
-    std::fs::create_dir_all(&root).map_err(|e| err(format!("root {}", root.display()), e))?;
+    std::fs::create_dir_all(&root).map_err(|source| TransportError::Root {
+        path: root.clone(),
+        source,
+    })?;
     let root = format!("{}/", root.display());
     cfg.global
-        .set_root_path(&Path::new(root.as_bytes()).map_err(|e| err("root", format!("{e:?}")))?);
+        .set_root_path(&Path::new(root.as_bytes()).map_err(|e| invalid_name("root", &root, e))?);
     Ok(cfg)
 }
 
@@ -78,11 +171,14 @@ impl Bus {
             SignalHandlingMode::Disabled
         };
         let node = NodeBuilder::new()
-            .name(&NodeName::new(name).map_err(|e| err("node name", format!("{e:?}")))?)
+            .name(&NodeName::new(name).map_err(|e| invalid_name("node name", name, e))?)
             .config(&cfg)
             .signal_handling_mode(mode)
             .create::<ipc::Service>()
-            .map_err(|e| err(format!("node {name}"), e))?;
+            .map_err(|source| TransportError::Node {
+                name: name.to_string(),
+                source,
+            })?;
         Ok(Bus {
             node,
             cfg,
@@ -96,7 +192,7 @@ impl Bus {
 
     fn service_name(&self, vehicle: &str, leaf: &str) -> Result<ServiceName, TransportError> {
         let n = self.instance.service(vehicle, leaf);
-        ServiceName::new(&n).map_err(|e| err(format!("service name {n}"), format!("{e:?}")))
+        ServiceName::new(&n).map_err(|e| invalid_name("service name", &n, e))
     }
 
     fn pubsub<T: Message>(
@@ -115,7 +211,10 @@ impl Bus {
             .max_subscribers(MAX_PORTS)
             .max_nodes(MAX_NODES)
             .open_or_create()
-            .map_err(|e| err(format!("service {}", self.instance.service(vehicle, topic.name())), e))
+            .map_err(|source| TransportError::Service {
+                service: self.instance.service(vehicle, topic.name()),
+                source,
+            })
     }
 
     fn event(&self, vehicle: &str, wake: Wake) -> Result<event::PortFactory<ipc::Service>, TransportError> {
@@ -127,7 +226,10 @@ impl Bus {
             .max_listeners(MAX_PORTS)
             .max_nodes(MAX_NODES)
             .open_or_create()
-            .map_err(|e| err(format!("event {}", self.instance.service(vehicle, wake.name())), e))
+            .map_err(|source| TransportError::Event {
+                service: self.instance.service(vehicle, wake.name()),
+                source,
+            })
     }
 
     pub fn publisher<T: Message>(&self, vehicle: &str, topic: Topic) -> Result<Pub<T>, TransportError> {
@@ -135,7 +237,10 @@ impl Bus {
         let port = service
             .publisher_builder()
             .create()
-            .map_err(|e| err(format!("publisher {}", topic.name()), e))?;
+            .map_err(|source| TransportError::Publisher {
+                service: self.instance.service(vehicle, topic.name()),
+                source,
+            })?;
         Ok(Pub { port, service })
     }
 
@@ -145,7 +250,10 @@ impl Bus {
             .subscriber_builder()
             .buffer_size(BUFFER)
             .create()
-            .map_err(|e| err(format!("subscriber {}", topic.name()), e))?;
+            .map_err(|source| TransportError::Subscriber {
+                service: self.instance.service(vehicle, topic.name()),
+                source,
+            })?;
         Ok(Sub { port, service })
     }
 
@@ -154,7 +262,10 @@ impl Bus {
         let port = service
             .notifier_builder()
             .create()
-            .map_err(|e| err(format!("notifier {}", wake.name()), e))?;
+            .map_err(|source| TransportError::Notifier {
+                service: self.instance.service(vehicle, wake.name()),
+                source,
+            })?;
         Ok(Notify { port, service })
     }
 
@@ -163,11 +274,14 @@ impl Bus {
         let listener = service
             .listener_builder()
             .create()
-            .map_err(|e| err(format!("listener {}", wake.name()), e))?;
+            .map_err(|source| TransportError::Listener {
+                service: self.instance.service(vehicle, wake.name()),
+                source,
+            })?;
         let waitset = WaitSetBuilder::new()
             .signal_handling_mode(self.node.signal_handling_mode())
             .create::<ipc::Service>()
-            .map_err(|e| err("waitset", format!("{e:?}")))?;
+            .map_err(TransportError::WaitSet)?;
         Ok(Waiter {
             listener,
             waitset,
@@ -210,8 +324,17 @@ pub struct Pub<T: Message> {
 
 impl<T: Message> Pub<T> {
     pub fn send(&self, value: &T) -> Result<(), TransportError> {
-        let sample = self.port.loan_uninit().map_err(|e| err("loan", e))?;
-        sample.write_payload(*value).send().map_err(|e| err("send", e))?;
+        let sample = self.port.loan_uninit().map_err(|source| TransportError::Loan {
+            service: self.service.name().to_string(),
+            source,
+        })?;
+        sample
+            .write_payload(*value)
+            .send()
+            .map_err(|source| TransportError::Send {
+                service: self.service.name().to_string(),
+                source,
+            })?;
         Ok(())
     }
 
@@ -231,7 +354,10 @@ impl<T: Message> Sub<T> {
         Ok(self
             .port
             .receive()
-            .map_err(|e| err("receive", e))?
+            .map_err(|source| TransportError::Receive {
+                service: self.service.name().to_string(),
+                source,
+            })?
             .map(|s| *s.payload()))
     }
 
@@ -247,7 +373,10 @@ pub struct Notify {
 
 impl Notify {
     pub fn notify(&self) -> Result<(), TransportError> {
-        self.port.notify().map(|_| ()).map_err(|e| err("notify", e))
+        self.port.notify().map(|_| ()).map_err(|source| TransportError::Notify {
+            service: self.service.name().to_string(),
+            source,
+        })
     }
 
     pub fn listeners(&self) -> usize {
@@ -277,7 +406,7 @@ impl Waiter {
         let mut woke = false;
         self.listener
             .try_wait(|_| woke = true)
-            .map_err(|e| err("listener", e))?;
+            .map_err(TransportError::ListenerWait)?;
         if woke {
             return Ok(Woke::Notified);
         }
@@ -290,7 +419,7 @@ impl Waiter {
             let guard = self
                 .waitset
                 .attach_notification(&self.listener)
-                .map_err(|e| err("waitset attach", format!("{e:?}")))?;
+                .map_err(TransportError::Attach)?;
             let remaining = deadline.saturating_duration_since(std::time::Instant::now());
             let result = self
                 .waitset
@@ -303,7 +432,7 @@ impl Waiter {
                     },
                     remaining,
                 )
-                .map_err(|e| err("waitset wait", format!("{e:?}")))?;
+                .map_err(TransportError::Wait)?;
             drop(guard);
             match result {
                 WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => return Ok(Woke::Interrupted),
