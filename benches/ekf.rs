@@ -94,7 +94,7 @@ fn bench(c: &mut Criterion) {
         frames.push(runner.frame(0));
         let cmd = rotorsim::messages::ActuatorMotors::new(
             frames.last().unwrap().clock.stamp,
-            runner.sim().rotor_speeds(0),
+            runner.sim().vehicle(0).expect("a vehicle of the world").rotor_speeds(),
             true,
         );
         runner.apply(0, &cmd).unwrap();

@@ -50,7 +50,7 @@ fn bench(c: &mut Criterion) {
     for _ in 0..2000 {
         resting.step();
     }
-    assert!(resting.in_contact(0));
+    assert!(resting.vehicle(0).expect("a vehicle of the world").in_contact());
     g.bench_function("resting", |b| b.iter(|| resting.step()));
     let mut cluttered = Sim::new(world(1.0, true, 100)).unwrap();
     g.bench_function("flying_100_obstacles", |b| b.iter(|| cluttered.step()));

@@ -45,7 +45,7 @@ fn main() {
             sim.step();
         }
         times.push(cpu_time() - start);
-        final_z = sim.vehicle_state(0).position_w.z;
+        final_z = sim.vehicle(0).expect("a vehicle of the world").state().position_w.z;
     }
     times.sort_by(f64::total_cmp);
     let median = times[times.len() / 2];

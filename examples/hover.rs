@@ -21,7 +21,12 @@ fn main() -> std::process::ExitCode {
         let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
             // After the first 2 s (the filter converges, the integrators settle).
             if seconds(t.frame) >= 2.0 {
-                let speeds = t.runner.sim().rotor_speeds(t.vehicle);
+                let speeds = t
+                    .runner
+                    .sim()
+                    .vehicle(t.vehicle)
+                    .expect("a vehicle of the world")
+                    .rotor_speeds();
                 speed_sum += speeds.iter().sum::<f64>() / speeds.len() as f64;
                 n += 1;
                 let p = rotorsim::math::Vec3::from(t.frame.odometry.position_m);

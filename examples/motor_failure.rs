@@ -27,7 +27,7 @@ fn main() -> std::process::ExitCode {
             peak_yaw_rate = peak_yaw_rate.max(t.frame.odometry.angular_velocity_rad_s[2].abs());
             // Contacts that began during the last control period.
             for c in t.runner.contacts() {
-                if impact.is_none() && c.other == "ground" {
+                if impact.is_none() && c.other == rotorsim::sim::Body::Ground {
                     impact = Some(((c.tick + 1) as f64 * t.runner.world().dt_s, c.impulse, c.point_w));
                 }
             }

@@ -49,19 +49,20 @@ fn main() -> std::process::ExitCode {
             Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).map_err(|e| e.to_string())?;
         let summary = run_observed(world, components, &RecordPaths::default(), &mut |t| {
             for c in t.runner.contacts() {
-                if c.other == "wall" && speed_at_impact.is_none() {
+                let other = t.runner.sim().body_name(c.other).to_string();
+                if other == "wall" && speed_at_impact.is_none() {
                     let v = t.frame.odometry.velocity_m_s;
                     speed_at_impact = Some((v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt());
                 }
-                contacts.push(c.clone());
+                contacts.push((other, *c));
             }
         })
         .map_err(|e| e.to_string())?;
         print!("{summary}");
-        for c in &contacts {
+        for (other, c) in &contacts {
             println!(
                 "contact with {} at {:.3} s: point [{:.2}, {:.2}, {:.2}] m, normal [{:.2}, {:.2}, {:.2}], impulse {:.3} N s",
-                c.other,
+                other,
                 (c.tick + 1) as f64 * 1e-3,
                 c.point_w[0],
                 c.point_w[1],
@@ -72,9 +73,9 @@ fn main() -> std::process::ExitCode {
                 c.impulse
             );
         }
-        let wall = contacts
+        let (_, wall) = contacts
             .iter()
-            .find(|c| c.other == "wall")
+            .find(|(other, _)| other == "wall")
             .ok_or("the vehicle never touched the wall")?;
         println!(
             "speed just after the wall contact {:.2} m/s",

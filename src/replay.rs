@@ -120,7 +120,11 @@ pub fn replay(
     steps: u64,
     out: &mut dyn Write,
 ) -> Result<u64, ReplayError> {
-    let n = sim.rotor_speeds(vehicle).len();
+    let n = sim
+        .vehicle(vehicle)
+        .ok_or(SimError::NoVehicle(vehicle))?
+        .rotor_speeds()
+        .len();
     let io = |source| ReplayError::Write {
         file: "output".into(),
         source,
@@ -151,7 +155,8 @@ pub fn replay(
 }
 
 fn write_row(sim: &Sim, vehicle: usize, out: &mut dyn Write) -> std::io::Result<()> {
-    let s = sim.vehicle_state(vehicle);
+    let vr = sim.vehicle(vehicle).expect("checked by replay");
+    let s = vr.state();
     let (p, v, q, w) = (s.position_w, s.velocity_w, s.q_wb, s.omega_b);
     write!(
         out,
@@ -171,7 +176,7 @@ fn write_row(sim: &Sim, vehicle: usize, out: &mut dyn Write) -> std::io::Result<
         w.y,
         w.z
     )?;
-    for r in sim.rotor_speeds(vehicle) {
+    for r in vr.rotor_speeds() {
         write!(out, ",{r}")?;
     }
     writeln!(out)
@@ -185,7 +190,12 @@ pub fn replay_files(
     out_path: &Path,
     steps: u64,
 ) -> Result<u64, ReplayError> {
-    let rows = read_commands(commands, sim.rotor_speeds(vehicle).len(), sim.world().dt_ns)?;
+    let rotors = sim
+        .vehicle(vehicle)
+        .ok_or(SimError::NoVehicle(vehicle))?
+        .rotor_speeds()
+        .len();
+    let rows = read_commands(commands, rotors, sim.world().dt_ns)?;
     let file = std::fs::File::create(out_path).map_err(|source| ReplayError::Write {
         file: out_path.display().to_string(),
         source,

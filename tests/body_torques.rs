@@ -29,7 +29,7 @@ fn angular_accel(speeds: [f64; 4], omega0: Vec3, model: rotorsim::model::Vehicle
     w.vehicles[0].omega_b = omega0;
     let mut sim = rotorsim::sim::Sim::new(w).unwrap();
     sim.step();
-    (sim.vehicle_state(0).omega_b - omega0) / DT
+    (sim.vehicle(0).unwrap().state().omega_b - omega0) / DT
 }
 
 fn assert_close(got: f64, want: f64, what: &str) {
@@ -95,14 +95,14 @@ fn spinning_up_rotors_conserves_angular_momentum() {
     sim.set_motor_commands(0, &[1500.0, 1500.0, 0.0, 0.0]).unwrap();
     for _ in 0..100 {
         sim.step();
-        let speeds = sim.rotor_speeds(0);
+        let speeds = sim.vehicle(0).unwrap().rotor_speeds();
         let h = J_R * (speeds[0] + speeds[1] - speeds[2] - speeds[3]);
-        let body = I * sim.vehicle_state(0).omega_b.z;
+        let body = I * sim.vehicle(0).unwrap().state().omega_b.z;
         // RK4 integrates the reaction −dh/dt with Simpson's rule: exact to ~1e-9 relative.
         assert!((body + h).abs() < 1e-8 * h.abs().max(1e-6), "I ω_z = {body}, h = {h}");
     }
     assert!(
-        sim.vehicle_state(0).omega_b.z < -0.1,
+        sim.vehicle(0).unwrap().state().omega_b.z < -0.1,
         "the body turns against the rotors"
     );
 }

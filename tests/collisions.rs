@@ -27,10 +27,13 @@ fn dropped_from_1_m_it_comes_to_rest_level_at_its_collider_height() {
     let mut touched = false;
     for _ in 0..3000 {
         sim.step();
-        touched |= sim.contact_events().iter().any(|e| e.other == "ground");
+        touched |= sim
+            .contact_events()
+            .iter()
+            .any(|e| e.other == rotorsim::sim::Body::Ground);
     }
     assert!(touched, "a contact event with the ground was reported");
-    let s = sim.vehicle_state(0);
+    let s = sim.vehicle(0).unwrap().state();
     assert!(
         (s.position_w.z - X_QUAD_STANDING_HEIGHT_M).abs() < LEVEL_TOL_M,
         "rest height {} m",
@@ -39,7 +42,7 @@ fn dropped_from_1_m_it_comes_to_rest_level_at_its_collider_height() {
     let tilt = (s.q_wb * Vec3::z()).angle(&Vec3::z()).to_degrees();
     assert!(tilt < 0.1, "level: tilt {tilt} deg");
     assert!(s.velocity_w.norm() < 1e-3 && s.omega_b.norm() < 1e-2, "at rest: {s:?}");
-    assert!(sim.in_contact(0));
+    assert!(sim.vehicle(0).unwrap().in_contact());
 }
 
 #[test]
@@ -51,11 +54,11 @@ fn resting_with_motors_off_for_60_s_it_does_not_creep() {
         true,
     );
     run(&mut sim, 2000); // settle
-    let start = sim.vehicle_state(0).position_w;
+    let start = sim.vehicle(0).unwrap().state().position_w;
     let mut max_move: f64 = 0.0;
     for _ in 0..60_000 {
         sim.step();
-        max_move = max_move.max((sim.vehicle_state(0).position_w - start).norm());
+        max_move = max_move.max((sim.vehicle(0).unwrap().state().position_w - start).norm());
     }
     assert!(max_move < 1e-4, "moved {max_move} m while resting");
 }
@@ -115,7 +118,7 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
     for _ in 0..500 {
         sim.step();
         events.extend(sim.contact_events().iter().cloned());
-        let s = sim.vehicle_state(0);
+        let s = sim.vehicle(0).unwrap().state();
         let base = rotorsim::math::Transform {
             rotation: s.q_wb,
             translation: s.position_w,
@@ -130,13 +133,13 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
         (max_front - 1.0) * 1e3
     );
     assert!(
-        sim.vehicle_state(0).velocity_w.x <= 1e-6,
+        sim.vehicle(0).unwrap().state().velocity_w.x <= 1e-6,
         "stopped or bounced: v = {:?}",
-        sim.vehicle_state(0).velocity_w
+        sim.vehicle(0).unwrap().state().velocity_w
     );
     let hit = events
         .iter()
-        .find(|e| e.other == "wall")
+        .find(|e| sim.body_name(e.other) == "wall")
         .expect("a contact event names the wall");
     assert!(
         hit.impulse > 0.0 && hit.normal_w[0] > 0.9,

@@ -51,7 +51,9 @@ fn drive(sim: &mut Sim, rng: &mut Option<rand_chacha::ChaCha8Rng>, steps: u64) {
         if let Some(rng) = rng.as_mut() {
             if sim.tick().is_multiple_of(4) {
                 let cmd: Vec<f64> = sim
-                    .motor_commands(0)
+                    .vehicle(0)
+                    .unwrap()
+                    .motor_commands()
                     .to_vec()
                     .iter()
                     .map(|c| (c + rng.random_range(-150.0..150.0)).clamp(300.0, 1000.0))
@@ -95,7 +97,7 @@ fn a_restored_snapshot_continues_bit_identically() {
         // Mid-run (in the collision scenario: in the step it hits the wall).
         drive(&mut sim, &mut rng, SNAPSHOT_TICK);
         assert_eq!(
-            sim.in_contact(0),
+            sim.vehicle(0).unwrap().in_contact(),
             !aggressive,
             "in contact at the snapshot only in the collision scenario"
         );
@@ -110,7 +112,7 @@ fn a_restored_snapshot_continues_bit_identically() {
         let mut rng = rng_at_snap;
         assert_eq!(sim.tick(), SNAPSHOT_TICK);
         assert_eq!(
-            sim.in_contact(0),
+            sim.vehicle(0).unwrap().in_contact(),
             !aggressive,
             "the contact is restored with the snapshot"
         );
@@ -128,9 +130,13 @@ fn the_collision_scenario_hits_the_wall_and_the_ground() {
     let mut in_contact_at_snapshot = None;
     for _ in 0..2000 {
         sim.step();
-        hit.extend(sim.contact_events().iter().map(|e| (e.tick, e.other.clone())));
+        hit.extend(
+            sim.contact_events()
+                .iter()
+                .map(|e| (e.tick, sim.body_name(e.other).to_string())),
+        );
         if sim.tick() == SNAPSHOT_TICK {
-            in_contact_at_snapshot = Some(sim.in_contact(0));
+            in_contact_at_snapshot = Some(sim.vehicle(0).unwrap().in_contact());
         }
     }
     let first_wall = hit.iter().find(|h| h.1 == "wall").expect("hits the wall").0;
@@ -153,7 +159,7 @@ fn the_collision_scenario_hits_the_wall_and_the_ground() {
     assert!(
         hit.iter().any(|h| h.1 == "ground"),
         "then falls to the ground: {hit:?} final {:?}",
-        sim.vehicle_state(0)
+        sim.vehicle(0).unwrap().state()
     );
 }
 

@@ -40,7 +40,7 @@ duration = 0.25
 "#,
     );
     run(&mut sim, 1000);
-    let v = sim.vehicle_state(0).velocity_w;
+    let v = sim.vehicle(0).unwrap().state().velocity_w;
     let m = 0.82;
     assert!((v.x - 2.0 * 0.25 / m).abs() < 1e-9, "vx = {}", v.x);
     assert!((v.y + 1.0 * 0.25 / m).abs() < 1e-9, "vy = {}", v.y);
@@ -59,15 +59,15 @@ rotor = 2
 "#,
     );
     run(&mut sim, 100);
-    let w0 = sim.rotor_speeds(0)[2];
+    let w0 = sim.vehicle(0).unwrap().rotor_speeds()[2];
     run(&mut sim, 20);
     assert!(
-        (sim.rotor_speeds(0)[2] - w0 * (-1.0f64).exp()).abs() < 1e-6,
+        (sim.vehicle(0).unwrap().rotor_speeds()[2] - w0 * (-1.0f64).exp()).abs() < 1e-6,
         "τ = 0.02 s spin-down"
     );
-    assert_eq!(sim.rotor_failed(0), &[false, false, true, false]);
+    assert_eq!(sim.vehicle(0).unwrap().rotor_failed(), &[false, false, true, false]);
     run(&mut sim, 200);
-    let s = sim.vehicle_state(0);
+    let s = sim.vehicle(0).unwrap().state();
     assert!(s.velocity_w.z < -0.1, "falls: {:?}", s.velocity_w);
     // Rotor 2 is front-left CW: losing it leaves the CCW reaction (−z yaw) and lifts the
     // front-left corner less (roll right: −x, pitch nose down: +y).
@@ -101,15 +101,15 @@ duration = 0.5
     );
     let mut sim = Sim::new(WorldModel::from_str(&text, &repo_path("inline.toml")).unwrap()).unwrap();
     run(&mut sim, 200);
-    assert_eq!(sim.vehicle_state(0).velocity_w.x, 0.0);
+    assert_eq!(sim.vehicle(0).unwrap().state().velocity_w.x, 0.0);
     run(&mut sim, 1);
     assert_eq!(sim.wind_w().x, 4.0);
     // Just after the gust starts: a = c (w − v) / m with c = 0.1 N/(m/s).
-    let a = sim.last_step_accel_w(0).x;
+    let a = sim.vehicle(0).unwrap().last_step_accel_w().x;
     assert!((a - 0.1 * 4.0 / 0.82).abs() < 1e-3, "a = {a}");
     run(&mut sim, 600);
     assert_eq!(sim.wind_w().x, 0.0, "the gust ended");
-    assert!(sim.vehicle_state(0).velocity_w.x > 0.1);
+    assert!(sim.vehicle(0).unwrap().state().velocity_w.x > 0.1);
 }
 
 #[test]
@@ -130,8 +130,8 @@ duration = 1.0
 "#,
     );
     run(&mut sim, 1500);
-    let p = sim.obstacle_pose(0).translation;
+    let p = sim.obstacle_pose(0).unwrap().translation;
     assert!((p.y - 1.0).abs() < 1e-9, "half way at t = 1.5 s: {p:?}");
     run(&mut sim, 1000);
-    assert!((sim.obstacle_pose(0).translation.y - 2.0).abs() < 1e-12);
+    assert!((sim.obstacle_pose(0).unwrap().translation.y - 2.0).abs() < 1e-12);
 }

@@ -19,10 +19,10 @@ fn x_quad_holds_altitude_at_the_analytic_hover_speed_for_10_s() {
     let mut max_dz: f64 = 0.0;
     for _ in 0..10_000 {
         sim.step();
-        max_dz = max_dz.max((sim.vehicle_state(0).position_w.z - 5.0).abs());
+        max_dz = max_dz.max((sim.vehicle(0).unwrap().state().position_w.z - 5.0).abs());
     }
     assert!(max_dz < HOVER_TOLERANCE_M, "max |dz| = {max_dz} m");
-    let s = sim.vehicle_state(0);
+    let s = sim.vehicle(0).unwrap().state();
     assert!(
         s.position_w.xy().norm() < 1e-9 && s.omega_b.norm() < 1e-9,
         "no drift or rotation: {s:?}"
@@ -36,12 +36,12 @@ fn x500_loads_and_hovers_at_its_own_hover_speed() {
     let w_h = (model.mass_kg * STANDARD_GRAVITY / (4.0 * 8.54858e-06)).sqrt();
     assert!((model.hover_speed(STANDARD_GRAVITY) - w_h).abs() < 1e-9);
     let mut sim = sim_with(model, Vec3::new(0.0, 0.0, 5.0), true, true);
-    assert_eq!(sim.rotor_speeds(0), &[w_h; 4]);
+    assert_eq!(sim.vehicle(0).unwrap().rotor_speeds(), &[w_h; 4]);
     let mut max_dz: f64 = 0.0;
     for _ in 0..10_000 {
         sim.step();
-        max_dz = max_dz.max((sim.vehicle_state(0).position_w.z - 5.0).abs());
+        max_dz = max_dz.max((sim.vehicle(0).unwrap().state().position_w.z - 5.0).abs());
     }
     assert!(max_dz < HOVER_TOLERANCE_M, "max |dz| = {max_dz} m");
-    assert!(sim.vehicle_state(0).omega_b.norm() < 1e-9);
+    assert!(sim.vehicle(0).unwrap().state().omega_b.norm() < 1e-9);
 }

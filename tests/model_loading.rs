@@ -29,7 +29,7 @@ fn a_rotors_style_urdf_loads_unchanged() {
     // It hovers in the world.
     let mut sim = sim_with(m, Vec3::new(0.0, 0.0, 3.0), true, true);
     run(&mut sim, 3000);
-    assert!((sim.vehicle_state(0).position_w.z - 3.0).abs() < 1e-3);
+    assert!((sim.vehicle(0).unwrap().state().position_w.z - 3.0).abs() < 1e-3);
 }
 
 #[test]

@@ -26,12 +26,15 @@ fn motor_step_response_reaches_63_percent_at_tau_up_and_tau_down() {
     let mut crossing_up = None;
     for k in 1..=200 {
         sim.step();
-        if crossing_up.is_none() && sim.rotor_speeds(0)[0] >= 0.632 * target {
+        if crossing_up.is_none() && sim.vehicle(0).unwrap().rotor_speeds()[0] >= 0.632 * target {
             crossing_up = Some(k as f64 * DT);
         }
         // The exact discretisation matches the closed form at every step.
         let expected = target * (1.0 - (-(k as f64) * DT / tau_up).exp());
-        assert!((sim.rotor_speeds(0)[0] - expected).abs() < 1e-9 * target, "step {k}");
+        assert!(
+            (sim.vehicle(0).unwrap().rotor_speeds()[0] - expected).abs() < 1e-9 * target,
+            "step {k}"
+        );
     }
     let t_up = crossing_up.expect("reached 63.2 %");
     assert!(
@@ -39,12 +42,12 @@ fn motor_step_response_reaches_63_percent_at_tau_up_and_tau_down() {
         "63.2 % going up at {t_up} s, τ_up = {tau_up} s"
     );
 
-    let start = sim.rotor_speeds(0)[0];
+    let start = sim.vehicle(0).unwrap().rotor_speeds()[0];
     sim.set_motor_commands(0, &[0.0; 4]).unwrap();
     let mut crossing_down = None;
     for k in 1..=200 {
         sim.step();
-        if crossing_down.is_none() && sim.rotor_speeds(0)[0] <= (1.0 - 0.632) * start {
+        if crossing_down.is_none() && sim.vehicle(0).unwrap().rotor_speeds()[0] <= (1.0 - 0.632) * start {
             crossing_down = Some(k as f64 * DT);
         }
     }
@@ -59,11 +62,11 @@ fn motor_step_response_reaches_63_percent_at_tau_up_and_tau_down() {
 fn commands_are_clamped_to_the_rotor_speed_range() {
     let mut sim = sim_with(x_quad(), Vec3::new(0.0, 0.0, 50.0), false, false);
     sim.set_motor_commands(0, &[5000.0, -10.0, 1000.0, 2100.0]).unwrap();
-    assert_eq!(sim.motor_commands(0), &[2100.0, 0.0, 1000.0, 2100.0]);
+    assert_eq!(sim.vehicle(0).unwrap().motor_commands(), &[2100.0, 0.0, 1000.0, 2100.0]);
     assert!(sim.set_motor_commands(0, &[f64::NAN, 0.0, 0.0, 0.0]).is_err());
     assert!(sim.set_motor_commands(0, &[1.0, 2.0]).is_err());
     assert_eq!(
-        sim.motor_commands(0),
+        sim.vehicle(0).unwrap().motor_commands(),
         &[2100.0, 0.0, 1000.0, 2100.0],
         "a refused command changes nothing"
     );
@@ -76,13 +79,13 @@ fn free_fall_without_drag_matches_half_g_t_squared() {
     for k in 1..=3000u64 {
         sim.step();
         let t = k as f64 * DT;
-        let fall = z0 - sim.vehicle_state(0).position_w.z;
+        let fall = z0 - sim.vehicle(0).unwrap().state().position_w.z;
         let expected = 0.5 * STANDARD_GRAVITY * t * t;
         assert!(
             (fall - expected).abs() <= FREE_FALL_REL_TOL * expected,
             "t = {t}: fell {fall} m, expected {expected} m"
         );
-        let v = sim.vehicle_state(0).velocity_w.z;
+        let v = sim.vehicle(0).unwrap().state().velocity_w.z;
         assert!(
             (v + STANDARD_GRAVITY * t).abs() <= FREE_FALL_REL_TOL * STANDARD_GRAVITY * t,
             "t = {t}: v = {v}"
@@ -114,7 +117,7 @@ fn free_fall_with_linear_drag_matches_the_analytic_solution() {
         let decay = 1.0 - (-c * t / m).exp();
         let fall = v_term * (t - (m / c) * decay);
         let v = -v_term * decay;
-        let s = sim.vehicle_state(0);
+        let s = sim.vehicle(0).unwrap().state();
         // Relative to the distance fallen, plus 10 nm: the scheme's O(dt³) local error
         // (dt³ c g / 6m ≈ 2e-10 m per step) accumulates linearly and dominates only while the
         // fall itself is tiny (t < 0.1 s).

@@ -140,13 +140,13 @@ fn compare(model: VehicleModel, seed: u64) -> (f64, f64, f64) {
         for _ in 0..substeps {
             reference = rk4(&model, &i_inv, &reference, &cmd, REF_DT);
         }
-        let s = sim.vehicle_state(0);
+        let s = sim.vehicle(0).unwrap().state();
         let com = s.position_w + s.q_wb * model.com_b;
         max_p = max_p.max((com - reference.p).norm());
         let q_ref = UnitQuaternion::new_normalize(reference.q);
         max_att = max_att.max(s.q_wb.angle_to(&q_ref).to_degrees());
         rotated += s.omega_b.norm().to_degrees() * DT;
-        for (a, b) in sim.rotor_speeds(0).iter().zip(&reference.rotors) {
+        for (a, b) in sim.vehicle(0).unwrap().rotor_speeds().iter().zip(&reference.rotors) {
             assert!((a - b).abs() < 1e-6, "rotor speeds agree: {a} vs {b}");
         }
     }

@@ -49,10 +49,10 @@ position = [0.0, 0.0, 2.0]
     let mut hit = false;
     for _ in 0..2500 {
         sim.step();
-        hit |= sim.contact_events().iter().any(|e| e.other == "mesh");
+        hit |= sim.contact_events().iter().any(|e| sim.body_name(e.other) == "mesh");
     }
     assert!(hit, "{mesh}: a contact event names the mesh");
-    sim.vehicle_state(0).position_w.z
+    sim.vehicle(0).unwrap().state().position_w.z
 }
 
 #[test]

@@ -120,8 +120,8 @@ pub fn simulate(world: &Path) -> Outcome {
         contacts.extend(sim.contact_events().iter().cloned());
     }
     let wall = start.elapsed().as_secs_f64();
-    for (i, v) in sim.world().vehicles.iter().enumerate() {
-        let s = sim.vehicle_state(i);
+    for vehicle in sim.vehicles() {
+        let (v, s) = (vehicle.spec(), vehicle.state());
         let (r, p, y) = s.q_wb.euler_angles();
         println!(
             "{}: position [{:.4}, {:.4}, {:.4}] m, velocity [{:.4}, {:.4}, {:.4}] m/s, rpy [{:.2}, {:.2}, {:.2}] deg",
@@ -141,8 +141,8 @@ pub fn simulate(world: &Path) -> Outcome {
         let t = rotorsim::time::tick_seconds(sim.world().dt_ns, c.tick + 1);
         println!(
             "contact: t = {t:.3} s {} hit {} with impulse {:.4} N s",
-            sim.world().vehicles[c.vehicle].name,
-            c.other,
+            sim.body_name(rotorsim::sim::Body::Vehicle(c.vehicle)),
+            sim.body_name(c.other),
             c.impulse
         );
     }

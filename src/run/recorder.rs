@@ -126,11 +126,16 @@ impl Recorder {
         }
         #[cfg(feature = "mcap")]
         if let Some(m) = self.mcap.as_mut() {
-            record_mcap(m, &self.names[vehicle], frame, est, out, runner.contacts())?;
+            record_mcap(m, runner.sim(), vehicle, frame, est, out, runner.contacts())?;
         }
         #[cfg(feature = "live")]
         if let Some(l) = self.live.as_mut() {
-            l.update_obstacles(|i| runner.sim().obstacle_pose(i));
+            l.update_obstacles(|i| {
+                runner
+                    .sim()
+                    .obstacle_pose(i)
+                    .expect("the live view draws the world's own obstacles")
+            });
             let o = &frame.odometry;
             l.pose(vehicle, o.stamp.time_ns, &o.position_m, &o.q_wxyz);
         }
@@ -167,12 +172,25 @@ impl Recorder {
     }
 }
 
+/// A contact event as recorded: the bodies by name.
+#[cfg(feature = "mcap")]
+#[derive(serde::Serialize)]
+struct NamedContact<'a> {
+    tick: u64,
+    vehicle: &'a str,
+    other: &'a str,
+    impulse: f64,
+    point_w: [f64; 3],
+    normal_w: [f64; 3],
+}
+
 #[cfg(feature = "mcap")]
 /// One vehicle's tick into the MCAP file: every sensor message, ground truth and its pose, the
 /// estimate, the command, and contacts that began.
 fn record_mcap(
     m: &mut McapRecorder,
-    vehicle: &str,
+    sim: &crate::sim::Sim,
+    index: usize,
     f: &SensorFrame,
     est: &VehicleStateEstimate,
     out: &ControlOutput,
@@ -180,6 +198,7 @@ fn record_mcap(
 ) -> Result<(), crate::record::RecordError> {
     let cmd = &out.motors;
     let t = f.clock.stamp.time_ns;
+    let vehicle = sim.body_name(crate::sim::Body::Vehicle(index));
     let topic = |name: &str| format!("/{vehicle}/{name}");
     m.write(&topic("clock"), "rotorsim.Clock", t, &f.clock)?;
     if let Some(x) = &f.imu {
@@ -212,8 +231,17 @@ fn record_mcap(
     if let Some(phase) = &out.phase {
         m.write(&topic("flight_phase"), "rotorsim.FlightPhase", t, phase)?;
     }
-    for c in contacts.iter().filter(|c| c.tick < t) {
-        m.write(&topic("contact"), "rotorsim.ContactEvent", t, c)?;
+    // Contacts that began during the steps to this tick, this vehicle's, the other body named.
+    for c in contacts.iter().filter(|c| c.vehicle == index) {
+        let named = NamedContact {
+            tick: c.tick,
+            vehicle,
+            other: sim.body_name(c.other),
+            impulse: c.impulse,
+            point_w: c.point_w,
+            normal_w: c.normal_w,
+        };
+        m.write(&topic("contact"), "rotorsim.ContactEvent", t, &named)?;
     }
     Ok(())
 }

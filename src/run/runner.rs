@@ -118,15 +118,16 @@ pub struct WorldRunner {
 }
 
 fn truth(sim: &Sim, v: usize) -> VehicleTruth<'_> {
-    let s = sim.vehicle_state(v);
+    let vehicle = sim.vehicle(v).expect("the runner only asks for its world's vehicles");
+    let s = vehicle.state();
     VehicleTruth {
         position_w: s.position_w,
         velocity_w: s.velocity_w,
         q_wb: s.q_wb,
         omega_b: s.omega_b,
-        accel_w: sim.last_step_accel_w(v),
-        rotor_speeds: sim.rotor_speeds(v),
-        failed: sim.rotor_failed(v),
+        accel_w: vehicle.last_step_accel_w(),
+        rotor_speeds: vehicle.rotor_speeds(),
+        failed: vehicle.rotor_failed(),
     }
 }
 

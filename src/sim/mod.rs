@@ -28,26 +28,61 @@ use std::sync::Arc;
 
 use thiserror::Error;
 
-pub use contact::ContactEvent;
-pub use physics::Owner;
+pub use contact::{Body, ContactEvent};
+pub use physics::ShapeError;
 pub use state::Snapshot;
 
 use crate::actuators::{MotorLag, MotorStep};
 use crate::math::{all_finite, Mat3, Quat, Transform, Vec3};
 use crate::time::tick_seconds;
-use crate::world::{EventKind, WorldModel};
+use crate::world::{EventKind, VehicleSpec, WorldModel};
 use dynamics::{contact_kick, rk4_step, BodyState, Surroundings};
 use physics::{ContactSample, PhysicsScratch, PhysicsState};
 use state::{ActiveGust, ActiveMove, ActivePush, SimState, VehicleState};
 
+/// Why a world cannot be simulated, or a call into the simulation was refused (nothing changes
+/// then).
 #[derive(Debug, Error, PartialEq)]
 pub enum SimError {
-    #[error("vehicle {vehicle}: {message}")]
-    Build { vehicle: String, message: String },
-    #[error("obstacle {obstacle}: {message}")]
-    Obstacle { obstacle: String, message: String },
+    #[error("vehicle {vehicle}: collision shape {shape:?}: {source}")]
+    VehicleShape {
+        vehicle: String,
+        shape: String,
+        #[source]
+        source: ShapeError,
+    },
+    #[error("obstacle {obstacle}: {source}")]
+    ObstacleShape {
+        obstacle: String,
+        #[source]
+        source: ShapeError,
+    },
+    #[error("vehicle {vehicle}: inertia is singular")]
+    SingularInertia { vehicle: String },
+    /// A vehicle placed overlapping something (resting on the ground is fine).
+    #[error("vehicle {vehicle}: starts {depth_mm:.1} mm inside {other} (move vehicles[{index}].position)")]
+    StartsInside {
+        vehicle: String,
+        index: usize,
+        depth_mm: f64,
+        /// "the ground", `obstacle "name"` or `vehicle "name"`.
+        other: String,
+    },
+    /// A vehicle spec the world was built with is not simulable.
+    #[error("vehicle {vehicle}: {field}: {message}")]
+    Spec {
+        vehicle: String,
+        field: &'static str,
+        message: String,
+    },
     #[error("no vehicle with index {0}")]
     NoVehicle(usize),
+    #[error("vehicle {vehicle}: no rotor {rotor} (it has {rotors})")]
+    NoRotor {
+        vehicle: String,
+        rotor: usize,
+        rotors: usize,
+    },
     #[error("vehicle {vehicle}: expected {expected} rotor commands, got {got}")]
     CommandCount {
         vehicle: String,
@@ -102,13 +137,121 @@ pub struct Sim {
     scratch: PhysicsScratch,
     contacts: Vec<ContactSample>,
     scratch_vehicles: Vec<StepScratch>,
-    obstacle_names: Vec<String>,
-    vehicle_names: Vec<String>,
+}
+
+/// A vehicle spec the world hands the simulation, checked before anything is built: a world
+/// assembled in code gets the same refusal as a bad world file, never a panic later.
+fn validate_spec(spec: &VehicleSpec) -> Result<(), SimError> {
+    let refuse = |field: &'static str, message: String| SimError::Spec {
+        vehicle: spec.name.clone(),
+        field,
+        message,
+    };
+    let rotors = spec.model.rotors.len();
+    if spec.rotor_speeds.len() != rotors {
+        return Err(refuse(
+            "rotor_speeds",
+            format!("{} values for {rotors} rotors", spec.rotor_speeds.len()),
+        ));
+    }
+    for (i, (&w, r)) in spec.rotor_speeds.iter().zip(&spec.model.rotors).enumerate() {
+        if !(w.is_finite() && (0.0..=r.max_speed_rad_s).contains(&w)) {
+            return Err(refuse(
+                "rotor_speeds",
+                format!("rotor {i}: {w} rad/s is not within [0, {}]", r.max_speed_rad_s),
+            ));
+        }
+    }
+    let pose = &spec.pose;
+    if !(all_finite(pose.translation.as_slice()) && pose.rotation.coords.iter().all(|c| c.is_finite())) {
+        return Err(refuse("pose", "must be finite".into()));
+    }
+    if !all_finite(spec.velocity_w.as_slice()) {
+        return Err(refuse("velocity", "must be finite".into()));
+    }
+    if !all_finite(spec.omega_b.as_slice()) {
+        return Err(refuse("angular_velocity", "must be finite".into()));
+    }
+    if !(spec.model.mass_kg.is_finite() && spec.model.mass_kg > 0.0) {
+        return Err(refuse(
+            "model.mass",
+            format!("{} kg must be finite and positive", spec.model.mass_kg),
+        ));
+    }
+    Ok(())
+}
+
+/// One vehicle of a [`Sim`], read through [`Sim::vehicle`]: the index was checked once.
+#[derive(Clone, Copy)]
+pub struct VehicleRef<'a> {
+    sim: &'a Sim,
+    index: usize,
+}
+
+impl<'a> VehicleRef<'a> {
+    fn vs(&self) -> &'a VehicleState {
+        &self.sim.state.vehicles[self.index]
+    }
+
+    /// Index in the world's vehicles.
+    pub fn index(&self) -> usize {
+        self.index
+    }
+
+    /// The vehicle as placed in the world (name, simulated and nominal models, start).
+    pub fn spec(&self) -> &'a VehicleSpec {
+        &self.sim.world.vehicles[self.index]
+    }
+
+    /// Base link state.
+    pub fn state(&self) -> RigidState {
+        let vs = self.vs();
+        let (p, q) = self.sim.state.physics.base_pose(&vs.body);
+        let com_w = q * self.spec().model.com_b;
+        let omega_w = q * vs.omega_b;
+        RigidState {
+            position_w: p,
+            velocity_w: vs.v_com_w - omega_w.cross(&com_w),
+            q_wb: q,
+            omega_b: vs.omega_b,
+        }
+    }
+
+    /// Actual rotor speeds, rad/s, motor order.
+    pub fn rotor_speeds(&self) -> &'a [f64] {
+        &self.vs().rotor_speeds
+    }
+
+    /// Latched (clamped) commands, rad/s, motor order.
+    pub fn motor_commands(&self) -> &'a [f64] {
+        &self.vs().commands
+    }
+
+    /// Which rotors have failed.
+    pub fn rotor_failed(&self) -> &'a [bool] {
+        &self.vs().failed
+    }
+
+    /// Mean acceleration of the centre of mass over the last step, world, m/s² (contacts
+    /// included): what an accelerometer at the centre of mass integrates.
+    pub fn last_step_accel_w(&self) -> Vec3 {
+        self.vs().last_step_accel_w
+    }
+
+    /// The vehicle touched something with impulse in the last step.
+    pub fn in_contact(&self) -> bool {
+        self.vs().in_contact
+    }
 }
 
 impl Sim {
+    /// Builds the simulation of `world`: every vehicle spec is checked, every shape becomes a
+    /// collider, and no vehicle may start inside something.
     pub fn new(world: impl Into<Arc<WorldModel>>) -> Result<Sim, SimError> {
         let world: Arc<WorldModel> = world.into();
+        for spec in &world.vehicles {
+            validate_spec(spec)?;
+        }
         let mut physics = PhysicsState::new(world.dt_s);
         if let Some(g) = &world.ground {
             physics.add_ground(g.height, g.friction, g.restitution);
@@ -117,9 +260,9 @@ impl Sim {
         for (i, o) in world.obstacles.iter().enumerate() {
             let body = physics
                 .add_obstacle(i, &o.shape, o.friction, o.restitution, o.movable)
-                .map_err(|message| SimError::Obstacle {
+                .map_err(|source| SimError::ObstacleShape {
                     obstacle: o.shape.name.clone(),
-                    message,
+                    source,
                 })?;
             obstacles.push(body);
         }
@@ -127,17 +270,16 @@ impl Sim {
         let mut derived = Vec::new();
         for (i, spec) in world.vehicles.iter().enumerate() {
             let m = &spec.model;
-            let build_err = |message: String| SimError::Build {
-                vehicle: spec.name.clone(),
-                message,
-            };
             let body = physics
                 .add_vehicle(i, &spec.pose, m.mass_kg, &m.com_b, &m.inertia_b, &m.collision)
-                .map_err(build_err)?;
-            let inertia_inv_b = m
-                .inertia_b
-                .try_inverse()
-                .ok_or_else(|| build_err("inertia is singular".into()))?;
+                .map_err(|(shape, source)| SimError::VehicleShape {
+                    vehicle: spec.name.clone(),
+                    shape,
+                    source,
+                })?;
+            let inertia_inv_b = m.inertia_b.try_inverse().ok_or_else(|| SimError::SingularInertia {
+                vehicle: spec.name.clone(),
+            })?;
             let lags = m
                 .rotors
                 .iter()
@@ -169,17 +311,16 @@ impl Sim {
         physics.prepare_queries();
         for (i, vs) in vehicles.iter().enumerate() {
             if let Some((other, depth)) = physics.deepest_overlap(&vs.body, START_OVERLAP_TOLERANCE_M) {
-                let what = match other {
-                    Owner::Ground => "the ground".to_string(),
-                    Owner::Obstacle(j) => format!("obstacle {:?}", world.obstacles[j].shape.name),
-                    Owner::Vehicle(j) => format!("vehicle {:?}", world.vehicles[j].name),
+                let other = match other {
+                    Body::Ground => "the ground".to_string(),
+                    Body::Obstacle(j) => format!("obstacle {:?}", world.obstacles[j].shape.name),
+                    Body::Vehicle(j) => format!("vehicle {:?}", world.vehicles[j].name),
                 };
-                return Err(SimError::Build {
+                return Err(SimError::StartsInside {
                     vehicle: world.vehicles[i].name.clone(),
-                    message: format!(
-                        "starts {:.1} mm inside {what} (move vehicles[{i}].position)",
-                        depth * 1e3
-                    ),
+                    index: i,
+                    depth_mm: depth * 1e3,
+                    other,
                 });
             }
         }
@@ -196,8 +337,6 @@ impl Sim {
             contact_events: Vec::new(),
         };
         Ok(Sim {
-            obstacle_names: world.obstacles.iter().map(|o| o.shape.name.clone()).collect(),
-            vehicle_names: world.vehicles.iter().map(|v| v.name.clone()).collect(),
             world,
             derived,
             state,
@@ -207,6 +346,7 @@ impl Sim {
         })
     }
 
+    /// The world this simulates (immutable).
     pub fn world(&self) -> &WorldModel {
         &self.world
     }
@@ -224,6 +364,36 @@ impl Sim {
     /// The scenario's duration has been simulated.
     pub fn finished(&self) -> bool {
         self.state.tick >= self.world.duration_ticks
+    }
+
+    /// Number of vehicles.
+    pub fn vehicle_count(&self) -> usize {
+        self.state.vehicles.len()
+    }
+
+    /// Vehicle `index`, or `None` if the world has no such vehicle.
+    pub fn vehicle(&self, index: usize) -> Option<VehicleRef<'_>> {
+        (index < self.state.vehicles.len()).then_some(VehicleRef { sim: self, index })
+    }
+
+    /// The vehicle named `name`.
+    pub fn vehicle_named(&self, name: &str) -> Option<VehicleRef<'_>> {
+        self.world.vehicle_index(name).and_then(|i| self.vehicle(i))
+    }
+
+    /// Every vehicle, in the world's order.
+    pub fn vehicles(&self) -> impl Iterator<Item = VehicleRef<'_>> {
+        (0..self.state.vehicles.len()).map(|index| VehicleRef { sim: self, index })
+    }
+
+    /// The name of a body a contact event refers to: "ground", an obstacle's or a vehicle's
+    /// name ("?" for an index this world does not have).
+    pub fn body_name(&self, body: Body) -> &str {
+        match body {
+            Body::Ground => "ground",
+            Body::Obstacle(i) => self.world.obstacles.get(i).map_or("?", |o| o.shape.name.as_str()),
+            Body::Vehicle(i) => self.world.vehicles.get(i).map_or("?", |v| v.name.as_str()),
+        }
     }
 
     /// Sets the rotor speed commands (rad/s, motor order) held from the next step on.
@@ -252,17 +422,8 @@ impl Sim {
         Ok(())
     }
 
-    /// Latched (clamped) commands, rad/s.
-    pub fn motor_commands(&self, vehicle: usize) -> &[f64] {
-        &self.state.vehicles[vehicle].commands
-    }
-
-    /// Actual rotor speeds, rad/s, motor order.
-    pub fn rotor_speeds(&self, vehicle: usize) -> &[f64] {
-        &self.state.vehicles[vehicle].rotor_speeds
-    }
-
-    /// Forces a rotor's speed (and command), e.g. for tests and system identification.
+    /// Forces the rotors' speeds (and commands), e.g. for tests and system identification;
+    /// refused as [`Sim::set_motor_commands`] refuses.
     pub fn set_rotor_speeds(&mut self, vehicle: usize, speeds: &[f64]) -> Result<(), SimError> {
         self.set_motor_commands(vehicle, speeds)?;
         let vs = &mut self.state.vehicles[vehicle];
@@ -271,35 +432,36 @@ impl Sim {
     }
 
     /// Fails (or repairs) a rotor: a failed rotor's command is 0, it spins down with the lag.
-    pub fn set_rotor_failed(&mut self, vehicle: usize, rotor: usize, failed: bool) {
-        self.state.vehicles[vehicle].failed[rotor] = failed;
-    }
-
-    pub fn rotor_failed(&self, vehicle: usize) -> &[bool] {
-        &self.state.vehicles[vehicle].failed
-    }
-
-    pub fn vehicle_count(&self) -> usize {
-        self.state.vehicles.len()
-    }
-
-    /// Base link state of a vehicle.
-    pub fn vehicle_state(&self, vehicle: usize) -> RigidState {
-        let vs = &self.state.vehicles[vehicle];
-        let (p, q) = self.state.physics.base_pose(&vs.body);
-        let com_w = q * self.world.vehicles[vehicle].model.com_b;
-        let omega_w = q * vs.omega_b;
-        RigidState {
-            position_w: p,
-            velocity_w: vs.v_com_w - omega_w.cross(&com_w),
-            q_wb: q,
-            omega_b: vs.omega_b,
+    pub fn set_rotor_failed(&mut self, vehicle: usize, rotor: usize, failed: bool) -> Result<(), SimError> {
+        let spec = self.world.vehicles.get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
+        let rotors = spec.model.rotors.len();
+        if rotor >= rotors {
+            return Err(SimError::NoRotor {
+                vehicle: spec.name.clone(),
+                rotor,
+                rotors,
+            });
         }
+        self.state.vehicles[vehicle].failed[rotor] = failed;
+        Ok(())
     }
 
-    /// Teleports a vehicle to a base link state (keeps rotor speeds).
-    pub fn set_vehicle_state(&mut self, vehicle: usize, s: &RigidState) {
-        let com_b = self.world.vehicles[vehicle].model.com_b;
+    /// Teleports a vehicle to a base link state (keeps rotor speeds); a non-finite state is
+    /// refused.
+    pub fn set_vehicle_state(&mut self, vehicle: usize, s: &RigidState) -> Result<(), SimError> {
+        let spec = self.world.vehicles.get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
+        let finite = all_finite(s.position_w.as_slice())
+            && all_finite(s.velocity_w.as_slice())
+            && all_finite(s.omega_b.as_slice())
+            && s.q_wb.coords.iter().all(|c| c.is_finite());
+        if !finite {
+            return Err(SimError::Spec {
+                vehicle: spec.name.clone(),
+                field: "state",
+                message: "must be finite".into(),
+            });
+        }
+        let com_b = spec.model.com_b;
         let vs = &mut self.state.vehicles[vehicle];
         self.state.physics.set_base_pose(
             &vs.body,
@@ -311,17 +473,7 @@ impl Sim {
         let omega_w = s.q_wb * s.omega_b;
         vs.v_com_w = s.velocity_w + omega_w.cross(&(s.q_wb * com_b));
         vs.omega_b = s.omega_b;
-    }
-
-    /// Mean acceleration of the centre of mass over the last step, world, m/s² (contacts
-    /// included): what an accelerometer at the centre of mass integrates.
-    pub fn last_step_accel_w(&self, vehicle: usize) -> Vec3 {
-        self.state.vehicles[vehicle].last_step_accel_w
-    }
-
-    /// A vehicle touched something with impulse in the last step.
-    pub fn in_contact(&self, vehicle: usize) -> bool {
-        self.state.vehicles[vehicle].in_contact
+        Ok(())
     }
 
     /// Contacts that began during the last step.
@@ -348,7 +500,8 @@ impl Sim {
     }
 
     /// Distance along a ray from `origin_w` in unit direction `dir_w` to the first collider
-    /// (not the given vehicle's own), within `max_range` m.
+    /// within `max_range` m, ignoring `exclude_vehicle`'s own colliders (an index the world
+    /// does not have excludes nothing).
     pub fn cast_ray(
         &self,
         origin_w: &Vec3,
@@ -356,13 +509,16 @@ impl Sim {
         max_range: f64,
         exclude_vehicle: Option<usize>,
     ) -> Option<f64> {
-        let exclude = exclude_vehicle.map(|i| &self.state.vehicles[i].body);
+        let exclude = exclude_vehicle
+            .and_then(|i| self.state.vehicles.get(i))
+            .map(|v| &v.body);
         self.state.physics.cast_ray(origin_w, dir_w, max_range, exclude)
     }
 
-    /// Current pose of an obstacle.
-    pub fn obstacle_pose(&self, obstacle: usize) -> Transform {
-        self.state.physics.obstacle_pose(&self.state.obstacles[obstacle])
+    /// Current pose of obstacle `obstacle`.
+    pub fn obstacle_pose(&self, obstacle: usize) -> Option<Transform> {
+        let body = self.state.obstacles.get(obstacle)?;
+        Some(self.state.physics.obstacle_pose(body))
     }
 
     /// An exact copy of the whole mutable state.
@@ -370,7 +526,8 @@ impl Sim {
         Snapshot(self.state.clone())
     }
 
-    /// Returns to a snapshot taken from this simulation; the run continues bit-identically.
+    /// Returns to a snapshot taken from this simulation (or another of the same world); the
+    /// run continues bit-identically.
     pub fn restore(&mut self, snapshot: &Snapshot) {
         self.state = snapshot.0.clone();
         self.scratch = PhysicsScratch::default();
@@ -413,7 +570,7 @@ impl Sim {
                     target,
                     end_tick,
                 } => {
-                    let from = self.obstacle_pose(*obstacle);
+                    let from = self.state.physics.obstacle_pose(&self.state.obstacles[*obstacle]);
                     self.state.moves.retain(|m| m.obstacle != *obstacle);
                     self.state.moves.push(ActiveMove {
                         obstacle: *obstacle,
@@ -526,19 +683,21 @@ impl Sim {
             }
             vs.in_contact = touching;
             if touching || !vs.touching.is_empty() {
-                let mut now: Vec<Owner> = self.contacts.iter().map(|c| c.other).collect();
+                let mut now: Vec<Body> = self.contacts.iter().map(|c| c.other).collect();
                 now.sort();
                 now.dedup();
                 for c in &self.contacts {
                     let started = !vs.touching.contains(&c.other)
-                        && !self.state.contact_events.iter().any(|e| {
-                            e.vehicle == i && owner_matches(e, c.other, &self.obstacle_names, &self.vehicle_names)
-                        });
+                        && !self
+                            .state
+                            .contact_events
+                            .iter()
+                            .any(|e| e.vehicle == i && e.other == c.other);
                     if started {
                         self.state.contact_events.push(ContactEvent {
                             tick,
                             vehicle: i,
-                            other: contact::owner_name(c.other, &self.obstacle_names, &self.vehicle_names),
+                            other: c.other,
                             impulse: c.impulse,
                             point_w: contact::arr(&c.point_w),
                             normal_w: contact::arr(&c.normal_w),
@@ -565,8 +724,4 @@ struct StepScratch {
     motor: Vec<MotorStep>,
     in_contact: bool,
     y1: BodyState,
-}
-
-fn owner_matches(e: &ContactEvent, owner: Owner, obstacles: &[String], vehicles: &[String]) -> bool {
-    e.other == contact::owner_name(owner, obstacles, vehicles)
 }

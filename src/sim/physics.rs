@@ -11,6 +11,7 @@
 
 use rapier3d::prelude::*;
 
+use super::contact::Body;
 use crate::math::{Quat, Transform, Vec3};
 use crate::shape::{Geometry, PlacedShape};
 
@@ -21,30 +22,30 @@ use crate::shape::{Geometry, PlacedShape};
 pub const IMPACT_STABILIZATION_ITERATIONS: usize = 16;
 pub const RESTING_STABILIZATION_ITERATIONS: usize = 4;
 
-/// Who owns a collider; stored in the collider's `user_data`.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, PartialOrd, Ord, Hash)]
-pub enum Owner {
-    Ground,
-    Obstacle(usize),
-    Vehicle(usize),
+/// Why a shape cannot become a collider.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ShapeError {
+    #[error("mesh has no volume (convex hull failed)")]
+    NoVolume,
+    #[error("bad triangle mesh: {0}")]
+    TriangleMesh(String),
 }
 
-impl Owner {
-    fn encode(self) -> u128 {
-        match self {
-            Owner::Ground => 0,
-            Owner::Obstacle(i) => (1u128 << 64) | i as u128,
-            Owner::Vehicle(i) => (2u128 << 64) | i as u128,
-        }
+/// A collider's owner, stored in its `user_data`.
+fn encode(owner: Body) -> u128 {
+    match owner {
+        Body::Ground => 0,
+        Body::Obstacle(i) => (1u128 << 64) | i as u128,
+        Body::Vehicle(i) => (2u128 << 64) | i as u128,
     }
+}
 
-    fn decode(data: u128) -> Owner {
-        let index = (data & u64::MAX as u128) as usize;
-        match data >> 64 {
-            1 => Owner::Obstacle(index),
-            2 => Owner::Vehicle(index),
-            _ => Owner::Ground,
-        }
+fn decode(data: u128) -> Body {
+    let index = (data & u64::MAX as u128) as usize;
+    match data >> 64 {
+        1 => Body::Obstacle(index),
+        2 => Body::Vehicle(index),
+        _ => Body::Ground,
     }
 }
 
@@ -94,7 +95,7 @@ impl Default for PhysicsScratch {
 /// One contact of a vehicle collider with something else during the last step.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ContactSample {
-    pub other: Owner,
+    pub other: Body,
     /// Normal impulse of the contact solve this step, N s.
     pub impulse: f64,
     /// Deepest contact point, world, m.
@@ -124,7 +125,7 @@ fn pose(t: &Transform) -> Pose {
 }
 
 /// rapier shape for a geometry, with the local offset that puts its axis where URDF wants it.
-fn shape(g: &Geometry, dynamic: bool) -> Result<(SharedShape, Pose), String> {
+fn shape(g: &Geometry, dynamic: bool) -> Result<(SharedShape, Pose), ShapeError> {
     let none = Pose::IDENTITY;
     Ok(match g {
         Geometry::Box { half_extents: h } => (SharedShape::cuboid(h.x, h.y, h.z), none),
@@ -138,9 +139,9 @@ fn shape(g: &Geometry, dynamic: bool) -> Result<(SharedShape, Pose), String> {
         Geometry::Mesh { vertices, triangles } => {
             let pts: Vec<Vector> = vertices.iter().map(v).collect();
             let s = if dynamic {
-                SharedShape::convex_hull(&pts).ok_or("mesh has no volume (convex hull failed)")?
+                SharedShape::convex_hull(&pts).ok_or(ShapeError::NoVolume)?
             } else {
-                SharedShape::trimesh(pts, triangles.clone()).map_err(|e| format!("bad triangle mesh: {e:?}"))?
+                SharedShape::trimesh(pts, triangles.clone()).map_err(|e| ShapeError::TriangleMesh(format!("{e:?}")))?
             };
             (s, none)
         }
@@ -183,7 +184,7 @@ impl PhysicsState {
         let c = ColliderBuilder::cuboid(HALF_SIZE, HALF_SIZE, HALF_DEPTH)
             .friction(friction)
             .restitution(restitution)
-            .user_data(Owner::Ground.encode());
+            .user_data(encode(Body::Ground));
         self.colliders.insert_with_parent(c, body, &mut self.bodies);
     }
 
@@ -194,7 +195,7 @@ impl PhysicsState {
         friction: f64,
         restitution: f64,
         movable: bool,
-    ) -> Result<ObstacleBody, String> {
+    ) -> Result<ObstacleBody, ShapeError> {
         let builder = if movable {
             RigidBodyBuilder::kinematic_position_based()
         } else {
@@ -206,7 +207,7 @@ impl PhysicsState {
             .position(offset)
             .friction(friction)
             .restitution(restitution)
-            .user_data(Owner::Obstacle(index).encode());
+            .user_data(encode(Body::Obstacle(index)));
         self.colliders.insert_with_parent(c, body, &mut self.bodies);
         Ok(ObstacleBody { body })
     }
@@ -221,7 +222,7 @@ impl PhysicsState {
         com_b: &Vec3,
         inertia_b: &crate::math::Mat3,
         shapes: &[PlacedShape],
-    ) -> Result<VehicleBody, String> {
+    ) -> Result<VehicleBody, (String, ShapeError)> {
         let i = inertia_b;
         let inertia = Matrix::from_cols(
             Vector::new(i[(0, 0)], i[(1, 0)], i[(2, 0)]),
@@ -235,12 +236,12 @@ impl PhysicsState {
             .gravity_scale(0.0)
             .gyroscopic_forces_enabled(false)
             .can_sleep(false)
-            .user_data(Owner::Vehicle(index).encode());
+            .user_data(encode(Body::Vehicle(index)));
         let body = self.bodies.insert(rb);
         // One compound collider: one broad-phase proxy and one contact pair per neighbour.
         let mut parts = Vec::with_capacity(shapes.len());
         for s in shapes {
-            let (sh, offset) = shape(&s.geometry, true).map_err(|e| format!("collision shape {:?}: {e}", s.name))?;
+            let (sh, offset) = shape(&s.geometry, true).map_err(|e| (s.name.clone(), e))?;
             parts.push((pose(&s.pose) * offset, sh));
         }
         let mut colliders = Vec::new();
@@ -248,7 +249,7 @@ impl PhysicsState {
             let c = ColliderBuilder::new(SharedShape::compound(parts))
                 .density(0.0)
                 .friction(0.8)
-                .user_data(Owner::Vehicle(index).encode());
+                .user_data(encode(Body::Vehicle(index)));
             colliders.push(self.colliders.insert_with_parent(c, body, &mut self.bodies));
         }
         Ok(VehicleBody {
@@ -355,7 +356,7 @@ impl PhysicsState {
                     (pair.collider2, pair.collider1, -1.0)
                 };
                 let _ = mine;
-                let other = Owner::decode(self.colliders[theirs].user_data);
+                let other = decode(self.colliders[theirs].user_data);
                 let (point_w, normal_w) = match pair.find_deepest_contact() {
                     Some((m, c)) => {
                         let c1 = &self.colliders[pair.collider1];
@@ -377,8 +378,8 @@ impl PhysicsState {
     /// is deeper than `tolerance` (m): (what it overlaps, depth). Needs the narrow phase
     /// (`prepare_queries` or a step). A vehicle wholly inside a hollow triangle mesh touches no
     /// triangle, so it is not seen.
-    pub fn deepest_overlap(&self, vb: &VehicleBody, tolerance: f64) -> Option<(Owner, f64)> {
-        let mut deepest: Option<(Owner, f64)> = None;
+    pub fn deepest_overlap(&self, vb: &VehicleBody, tolerance: f64) -> Option<(Body, f64)> {
+        let mut deepest: Option<(Body, f64)> = None;
         for &ch in &vb.colliders {
             for pair in self.narrow_phase.contact_pairs_with(ch) {
                 let theirs = if pair.collider1 == ch {
@@ -388,7 +389,7 @@ impl PhysicsState {
                 };
                 let depth = pair.find_deepest_contact().map_or(0.0, |(_, c)| -c.dist);
                 if depth > tolerance && deepest.is_none_or(|(_, d)| depth > d) {
-                    deepest = Some((Owner::decode(self.colliders[theirs].user_data), depth));
+                    deepest = Some((decode(self.colliders[theirs].user_data), depth));
                 }
             }
         }

@@ -1,8 +1,9 @@
 //! Everything that changes during a run, in one cloneable value: cloning it is an exact
 //! snapshot (rapier's sets included), restoring it continues bit-identically.
 
+use super::contact::Body;
 use super::contact::ContactEvent;
-use super::physics::{ObstacleBody, Owner, PhysicsState, VehicleBody};
+use super::physics::{ObstacleBody, PhysicsState, VehicleBody};
 use crate::math::{Transform, Vec3};
 use crate::world::file::GustProfile;
 
@@ -40,7 +41,7 @@ pub struct VehicleState {
     /// Some contact carried impulse in the last step.
     pub in_contact: bool,
     /// Bodies touched in the last step, sorted (to report contact starts).
-    pub touching: Vec<Owner>,
+    pub touching: Vec<Body>,
     /// Mean acceleration of the centre of mass over the last step, world, m/s².
     pub last_step_accel_w: Vec3,
 }

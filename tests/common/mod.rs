@@ -63,7 +63,7 @@ pub fn run(sim: &mut Sim, steps: u64) {
 /// FNV-1a over the bits of a vehicle's full state, for golden values.
 pub fn state_hash(sim: &Sim, hash: &mut u64) {
     for i in 0..sim.vehicle_count() {
-        let s = sim.vehicle_state(i);
+        let s = sim.vehicle(i).unwrap().state();
         let q = s.q_wb;
         let words = s
             .position_w
@@ -71,7 +71,7 @@ pub fn state_hash(sim: &Sim, hash: &mut u64) {
             .chain(s.velocity_w.iter())
             .chain([q.w, q.i, q.j, q.k].iter())
             .chain(s.omega_b.iter())
-            .chain(sim.rotor_speeds(i).iter())
+            .chain(sim.vehicle(i).unwrap().rotor_speeds().iter())
             .map(|v| v.to_bits())
             .collect::<Vec<u64>>();
         for w in words {

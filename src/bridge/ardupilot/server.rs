@@ -273,7 +273,12 @@ impl Bridge {
             .set_read_timeout(Some(POLL))
             .map_err(|e| BridgeError::Socket(e.to_string()))?;
         let addr = socket.local_addr().map_err(|e| BridgeError::Socket(e.to_string()))?;
-        let commands = runner.sim().motor_commands(vehicle).to_vec();
+        let commands = runner
+            .sim()
+            .vehicle(vehicle)
+            .expect("a vehicle of the world")
+            .motor_commands()
+            .to_vec();
         let mut bridge = Bridge {
             socket,
             addr,
@@ -357,7 +362,12 @@ impl Bridge {
                 };
                 f.clock.control_period_ns = dt_ns * self.record_every;
                 let est = GroundTruth.update(&f);
-                let cmds = self.runner.sim().motor_commands(v);
+                let cmds = self
+                    .runner
+                    .sim()
+                    .vehicle(v)
+                    .expect("a vehicle of the world")
+                    .motor_commands();
                 let limits = self.runner.world().vehicles[v]
                     .model
                     .rotors

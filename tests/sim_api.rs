@@ -1,0 +1,82 @@
+//! The simulation refuses what it cannot simulate and never panics on a bad index: a world
+//! assembled in code gets the same checks as a world file, accessors return `None` and setters
+//! an error for a vehicle or rotor the world does not have, and nothing changes then.
+
+mod common;
+
+use common::{repo_path, x_quad, DT};
+use rotorsim::math::{Vec3, STANDARD_GRAVITY};
+use rotorsim::sim::{Body, RigidState, Sim, SimError};
+use rotorsim::world::{VehicleSpec, WorldModel};
+
+fn world_with(spec: VehicleSpec) -> WorldModel {
+    let mut w = WorldModel::empty("api", DT).unwrap();
+    w.vehicles.push(spec);
+    w
+}
+
+fn hovering_quad() -> VehicleSpec {
+    VehicleSpec::new("quad", x_quad(), Vec3::new(0.0, 0.0, 2.0), STANDARD_GRAVITY, true)
+}
+
+#[test]
+fn a_vehicle_spec_that_cannot_be_simulated_is_refused_by_name_and_field() {
+    let mut short = hovering_quad();
+    short.rotor_speeds.pop();
+    let e = Sim::new(world_with(short)).err().expect("refused");
+    assert!(
+        matches!(&e, SimError::Spec { vehicle, field: "rotor_speeds", .. } if vehicle == "quad"),
+        "{e}"
+    );
+    assert_eq!(e.to_string(), "vehicle quad: rotor_speeds: 3 values for 4 rotors");
+
+    let mut fast = hovering_quad();
+    fast.rotor_speeds[2] = f64::NAN;
+    let e = Sim::new(world_with(fast)).err().expect("refused");
+    assert!(e.to_string().contains("rotor 2: NaN rad/s"), "{e}");
+
+    let mut moving = hovering_quad();
+    moving.velocity_w.x = f64::INFINITY;
+    let e = Sim::new(world_with(moving)).err().expect("refused");
+    assert!(e.to_string().contains("velocity: must be finite"), "{e}");
+}
+
+#[test]
+fn accessors_and_setters_for_a_missing_vehicle_or_rotor_refuse_and_change_nothing() {
+    let mut sim = Sim::new(world_with(hovering_quad())).unwrap();
+    assert!(sim.vehicle(1).is_none());
+    assert!(sim.vehicle_named("other").is_none());
+    assert!(sim.obstacle_pose(0).is_none());
+    assert_eq!(sim.set_motor_commands(1, &[0.0; 4]), Err(SimError::NoVehicle(1)));
+    assert_eq!(sim.set_rotor_failed(1, 0, true), Err(SimError::NoVehicle(1)));
+    assert!(matches!(
+        sim.set_rotor_failed(0, 4, true),
+        Err(SimError::NoRotor {
+            rotor: 4,
+            rotors: 4,
+            ..
+        })
+    ));
+    let before = sim.vehicle(0).unwrap().state();
+    let bad = RigidState {
+        position_w: Vec3::new(f64::NAN, 0.0, 0.0),
+        ..before
+    };
+    assert!(sim.set_vehicle_state(0, &bad).is_err());
+    assert!(sim.set_vehicle_state(3, &before).is_err());
+    let v = sim.vehicle(0).unwrap();
+    assert_eq!(v.state(), before, "refused calls change nothing");
+    assert_eq!(v.rotor_failed(), &[false; 4]);
+    assert_eq!(v.spec().name, "quad");
+    assert_eq!(sim.vehicles().count(), 1);
+}
+
+#[test]
+fn contact_events_name_the_other_body_by_a_typed_id_resolved_on_request() {
+    let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
+    let sim = Sim::new(world).unwrap();
+    assert_eq!(sim.body_name(Body::Ground), "ground");
+    assert_eq!(sim.body_name(Body::Vehicle(0)), sim.world().vehicles[0].name);
+    assert_eq!(sim.body_name(Body::Obstacle(0)), sim.world().obstacles[0].shape.name);
+    assert_eq!(sim.body_name(Body::Obstacle(999)), "?");
+}
