@@ -86,8 +86,8 @@ fn bench(c: &mut Criterion) {
         "/worlds/hover.toml"
     )))
     .unwrap();
-    let v = &world.vehicles[0];
-    let cfg = EkfConfig::new(&v.sensors, Some(&v.model), world.gravity_w, world.control_period_ns());
+    let v = &world.vehicles()[0];
+    let cfg = EkfConfig::new(&v.sensors, Some(&v.model), world.gravity_w(), world.control_period_ns());
     let mut runner = rotorsim::run::WorldRunner::new(world.clone()).unwrap();
     let mut frames = Vec::new();
     for _ in 0..2500 {

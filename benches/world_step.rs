@@ -15,8 +15,8 @@ fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
         "/models/x_quad.urdf"
     )))
     .unwrap();
-    let mut w = WorldModel::empty("bench", 0.001).unwrap();
-    w.vehicles.push(VehicleSpec::new(
+    let mut w = WorldModel::builder("bench", 0.001).unwrap();
+    w.vehicle(VehicleSpec::new(
         "quad",
         model,
         Vec3::new(0.0, 0.0, z),
@@ -26,7 +26,7 @@ fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
     for k in 0..obstacles {
         // A 10 × 10 grid of 1 m boxes, 4 m apart, the vehicle hovering in a free cell.
         let (i, j) = ((k % 10) as f64 - 4.5, (k / 10) as f64 - 4.5);
-        w.obstacles.push(Obstacle {
+        w.obstacle(Obstacle {
             shape: PlacedShape {
                 name: format!("box{k}"),
                 pose: Transform::from_xyz_rpy([4.0 * i, 4.0 * j, 0.5], [0.0, 0.0, 0.0]),
@@ -39,7 +39,7 @@ fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
             movable: false,
         });
     }
-    w
+    w.build().unwrap()
 }
 
 fn bench(c: &mut Criterion) {

@@ -37,7 +37,7 @@ fn main() {
         .unwrap_or(20_000);
     let world_path = arg("--world").unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/x500.toml").into());
     let world = WorldModel::load(std::path::Path::new(&world_path)).unwrap_or_else(|e| panic!("{e}"));
-    let m = &world.vehicles[0].model;
+    let m = &world.vehicles()[0].model;
     let hover_pwm = 1000.0 + 1000.0 * m.hover_speed(STANDARD_GRAVITY) / m.rotors[0].max_speed_rad_s;
     let climb_pwm = (1000.0 + 1.05 * (hover_pwm - 1000.0)).round() as u16;
 

@@ -29,16 +29,16 @@ fn main() {
     let mut times = Vec::new();
     let mut final_z = 0.0;
     for _ in 0..5 {
-        let mut w = WorldModel::empty("peers", 0.001).unwrap();
-        w.gravity_w = Vec3::new(0.0, 0.0, -G);
-        w.vehicles.push(VehicleSpec::new(
+        let mut w = WorldModel::builder("peers", 0.001).unwrap();
+        w.gravity_w(Vec3::new(0.0, 0.0, -G));
+        w.vehicle(VehicleSpec::new(
             "quad",
             model.clone(),
             Vec3::new(0.0, 0.0, 5.0),
             G,
             true,
         ));
-        let mut sim = Sim::new(w).unwrap();
+        let mut sim = Sim::new(w.build().unwrap()).unwrap();
         sim.set_motor_commands(0, &[W_CMD; 4]).unwrap();
         let start = cpu_time();
         for _ in 0..STEPS {

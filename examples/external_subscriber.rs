@@ -23,8 +23,12 @@ use rotorsim::world::WorldModel;
 
 /// The SITL side of the self-contained demo: three lockstep peers over `instance`.
 fn simulate(instance: &Instance) -> Result<(), String> {
-    let mut world = WorldModel::load(&repo("worlds/hover.toml")).map_err(|e| e.to_string())?;
-    world.duration_ticks = world.duration_ticks.min(5_000_000_000 / world.dt_ns);
+    let loaded = WorldModel::load(&repo("worlds/hover.toml")).map_err(|e| e.to_string())?;
+    let world = loaded
+        .to_builder()
+        .duration_s(loaded.duration_s().min(5.0))
+        .build()
+        .map_err(|e| e.to_string())?;
     let (w1, w2) = (world.clone(), world.clone());
     let (i1, i2) = (instance.clone(), instance.clone());
     let est = std::thread::spawn(move || estimator_process(&w1, 0, EstimatorKind::Ekf, &i1).map_err(|e| e.to_string()));

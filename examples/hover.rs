@@ -12,9 +12,9 @@ use rotorsim::world::WorldModel;
 fn main() -> std::process::ExitCode {
     main_with(|| {
         let world = WorldModel::load(&repo("worlds/hover.toml")).map_err(|e| e.to_string())?;
-        let model = &world.vehicles[0].model;
-        let closed_form = model.hover_speed(world.gravity_w.norm());
-        let start = world.vehicles[0].pose.translation;
+        let model = &world.vehicles()[0].model;
+        let closed_form = model.hover_speed(world.gravity_w().norm());
+        let start = world.vehicles()[0].pose.translation;
         let (mut speed_sum, mut n, mut worst) = (0.0, 0usize, 0.0f64);
         let components =
             Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Hold).map_err(|e| e.to_string())?;

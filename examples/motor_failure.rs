@@ -14,10 +14,10 @@ fn main() -> std::process::ExitCode {
     main_with(|| {
         let world = WorldModel::load(&repo("worlds/motor_failure.toml")).map_err(|e| e.to_string())?;
         let failure_t = world
-            .events
+            .events()
             .iter()
             .find(|e| matches!(e.kind, EventKind::MotorFailure { .. }))
-            .map(|e| e.tick as f64 * world.dt_s)
+            .map(|e| e.tick as f64 * world.dt_s())
             .ok_or("the world has no motor_failure event")?;
         let mut peak_yaw_rate = 0.0f64;
         let mut impact = None;
@@ -28,7 +28,7 @@ fn main() -> std::process::ExitCode {
             // Contacts that began during the last control period.
             for c in t.runner.contacts() {
                 if impact.is_none() && c.other == rotorsim::sim::Body::Ground {
-                    impact = Some(((c.tick + 1) as f64 * t.runner.world().dt_s, c.impulse, c.point_w));
+                    impact = Some(((c.tick + 1) as f64 * t.runner.world().dt_s(), c.impulse, c.point_w));
                 }
             }
         })

@@ -66,15 +66,15 @@ fn reference_altitude(
 fn main() -> std::process::ExitCode {
     main_with(|| {
         let world = WorldModel::from_str(WORLD, &repo("open_loop.toml")).map_err(|e| e.to_string())?;
-        let model = world.vehicles[0].model.clone();
-        let g = world.gravity_w.norm();
-        let z0 = world.vehicles[0].pose.translation.z;
+        let model = world.vehicles()[0].model.clone();
+        let g = world.gravity_w().norm();
+        let z0 = world.vehicles()[0].pose.translation.z;
         let w0 = model.hover_speed(g);
         let w1 = 1.05 * w0;
         let t_step = 1.0;
         let csv = format!("t,w1,w2,w3,w4\n0,{w0},{w0},{w0},{w0}\n{t_step},{w1},{w1},{w1},{w1}\n");
-        let rows = parse_commands(&csv, "commands.csv", 4, world.dt_ns).map_err(|e| e.to_string())?;
-        let steps = world.duration_ticks;
+        let rows = parse_commands(&csv, "commands.csv", 4, world.dt_ns()).map_err(|e| e.to_string())?;
+        let steps = world.duration_ticks();
         let mut sim = Sim::new(world).map_err(|e| e.to_string())?;
         let mut out = Vec::new();
         let written = replay(&mut sim, 0, &rows, steps, &mut out).map_err(|e| e.to_string())?;

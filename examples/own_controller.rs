@@ -91,8 +91,8 @@ fn rotorsim_binary() -> Result<PathBuf, String> {
 }
 
 fn controller_for(world: &WorldModel) -> GeometricHold {
-    let v = &world.vehicles[0];
-    GeometricHold::new(v, world.gravity_w, v.pose.translation)
+    let v = &world.vehicles()[0];
+    GeometricHold::new(v, world.gravity_w(), v.pose.translation)
 }
 
 /// Kills a child process when dropped (the SITL half fails part-way).

@@ -14,7 +14,7 @@ use rotorsim::world::WorldModel;
 fn main() -> std::process::ExitCode {
     main_with(|| {
         let world = WorldModel::load(&repo("worlds/waypoints.toml")).map_err(|e| e.to_string())?;
-        let waypoints: Vec<Vec3> = world.vehicles[0]
+        let waypoints: Vec<Vec3> = world.vehicles()[0]
             .mission
             .waypoints
             .iter()

@@ -14,10 +14,10 @@ use rotorsim::world::{EventKind, WorldModel};
 fn main() -> std::process::ExitCode {
     main_with(|| {
         let world = WorldModel::load(&repo("worlds/windy.toml")).map_err(|e| e.to_string())?;
-        let dt = world.dt_s;
+        let dt = world.dt_s();
         // Each gust's window, from its start to 3 s after its end (the recovery).
         let gusts: Vec<(f64, f64)> = world
-            .events
+            .events()
             .iter()
             .filter_map(|e| match e.kind {
                 EventKind::Gust { end_tick, .. } => Some((e.tick as f64 * dt, end_tick as f64 * dt + 3.0)),

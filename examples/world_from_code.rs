@@ -16,11 +16,9 @@ use rotorsim::world::{Obstacle, VehicleSpec, WorldModel};
 
 fn main() -> std::process::ExitCode {
     main_with(|| {
-        let mut world = WorldModel::empty("from_code", 0.001).map_err(|e| e.to_string())?;
-        world.seed = 42;
-        world.duration_ticks = 40_000; // 40 s at 1 kHz
-        world.wind_w = Vec3::new(0.0, 1.5, 0.0); // a 1.5 m/s northerly drift of the air
-        world.obstacles.push(Obstacle {
+        let mut builder = WorldModel::builder("from_code", 0.001).map_err(|e| e.to_string())?;
+        builder.seed(42).duration_s(40.0).wind_w(Vec3::new(0.0, 1.5, 0.0)); // a 1.5 m/s northerly drift of the air
+        builder.obstacle(Obstacle {
             shape: PlacedShape {
                 name: "pillar".into(),
                 pose: Transform {
@@ -37,13 +35,14 @@ fn main() -> std::process::ExitCode {
             movable: false,
         });
         let model = load_vehicle(&repo("models/x_quad.urdf")).map_err(|e| e.to_string())?;
-        let g = world.gravity_w.norm();
+        let g = rotorsim::math::STANDARD_GRAVITY;
         let mut quad = VehicleSpec::new("quad", model, Vec3::new(0.0, 0.0, 0.12), g, false);
         quad.sensors = SensorConfig::preset("thesis").ok_or("no sensor preset `thesis`")?;
         quad.mission.takeoff_altitude = Some(2.0);
         quad.mission.waypoints = vec![[4.0, 0.0, 2.0], [4.0, 4.0, 2.0], [0.0, 4.0, 2.0], [0.0, 0.0, 2.0]]; // around the pillar
         quad.mission.land = true;
-        world.vehicles.push(quad);
+        builder.vehicle(quad);
+        let world = builder.build().map_err(|e| e.to_string())?;
 
         println!("{}", rotorsim::summary::world_summary(&world));
         let mut timeline = Timeline::default();

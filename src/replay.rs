@@ -195,7 +195,7 @@ pub fn replay_files(
         .ok_or(SimError::NoVehicle(vehicle))?
         .rotor_speeds()
         .len();
-    let rows = read_commands(commands, rotors, sim.world().dt_ns)?;
+    let rows = read_commands(commands, rotors, sim.world().dt_ns())?;
     let file = std::fs::File::create(out_path).map_err(|source| ReplayError::Write {
         file: out_path.display().to_string(),
         source,

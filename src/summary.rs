@@ -72,22 +72,27 @@ pub fn vehicle_summary(m: &VehicleModel, gravity: f64) -> String {
 
 pub fn world_summary(w: &WorldModel) -> String {
     let mut s = String::new();
-    let _ = writeln!(s, "world {:?} ({})", w.name, w.source.display());
-    if !w.description.is_empty() {
-        let _ = writeln!(s, "  {}", w.description);
+    let _ = writeln!(s, "world {:?} ({})", w.name(), w.source().display());
+    if !w.description().is_empty() {
+        let _ = writeln!(s, "  {}", w.description());
     }
     let _ = writeln!(
         s,
         "  physics step    {} ns ({} Hz), gravity [{}, {}, {}] m/s^2, seed {}",
-        w.dt_ns,
-        1e9 / w.dt_ns as f64,
-        w.gravity_w.x,
-        w.gravity_w.y,
-        w.gravity_w.z,
-        w.seed
+        w.dt_ns(),
+        1e9 / w.dt_ns() as f64,
+        w.gravity_w().x,
+        w.gravity_w().y,
+        w.gravity_w().z,
+        w.seed()
     );
-    let _ = writeln!(s, "  duration        {} s ({} steps)", w.duration_s(), w.duration_ticks);
-    match &w.ground {
+    let _ = writeln!(
+        s,
+        "  duration        {} s ({} steps)",
+        w.duration_s(),
+        w.duration_ticks()
+    );
+    match &w.ground() {
         Some(g) => {
             let _ = writeln!(
                 s,
@@ -102,10 +107,12 @@ pub fn world_summary(w: &WorldModel) -> String {
     let _ = writeln!(
         s,
         "  wind            [{}, {}, {}] m/s",
-        w.wind_w.x, w.wind_w.y, w.wind_w.z
+        w.wind_w().x,
+        w.wind_w().y,
+        w.wind_w().z
     );
-    let _ = writeln!(s, "  obstacles       {}", w.obstacles.len());
-    for o in &w.obstacles {
+    let _ = writeln!(s, "  obstacles       {}", w.obstacles().len());
+    for o in w.obstacles() {
         let p = o.shape.pose.translation;
         let _ = writeln!(
             s,
@@ -117,11 +124,11 @@ pub fn world_summary(w: &WorldModel) -> String {
             if o.movable { " (moved by events)" } else { "" }
         );
     }
-    let _ = writeln!(s, "  events          {}", w.events.len());
-    for e in &w.events {
+    let _ = writeln!(s, "  events          {}", w.events().len());
+    for e in w.events() {
         // An event past the scenario's end never fires in `run`/`sitl` (only `ardupilot`,
         // which runs until stopped, reaches it): say so where the world is checked.
-        let late = if e.tick >= w.duration_ticks {
+        let late = if e.tick >= w.duration_ticks() {
             "  (after the scenario ends: fires only under `ardupilot`)"
         } else {
             ""
@@ -129,12 +136,12 @@ pub fn world_summary(w: &WorldModel) -> String {
         let _ = writeln!(
             s,
             "    t = {:<8} {:?}{late}",
-            crate::time::tick_seconds(w.dt_ns, e.tick),
+            crate::time::tick_seconds(w.dt_ns(), e.tick),
             e.kind
         );
     }
-    let g = w.gravity_w.norm();
-    for v in &w.vehicles {
+    let g = w.gravity_w().norm();
+    for v in w.vehicles() {
         let p = v.pose.translation;
         let _ = writeln!(
             s,

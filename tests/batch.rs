@@ -84,8 +84,8 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
             assert!((0.9..=1.1).contains(&s), "{v:?}");
         }
         let w = varied_world(&world, v).unwrap();
-        let (sim, nominal) = (&w.vehicles[0].model, &w.vehicles[0].nominal);
-        let unvaried = &world.vehicles[0].model;
+        let (sim, nominal) = (&w.vehicles()[0].model, &w.vehicles()[0].nominal);
+        let unvaried = &world.vehicles()[0].model;
         assert!(
             (sim.mass_kg / nominal.mass_kg - v.mass_scale).abs() < 1e-12,
             "the physics gets the mismatch"
@@ -112,12 +112,13 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
             );
         }
         assert_eq!(
-            nominal, &world.vehicles[0].nominal,
+            nominal,
+            &world.vehicles()[0].nominal,
             "the controller keeps the nominal model"
         );
-        assert_eq!(w.events.len(), world.events.len() + 1, "one gust added");
+        assert_eq!(w.events().len(), world.events().len() + 1, "one gust added");
         let gusts = |w: &WorldModel| {
-            w.events
+            w.events()
                 .iter()
                 .filter(|e| matches!(e.kind, EventKind::Gust { .. }))
                 .count()
@@ -126,17 +127,19 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
             gusts(&w),
             gusts(&world) + 1,
             "the added event is a gust: {:?}",
-            w.events
+            w.events()
         );
-        let gust_tick = rotorsim::time::step_at_or_after(w.dt_ns, v.gust_start_s);
-        let added = w.events.iter().any(|e| {
+        let gust_tick = rotorsim::time::step_at_or_after(w.dt_ns(), v.gust_start_s);
+        let added = w.events().iter().any(|e| {
             e.tick == gust_tick
                 && matches!(e.kind, EventKind::Gust { delta_w, .. } if delta_w == rotorsim::math::Vec3::from(v.gust_velocity_m_s))
         });
         assert!(
             added,
             "a gust of {:?} at {} s: {:?}",
-            v.gust_velocity_m_s, v.gust_start_s, w.events
+            v.gust_velocity_m_s,
+            v.gust_start_s,
+            w.events()
         );
     }
     let other_seed = variations(&world, &BatchOptions { seed: 2, ..options(10) });

@@ -23,11 +23,11 @@ fn a() -> f64 {
 
 /// Angular acceleration measured over the first step from rest, rad/s².
 fn angular_accel(speeds: [f64; 4], omega0: Vec3, model: rotorsim::model::VehicleModel) -> Vec3 {
-    let mut w = world_with(model, Vec3::new(0.0, 0.0, 50.0), false, false);
-    w.gravity_w = Vec3::zeros();
-    w.vehicles[0].rotor_speeds = speeds.to_vec();
-    w.vehicles[0].omega_b = omega0;
-    let mut sim = rotorsim::sim::Sim::new(w).unwrap();
+    let mut w = builder_with(model, Vec3::new(0.0, 0.0, 50.0), false, false);
+    w.gravity_w(Vec3::zeros());
+    w.vehicles_mut()[0].rotor_speeds = speeds.to_vec();
+    w.vehicles_mut()[0].omega_b = omega0;
+    let mut sim = rotorsim::sim::Sim::new(w.build().unwrap()).unwrap();
     sim.step();
     (sim.vehicle(0).unwrap().state().omega_b - omega0) / DT
 }
@@ -89,9 +89,9 @@ fn spinning_up_rotors_conserves_angular_momentum() {
     .unwrap();
     let mut model = model;
     model.effects.rotor_gyroscopic = true;
-    let mut w = world_with(model, Vec3::new(0.0, 0.0, 50.0), false, false);
-    w.gravity_w = Vec3::zeros();
-    let mut sim = rotorsim::sim::Sim::new(w).unwrap();
+    let mut w = builder_with(model, Vec3::new(0.0, 0.0, 50.0), false, false);
+    w.gravity_w(Vec3::zeros());
+    let mut sim = rotorsim::sim::Sim::new(w.build().unwrap()).unwrap();
     sim.set_motor_commands(0, &[1500.0, 1500.0, 0.0, 0.0]).unwrap();
     for _ in 0..100 {
         sim.step();

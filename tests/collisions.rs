@@ -95,9 +95,9 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
         "x_quad's front is {level_front} m ahead of its origin"
     );
     let collision = model.collision.clone();
-    let mut w = world_with(model, Vec3::new(0.0, 0.0, 3.0), true, false);
+    let mut w = builder_with(model, Vec3::new(0.0, 0.0, 3.0), true, false);
     // A 5 cm thick wall whose near face is at x = 1 m.
-    w.obstacles.push(Obstacle {
+    w.obstacle(Obstacle {
         shape: PlacedShape {
             name: "wall".into(),
             pose: rotorsim::math::Transform::from_xyz_rpy([1.025, 0.0, 3.0], [0.0, 0.0, 0.0]),
@@ -109,10 +109,10 @@ fn flown_into_a_wall_at_10_m_s_it_does_not_pass_through_and_a_contact_is_reporte
         restitution: 0.0,
         movable: false,
     });
-    w.gravity_w = Vec3::zeros();
-    w.vehicles[0].rotor_speeds = vec![0.0; 4];
-    w.vehicles[0].velocity_w = Vec3::new(10.0, 0.0, 0.0);
-    let mut sim = rotorsim::sim::Sim::new(w).unwrap();
+    w.gravity_w(Vec3::zeros());
+    w.vehicles_mut()[0].rotor_speeds = vec![0.0; 4];
+    w.vehicles_mut()[0].velocity_w = Vec3::new(10.0, 0.0, 0.0);
+    let mut sim = rotorsim::sim::Sim::new(w.build().unwrap()).unwrap();
     let mut events = Vec::new();
     let mut max_front: f64 = f64::MIN;
     for _ in 0..500 {

@@ -22,8 +22,8 @@ const GOLDEN_AGGRESSIVE: u64 = 0x1aa32c4d1bac0e6e;
 
 /// x_quad thrown at 5 m/s into a wall at an angle, then falling to the ground, 2 s.
 fn collision_scenario() -> Sim {
-    let mut w = world_with(x_quad(), Vec3::new(0.0, 0.0, 1.5), false, true);
-    w.obstacles.push(Obstacle {
+    let mut w = builder_with(x_quad(), Vec3::new(0.0, 0.0, 1.5), false, true);
+    w.obstacle(Obstacle {
         shape: PlacedShape {
             name: "wall".into(),
             pose: Transform::from_xyz_rpy([1.5, 0.3, 1.5], [0.0, 0.0, 0.4]),
@@ -35,9 +35,9 @@ fn collision_scenario() -> Sim {
         restitution: 0.2,
         movable: false,
     });
-    w.vehicles[0].velocity_w = Vec3::new(5.0, 0.5, 1.0);
-    w.vehicles[0].omega_b = Vec3::new(0.5, -1.0, 2.0);
-    Sim::new(w).unwrap()
+    w.vehicles_mut()[0].velocity_w = Vec3::new(5.0, 0.5, 1.0);
+    w.vehicles_mut()[0].omega_b = Vec3::new(0.5, -1.0, 2.0);
+    Sim::new(w.build().unwrap()).unwrap()
 }
 
 /// x500 under a seeded random walk of rotor commands at 250 Hz, 2 s, no ground.

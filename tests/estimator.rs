@@ -60,8 +60,8 @@ struct Flight {
 
 impl Flight {
     fn new(w: WorldModel, pilot: Pilot) -> Self {
-        let model = w.vehicles[0].model.clone();
-        let cascade = Cascade::new(&model, w.gravity_w.norm(), w.control_period_ns() as f64 * 1e-9);
+        let model = w.vehicles()[0].model.clone();
+        let cascade = Cascade::new(&model, w.gravity_w().norm(), w.control_period_ns() as f64 * 1e-9);
         Flight {
             runner: WorldRunner::new(w).unwrap(),
             cascade,
@@ -147,11 +147,11 @@ impl Flight {
 }
 
 fn ekf_for(w: &WorldModel) -> Ekf {
-    let v = &w.vehicles[0];
+    let v = &w.vehicles()[0];
     Ekf::new(EkfConfig::new(
         &v.sensors,
         Some(&v.model),
-        w.gravity_w,
+        w.gravity_w(),
         w.control_period_ns(),
     ))
 }
@@ -253,8 +253,8 @@ fn injected_gyro_and_vertical_accel_biases_are_learned() {
 /// Position and velocity RMS of an EKF flying the circle.
 fn circle_errors(delayed: bool) -> (f64, f64) {
     let w = world("", 21, 5.0, true);
-    let v = &w.vehicles[0];
-    let mut cfg = EkfConfig::new(&v.sensors, Some(&v.model), w.gravity_w, w.control_period_ns());
+    let v = &w.vehicles()[0];
+    let mut cfg = EkfConfig::new(&v.sensors, Some(&v.model), w.gravity_w(), w.control_period_ns());
     cfg.delayed_fusion = delayed;
     let mut ekf = Ekf::new(cfg);
     let mut flight = Flight::new(

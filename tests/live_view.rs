@@ -126,7 +126,7 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
     let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
     let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
     let mut ws = subscribed(&view);
-    let vehicle = &world.vehicles[0].name;
+    let vehicle = &world.vehicles()[0].name;
     let (mut got_pose, mut got_scene) = (false, false);
     for k in 0..20 {
         view.pose(0, k * 4_000_000, &[1.0, 2.0, 3.0], &[1.0, 0.0, 0.0, 0.0]);
@@ -149,7 +149,11 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
     assert!(got_pose && got_scene, "pose {got_pose}, scene {got_scene}");
     // Ground, every obstacle, every vehicle.
     let ids = scene_entity_ids(&world);
-    assert_eq!(ids.len(), 1 + world.obstacles.len() + world.vehicles.len(), "{ids:?}");
+    assert_eq!(
+        ids.len(),
+        1 + world.obstacles().len() + world.vehicles().len(),
+        "{ids:?}"
+    );
 }
 
 /// A scripted event moves the door: the view redraws it where the physics has it, and sends the
@@ -162,11 +166,11 @@ fn a_foxglove_client_sees_the_pose_and_the_obstacles() {
 fn a_moved_obstacle_is_redrawn_where_it_is() {
     let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
     let door = world
-        .obstacles
+        .obstacles()
         .iter()
         .position(|o| o.shape.name == "door")
         .expect("the door");
-    assert!(world.obstacles[door].movable);
+    assert!(world.obstacles()[door].movable);
     let mut view = LiveView::start("127.0.0.1:0".parse().unwrap(), &world).expect("the view starts");
     let mut ws = subscribed(&view);
     let x = 12.345_f64;
@@ -194,7 +198,7 @@ fn a_moved_obstacle_is_redrawn_where_it_is() {
             break;
         }
         view.update_obstacles(|i| {
-            let mut p = world.obstacles[i].shape.pose;
+            let mut p = world.obstacles()[i].shape.pose;
             if i == door {
                 p.translation.x = at(k);
             }

@@ -111,9 +111,9 @@ fn rk4(m: &VehicleModel, i_inv: &Mat3, s: &State, cmd: &[f64], h: f64) -> State 
 fn compare(model: VehicleModel, seed: u64) -> (f64, f64, f64) {
     let start = Vec3::new(0.0, 0.0, 100.0);
     let w_h = model.hover_speed(STANDARD_GRAVITY);
-    let mut world = world_with(model.clone(), start, true, false);
-    world.vehicles[0].rotor_speeds = vec![w_h; model.rotors.len()];
-    let mut sim = rotorsim::sim::Sim::new(world).unwrap();
+    let mut world = builder_with(model.clone(), start, true, false);
+    world.vehicles_mut()[0].rotor_speeds = vec![w_h; model.rotors.len()];
+    let mut sim = rotorsim::sim::Sim::new(world.build().unwrap()).unwrap();
     let i_inv = model.inertia_b.try_inverse().unwrap();
     let mut reference = State {
         p: start + model.com_b,

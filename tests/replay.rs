@@ -54,7 +54,7 @@ fn replay_cli_writes_one_exact_row_per_step_matching_the_library() {
 
     // The same playback through the library gives the same text, to the last digit.
     let w = WorldModel::load(&world).unwrap();
-    let cmd_rows = parse_commands(&std::fs::read_to_string(&commands).unwrap(), "cmd.csv", 4, w.dt_ns).unwrap();
+    let cmd_rows = parse_commands(&std::fs::read_to_string(&commands).unwrap(), "cmd.csv", 4, w.dt_ns()).unwrap();
     let mut sim = Sim::new(w).unwrap();
     let mut buf = Vec::new();
     replay(&mut sim, 0, &cmd_rows, 500, &mut buf).unwrap();

@@ -226,10 +226,11 @@ fn the_same_seed_gives_identical_samples_and_sensors_do_not_share_streams() {
 
 #[test]
 fn the_rangefinder_measures_height_above_the_ground() {
-    let mut w = resting_world("rangefinder.noise = 0.0");
-    w.vehicles[0].pose.translation.z = 3.0;
-    w.vehicles[0].rotor_speeds = vec![w.vehicles[0].model.hover_speed(STANDARD_GRAVITY); 4];
-    let mut runner = WorldRunner::new(w).unwrap();
+    let mut w = resting_world("rangefinder.noise = 0.0").to_builder();
+    let v = &mut w.vehicles_mut()[0];
+    v.pose.translation.z = 3.0;
+    v.rotor_speeds = vec![v.model.hover_speed(STANDARD_GRAVITY); 4];
+    let mut runner = WorldRunner::new(w.build().unwrap()).unwrap();
     for _ in 0..5 {
         runner.advance().unwrap();
         if let Some(r) = runner.frame(0).range {

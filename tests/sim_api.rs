@@ -1,6 +1,7 @@
-//! The simulation refuses what it cannot simulate and never panics on a bad index: a world
-//! assembled in code gets the same checks as a world file, accessors return `None` and setters
-//! an error for a vehicle or rotor the world does not have, and nothing changes then.
+//! A world assembled in code gets the same checks as a world file (the builder refuses what
+//! cannot be simulated, by vehicle and field), and the simulation never panics on a bad index:
+//! accessors return `None` and setters an error for a vehicle or rotor the world does not
+//! have, and nothing changes then.
 
 mod common;
 
@@ -9,10 +10,10 @@ use rotorsim::math::{Vec3, STANDARD_GRAVITY};
 use rotorsim::sim::{Body, RigidState, Sim, SimError};
 use rotorsim::world::{VehicleSpec, WorldModel};
 
-fn world_with(spec: VehicleSpec) -> WorldModel {
-    let mut w = WorldModel::empty("api", DT).unwrap();
-    w.vehicles.push(spec);
-    w
+fn world_with(spec: VehicleSpec) -> Result<WorldModel, rotorsim::world::WorldError> {
+    let mut w = WorldModel::builder("api", DT).unwrap();
+    w.vehicle(spec);
+    w.build()
 }
 
 fn hovering_quad() -> VehicleSpec {
@@ -23,27 +24,31 @@ fn hovering_quad() -> VehicleSpec {
 fn a_vehicle_spec_that_cannot_be_simulated_is_refused_by_name_and_field() {
     let mut short = hovering_quad();
     short.rotor_speeds.pop();
-    let e = Sim::new(world_with(short)).err().expect("refused");
-    assert!(
-        matches!(&e, SimError::Spec { vehicle, field: "rotor_speeds", .. } if vehicle == "quad"),
-        "{e}"
-    );
-    assert_eq!(e.to_string(), "vehicle quad: rotor_speeds: 3 values for 4 rotors");
+    let e = world_with(short).expect_err("refused");
+    assert_eq!(e.field(), Some("vehicles[0].rotor_speeds"));
+    assert_eq!(e.to_string(), "<api>: vehicles[0].rotor_speeds: 3 values for 4 rotors");
 
     let mut fast = hovering_quad();
     fast.rotor_speeds[2] = f64::NAN;
-    let e = Sim::new(world_with(fast)).err().expect("refused");
+    let e = world_with(fast).expect_err("refused");
     assert!(e.to_string().contains("rotor 2: NaN rad/s"), "{e}");
 
     let mut moving = hovering_quad();
     moving.velocity_w.x = f64::INFINITY;
-    let e = Sim::new(world_with(moving)).err().expect("refused");
-    assert!(e.to_string().contains("velocity: must be finite"), "{e}");
+    let e = world_with(moving).expect_err("refused");
+    assert!(e.to_string().contains("vehicles[0].velocity: must be finite"), "{e}");
+
+    // A loaded world changed through its builder is checked again.
+    let loaded = WorldModel::load(&repo_path("worlds/hover.toml")).unwrap();
+    let mut variation = loaded.to_builder();
+    variation.vehicles_mut()[0].rotor_speeds.push(0.0);
+    let e = variation.build().expect_err("refused");
+    assert!(e.to_string().contains("rotor_speeds: 5 values for 4 rotors"), "{e}");
 }
 
 #[test]
 fn accessors_and_setters_for_a_missing_vehicle_or_rotor_refuse_and_change_nothing() {
-    let mut sim = Sim::new(world_with(hovering_quad())).unwrap();
+    let mut sim = Sim::new(world_with(hovering_quad()).unwrap()).unwrap();
     assert!(sim.vehicle(1).is_none());
     assert!(sim.vehicle_named("other").is_none());
     assert!(sim.obstacle_pose(0).is_none());
@@ -76,7 +81,7 @@ fn contact_events_name_the_other_body_by_a_typed_id_resolved_on_request() {
     let world = WorldModel::load(&repo_path("worlds/obstacles.toml")).unwrap();
     let sim = Sim::new(world).unwrap();
     assert_eq!(sim.body_name(Body::Ground), "ground");
-    assert_eq!(sim.body_name(Body::Vehicle(0)), sim.world().vehicles[0].name);
-    assert_eq!(sim.body_name(Body::Obstacle(0)), sim.world().obstacles[0].shape.name);
+    assert_eq!(sim.body_name(Body::Vehicle(0)), sim.world().vehicles()[0].name);
+    assert_eq!(sim.body_name(Body::Obstacle(0)), sim.world().obstacles()[0].shape.name);
     assert_eq!(sim.body_name(Body::Obstacle(999)), "?");
 }

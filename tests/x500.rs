@@ -14,7 +14,7 @@ use rotorsim::world::WorldModel;
 #[test]
 fn the_x500_takes_off_holds_flies_its_waypoints_and_lands() {
     let world = WorldModel::load(&repo_path("worlds/x500.toml")).unwrap();
-    let spec = &world.vehicles[0];
+    let spec = &world.vehicles()[0];
     assert!(spec.model.mass_kg > 1.5, "this is the x500, not the reference quad");
     let start = spec.pose.translation;
     let takeoff_z = start.z + spec.mission.takeoff_altitude.unwrap();

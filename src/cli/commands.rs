@@ -86,7 +86,7 @@ pub fn replay(world: &Path, commands: &Path, out: &Path, vehicle: Option<&str>, 
         None => 0,
     };
     // The parser holds --duration to (0, 86400] s.
-    let steps = duration.map_or(w.duration_ticks, |d| rotorsim::time::step_at_or_after(w.dt_ns, d));
+    let steps = duration.map_or(w.duration_ticks(), |d| rotorsim::time::step_at_or_after(w.dt_ns(), d));
     check_output_file(out, "--out")?;
     let mut sim = Sim::new(w).map_err(|e| Failure::BadInput(e.to_string()))?;
     let rows = rotorsim::replay::replay_files(&mut sim, index, commands, out, steps).map_err(|e| match e {
@@ -113,7 +113,7 @@ pub fn simulate(world: &Path) -> Outcome {
         if let StepOutcome::Diverged { vehicle } = sim.step() {
             return Err(Failure::Run(format!(
                 "vehicle {} diverged at t = {} s",
-                sim.world().vehicles[vehicle].name,
+                sim.world().vehicles()[vehicle].name,
                 sim.time_s()
             )));
         }
@@ -138,7 +138,7 @@ pub fn simulate(world: &Path) -> Outcome {
         );
     }
     for c in contacts.iter().take(10) {
-        let t = rotorsim::time::tick_seconds(sim.world().dt_ns, c.tick + 1);
+        let t = rotorsim::time::tick_seconds(sim.world().dt_ns(), c.tick + 1);
         println!(
             "contact: t = {t:.3} s {} hit {} with impulse {:.4} N s",
             sim.body_name(rotorsim::sim::Body::Vehicle(c.vehicle)),
@@ -255,8 +255,8 @@ fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recording, verbosi
 
 pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) -> Outcome {
     let w = load_world(world)?;
-    check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
-    let (dir, paths, _) = recording_paths(rec, &w.name)?;
+    check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
+    let (dir, paths, _) = recording_paths(rec, w.name())?;
     let components = rotorsim::run::components::Components::built_in(&w, c.estimator, c.controller)
         .map_err(|e| Failure::BadInput(format!("{}: {e}", world.display())))?;
     let s = rotorsim::run::run_in_process(w, components, &paths).map_err(|e| Failure::Run(e.to_string()))?;
@@ -280,8 +280,8 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         no_pin,
     } = a;
     let w = load_world(world)?;
-    check_controller(world, &w, c.controller, 0..w.vehicles.len())?;
-    let (dir, paths, summary) = recording_paths(rec, &w.name)?;
+    check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
+    let (dir, paths, summary) = recording_paths(rec, w.name())?;
     let foxglove = live.foxglove.map(free_port).transpose()?;
     let opts = SitlOptions {
         world: world.to_path_buf(),
@@ -431,11 +431,11 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     use rotorsim::run::batch::{batch, table, BatchOptions};
     let w = load_world(&a.world)?;
     // Every figure of a batch is about the flip: refuse a batch that cannot fly one.
-    if w.vehicles[0].mission.flip.is_none() {
+    if w.vehicles()[0].mission.flip.is_none() {
         return Err(Failure::BadInput(format!(
             "{}: vehicle {:?} has no [vehicles.mission.flip], and a batch evaluates flips",
             a.world.display(),
-            w.vehicles[0].name
+            w.vehicles()[0].name
         )));
     }
     if a.controllers.contains(&ControllerKind::Hold) {
@@ -444,12 +444,12 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
         ));
     }
     for &kind in &a.controllers {
-        check_controller(&a.world, &w, kind, 0..w.vehicles.len())?;
+        check_controller(&a.world, &w, kind, 0..w.vehicles().len())?;
     }
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-batch", w.name))?;
+    let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-batch", w.name()))?;
     let log_dir = if a.logs {
         let d = dir.path.join("runs");
         std::fs::create_dir_all(&d).map_err(|e| Failure::Run(format!("{}: {e}", d.display())))?;
@@ -522,7 +522,7 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
         return Ok(());
     }
     let stop = super::signals::stop_flag();
-    let (dir, mut paths, _) = recording_paths(rec, &w.name)?;
+    let (dir, mut paths, _) = recording_paths(rec, w.name())?;
     paths.live = a.foxglove;
     let opts = BridgeOptions {
         bind: a.bind,

@@ -81,10 +81,14 @@ impl LiveView {
                 source: Box::new(e),
             })?;
         let address = SocketAddr::new(address.ip(), server.port());
-        let frames = world.vehicles.iter().map(|v| format!("{}/base_link", v.name)).collect();
+        let frames = world
+            .vehicles()
+            .iter()
+            .map(|v| format!("{}/base_link", v.name))
+            .collect();
         let scene_message = scene_of(world);
         let movable = world
-            .obstacles
+            .obstacles()
             .iter()
             .enumerate()
             .filter(|(_, o)| o.movable)
@@ -106,7 +110,7 @@ impl LiveView {
             scene,
             scene_message,
             frames,
-            last_pose: vec![None; world.vehicles.len()],
+            last_pose: vec![None; world.vehicles().len()],
             last_scene: None,
             movable,
             scene_changed: false,
@@ -301,7 +305,7 @@ fn vehicle_entity(name: &str, model: &VehicleModel) -> SceneEntity {
 /// The static scene: ground, obstacles (at their initial poses), vehicles in their own frames.
 fn scene_of(world: &WorldModel) -> SceneUpdate {
     let mut entities = Vec::new();
-    if let Some(g) = &world.ground {
+    if let Some(g) = &world.ground() {
         let mut e = SceneEntity {
             frame_id: "world".into(),
             id: "ground".into(),
@@ -317,7 +321,7 @@ fn scene_of(world: &WorldModel) -> SceneUpdate {
         add_geometry(&mut e, &slab, &at, color(0.45, 0.55, 0.45, 1.0));
         entities.push(e);
     }
-    for o in &world.obstacles {
+    for o in world.obstacles() {
         let mut e = SceneEntity {
             frame_id: "world".into(),
             id: o.shape.name.clone(),
@@ -326,7 +330,7 @@ fn scene_of(world: &WorldModel) -> SceneUpdate {
         add_geometry(&mut e, &o.shape.geometry, &o.shape.pose, OBSTACLE_COLOR);
         entities.push(e);
     }
-    for v in &world.vehicles {
+    for v in world.vehicles() {
         entities.push(vehicle_entity(&v.name, &v.model));
     }
     SceneUpdate {

@@ -140,7 +140,7 @@ pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
                 // Sensor noise differs per run and per batch seed (seed 1 keeps the world seed
                 // + 1 + index it always had; every other seed gets its own 2³² block).
                 world_seed: world
-                    .seed
+                    .seed()
                     .wrapping_add(1 + index as u64)
                     .wrapping_add(opts.seed.wrapping_sub(1) << 32),
                 mass_scale: scale(&mut rng),
@@ -155,23 +155,23 @@ pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
 
 /// The world of one variation: physics mismatched, noise reseeded, a 1−cos gust of 2 s.
 pub fn varied_world(world: &WorldModel, v: &Variation) -> Result<WorldModel, RunError> {
-    let mut w = world.clone();
-    w.seed = v.world_seed;
+    let mut w = world.to_builder();
+    w.seed(v.world_seed);
     let mismatch = ModelOverrides {
         mass_scale: Some(v.mass_scale),
         inertia_scale: Some(v.inertia_scale),
         motor_constant_scale: Some(v.motor_constant_scale),
         ..Default::default()
     };
-    for spec in &mut w.vehicles {
+    for spec in w.vehicles_mut() {
         spec.model = mismatch.apply(&spec.model).map_err(|error| RunError::Mismatch {
             vehicle: spec.name.clone(),
             error,
         })?;
     }
-    let tick = crate::time::step_at_or_after(w.dt_ns, v.gust_start_s);
-    let end_tick = crate::time::step_at_or_after(w.dt_ns, v.gust_start_s + 2.0);
-    w.events.push(ScheduledEvent {
+    let tick = crate::time::step_at_or_after(world.dt_ns(), v.gust_start_s);
+    let end_tick = crate::time::step_at_or_after(world.dt_ns(), v.gust_start_s + 2.0);
+    w.event(ScheduledEvent {
         tick,
         kind: EventKind::Gust {
             delta_w: Vec3::from(v.gust_velocity_m_s),
@@ -179,8 +179,7 @@ pub fn varied_world(world: &WorldModel, v: &Variation) -> Result<WorldModel, Run
             profile: GustProfile::OneMinusCosine,
         },
     });
-    w.events.sort_by_key(|e| e.tick);
-    Ok(w)
+    Ok(w.build()?)
 }
 
 fn acceptable(f: &FlipReport) -> bool {
@@ -273,7 +272,7 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
         })
         .collect();
     BatchReport {
-        world: world.source.display().to_string(),
+        world: world.source().display().to_string(),
         seed: opts.seed,
         mismatch: opts.mismatch,
         gust_m_s: opts.gust_m_s,

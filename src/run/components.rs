@@ -35,15 +35,15 @@ pub enum ControllerKind {
 }
 
 pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -> Result<Box<dyn Estimator>, RunError> {
-    let v = &world.vehicles[vehicle];
+    let v = &world.vehicles()[vehicle];
     Ok(match kind {
         EstimatorKind::Ekf => Box::new(Ekf::new(EkfConfig::new(
             &v.sensors,
             Some(&v.nominal),
-            world.gravity_w,
+            world.gravity_w(),
             world.control_period_ns(),
         ))),
-        EstimatorKind::DeadReckoning => Box::new(DeadReckoning::new(&v.sensors, world.gravity_w)),
+        EstimatorKind::DeadReckoning => Box::new(DeadReckoning::new(&v.sensors, world.gravity_w())),
         EstimatorKind::GroundTruth => Box::new(GroundTruth),
     })
 }
@@ -119,8 +119,8 @@ named_kinds!(ControllerKind, "controller",
 /// over the weight its gains and hover feed-forward would only saturate (or overflow to NaN for
 /// absurd models).
 pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize) -> Result<(), RunError> {
-    let v = &world.vehicles[vehicle];
-    let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / world.gravity_w.norm();
+    let v = &world.vehicles()[vehicle];
+    let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / world.gravity_w().norm();
     if thrust_to_weight.is_nan() || thrust_to_weight <= 1.0 {
         return Err(RunError::Component {
             vehicle: v.name.clone(),
@@ -139,8 +139,8 @@ pub fn make_controller(
     vehicle: usize,
 ) -> Result<Box<dyn Controller>, RunError> {
     check_controller(kind, world, vehicle)?;
-    let v = &world.vehicles[vehicle];
-    let g = world.gravity_w.norm();
+    let v = &world.vehicles()[vehicle];
+    let g = world.gravity_w().norm();
     let dt = world.control_period_ns() as f64 * 1e-9;
     let yaw = v.pose.rotation.euler_angles().2;
     Ok(match kind {
@@ -218,7 +218,7 @@ impl Components {
     ) -> Result<Components, RunError> {
         let mut estimators = Vec::new();
         let mut controllers = Vec::new();
-        for v in 0..world.vehicles.len() {
+        for v in 0..world.vehicles().len() {
             let (e, c) = make(v)?;
             estimators.push(e);
             controllers.push(c);

@@ -33,7 +33,7 @@ pub fn run_observed(
     paths: &RecordPaths,
     observe: &mut dyn FnMut(&TickView),
 ) -> Result<RunSummary, RunError> {
-    let n = world.vehicles.len();
+    let n = world.vehicles().len();
     if components.len() != n {
         return Err(RunError::ComponentCount {
             components: components.len(),

@@ -52,8 +52,8 @@ fn estimator_name(source: u32) -> &'static str {
 impl Recorder {
     pub fn new(world: &WorldModel, paths: &RecordPaths) -> Result<Self, RunError> {
         let log_path: Option<&Path> = paths.log.as_deref();
-        let names: Vec<String> = world.vehicles.iter().map(|v| v.name.clone()).collect();
-        let max_rotors = world.vehicles.iter().map(|v| v.model.rotors.len()).max().unwrap_or(0);
+        let names: Vec<String> = world.vehicles().iter().map(|v| v.name.clone()).collect();
+        let max_rotors = world.vehicles().iter().map(|v| v.model.rotors.len()).max().unwrap_or(0);
         let log = match log_path {
             Some(p) => Some(RunLog::create(p, &names, max_rotors).map_err(|source| RunError::Io {
                 path: p.to_path_buf(),
@@ -86,15 +86,15 @@ impl Recorder {
             #[cfg(feature = "live")]
             live,
             trackers: world
-                .vehicles
+                .vehicles()
                 .iter()
                 .map(|v| VehicleTracker::new(&v.name, v.pose.translation.into()))
                 .collect(),
             evaluators: vec![None; names.len()],
             flips: names.iter().map(|n| FlipTracker::new(n)).collect(),
             names,
-            source: world.source.display().to_string(),
-            scenario: world.name.clone(),
+            source: world.source().display().to_string(),
+            scenario: world.name().to_string(),
         })
     }
 

@@ -15,7 +15,7 @@ pub enum RunError {
     /// The world could not be built or was driven wrongly.
     #[error(transparent)]
     Sim(#[from] SimError),
-    #[error("vehicle {vehicle}: sensors.{}: {}", .error.field, .error.message)]
+    #[error("vehicle {vehicle}: {error}")]
     Sensors { vehicle: String, error: SensorConfigError },
     #[error("vehicle {vehicle}: motor command for tick {got}, expected tick {expected}")]
     WrongTick { vehicle: String, expected: u64, got: u64 },
@@ -44,6 +44,9 @@ pub enum RunError {
     /// The lockstep between processes broke (a peer died, stalled or left).
     #[error(transparent)]
     Lockstep(#[from] LockstepError),
+    /// A world made from another (a batch variation) is not valid.
+    #[error(transparent)]
+    World(#[from] crate::world::WorldError),
     /// A record (log, summary) could not be written.
     #[error("{}: {source}", .path.display())]
     Io {
@@ -133,19 +136,19 @@ fn truth(sim: &Sim, v: usize) -> VehicleTruth<'_> {
 
 impl WorldRunner {
     pub fn new(world: WorldModel) -> Result<Self, RunError> {
-        let control_steps = world.sitl.control_steps;
-        let end_tick = world.duration_ticks.div_ceil(control_steps);
+        let control_steps = world.sitl().control_steps;
+        let end_tick = world.duration_ticks().div_ceil(control_steps);
         let sim = Sim::new(world)?;
         let w = sim.world();
         let mut suites = Vec::new();
-        for (i, v) in w.vehicles.iter().enumerate() {
+        for (i, v) in w.vehicles().iter().enumerate() {
             let mut suite = SensorSuite::new(
                 &v.sensors,
-                w.seed,
+                w.seed(),
                 &v.name,
-                w.dt_ns,
+                w.dt_ns(),
                 control_steps,
-                w.gravity_w,
+                w.gravity_w(),
                 v.pose.rotation,
             )
             .map_err(|error| RunError::Sensors {
@@ -204,7 +207,7 @@ impl WorldRunner {
     /// Latches a vehicle's motor command for the current tick.
     pub fn apply(&mut self, vehicle: usize, cmd: &ActuatorMotors) -> Result<(), RunError> {
         if cmd.stamp.tick != self.tick {
-            let name = self.world().vehicles[vehicle].name.clone();
+            let name = self.world().vehicles()[vehicle].name.clone();
             return Err(RunError::WrongTick {
                 vehicle: name,
                 expected: self.tick,
@@ -225,7 +228,7 @@ impl WorldRunner {
         self.contacts.clear();
         for _ in 0..self.control_steps {
             if let StepOutcome::Diverged { vehicle } = self.sim.step() {
-                let name = self.world().vehicles[vehicle].name.clone();
+                let name = self.world().vehicles()[vehicle].name.clone();
                 return Err(RunError::Diverged {
                     vehicle: name,
                     t_s: self.sim.time_s(),

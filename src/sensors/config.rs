@@ -343,11 +343,34 @@ pub struct EscSection {
     pub noise: Option<f64>,
 }
 
-/// A rejected sensor setting: the field path below `sensors` and why.
+/// A rejected sensor setting: the field path below `sensors` (e.g. `["imu", "rate"]`) and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct SensorConfigError {
-    pub field: String,
+    /// Keys from `sensors` down to the field.
+    pub path: Vec<String>,
+    /// Why the value is refused.
     pub message: String,
+}
+
+impl SensorConfigError {
+    /// An error at the dotted field path `field` (`imu.rate`).
+    pub fn at(field: &str, message: String) -> Self {
+        SensorConfigError {
+            path: field.split('.').map(str::to_string).collect(),
+            message,
+        }
+    }
+
+    /// The field path, dotted.
+    pub fn field(&self) -> String {
+        self.path.join(".")
+    }
+}
+
+impl std::fmt::Display for SensorConfigError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "sensors.{}: {}", self.field(), self.message)
+    }
 }
 
 fn set<T: Copy>(slot: &mut T, value: Option<T>) {
@@ -360,9 +383,11 @@ impl SensorsSection {
     /// The preset with the overrides applied and validated.
     pub fn resolve(&self) -> Result<SensorConfig, SensorConfigError> {
         let name = self.preset.as_deref().unwrap_or("thesis");
-        let mut c = SensorConfig::preset(name).ok_or_else(|| SensorConfigError {
-            field: "preset".into(),
-            message: format!("{name:?}: expected one of {}", SensorConfig::PRESETS.join(", ")),
+        let mut c = SensorConfig::preset(name).ok_or_else(|| {
+            SensorConfigError::at(
+                "preset",
+                format!("{name:?}: expected one of {}", SensorConfig::PRESETS.join(", ")),
+            )
         })?;
         if let Some([lat, lon, alt]) = self.home {
             c.home = Home {
@@ -423,12 +448,7 @@ const MAX_GPS_DELAY_S: f64 = 1.0;
 
 impl SensorConfig {
     fn validate(&self) -> Result<(), SensorConfigError> {
-        let err = |field: &str, message: String| {
-            Err(SensorConfigError {
-                field: field.into(),
-                message,
-            })
-        };
+        let err = |field: &str, message: String| Err(SensorConfigError::at(field, message));
         let positive = [
             ("imu.rate", self.imu.rate_hz),
             ("imu.accel_range", self.imu.accel_range),

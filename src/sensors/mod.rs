@@ -91,18 +91,14 @@ pub fn check_timing(cfg: &SensorConfig, dt_ns: u64, control_steps: u64) -> Resul
 
 fn timing(cfg: &SensorConfig, dt_ns: u64, control_steps: u64) -> Result<(Periods, u64), SensorConfigError> {
     let period = |field: &str, rate: f64| -> Result<u64, SensorConfigError> {
-        let steps = steps_per_period(dt_ns, rate).map_err(|e| SensorConfigError {
-            field: format!("{field}.rate"),
-            message: e.to_string(),
-        })?;
+        let steps = steps_per_period(dt_ns, rate)
+            .map_err(|e| SensorConfigError::at(&format!("{field}.rate"), e.to_string()))?;
         if steps < control_steps {
             let control_hz = 1e9 / (dt_ns * control_steps) as f64;
-            return Err(SensorConfigError {
-                field: format!("{field}.rate"),
-                message: format!(
-                    "= {rate} Hz exceeds the control rate {control_hz} Hz (at most one message per control tick)"
-                ),
-            });
+            return Err(SensorConfigError::at(
+                &format!("{field}.rate"),
+                format!("= {rate} Hz exceeds the control rate {control_hz} Hz (at most one message per control tick)"),
+            ));
         }
         Ok(steps)
     };
@@ -116,10 +112,10 @@ fn timing(cfg: &SensorConfig, dt_ns: u64, control_steps: u64) -> Result<(Periods
     };
     let delay_steps = (cfg.gps.delay_s * 1e9 / dt_ns as f64).round();
     if (delay_steps * dt_ns as f64 - cfg.gps.delay_s * 1e9).abs() > 1.0 {
-        return Err(SensorConfigError {
-            field: "gps.delay".into(),
-            message: format!("= {} s is not a whole number of physics steps", cfg.gps.delay_s),
-        });
+        return Err(SensorConfigError::at(
+            "gps.delay",
+            format!("= {} s is not a whole number of physics steps", cfg.gps.delay_s),
+        ));
     }
     Ok((periods, delay_steps as u64))
 }

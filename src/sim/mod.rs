@@ -68,13 +68,9 @@ pub enum SimError {
         /// "the ground", `obstacle "name"` or `vehicle "name"`.
         other: String,
     },
-    /// A vehicle spec the world was built with is not simulable.
-    #[error("vehicle {vehicle}: {field}: {message}")]
-    Spec {
-        vehicle: String,
-        field: &'static str,
-        message: String,
-    },
+    /// A state handed to the simulation is not finite.
+    #[error("vehicle {vehicle}: the {what} must be finite")]
+    NotFinite { vehicle: String, what: &'static str },
     #[error("no vehicle with index {0}")]
     NoVehicle(usize),
     #[error("vehicle {vehicle}: no rotor {rotor} (it has {rotors})")]
@@ -139,48 +135,6 @@ pub struct Sim {
     scratch_vehicles: Vec<StepScratch>,
 }
 
-/// A vehicle spec the world hands the simulation, checked before anything is built: a world
-/// assembled in code gets the same refusal as a bad world file, never a panic later.
-fn validate_spec(spec: &VehicleSpec) -> Result<(), SimError> {
-    let refuse = |field: &'static str, message: String| SimError::Spec {
-        vehicle: spec.name.clone(),
-        field,
-        message,
-    };
-    let rotors = spec.model.rotors.len();
-    if spec.rotor_speeds.len() != rotors {
-        return Err(refuse(
-            "rotor_speeds",
-            format!("{} values for {rotors} rotors", spec.rotor_speeds.len()),
-        ));
-    }
-    for (i, (&w, r)) in spec.rotor_speeds.iter().zip(&spec.model.rotors).enumerate() {
-        if !(w.is_finite() && (0.0..=r.max_speed_rad_s).contains(&w)) {
-            return Err(refuse(
-                "rotor_speeds",
-                format!("rotor {i}: {w} rad/s is not within [0, {}]", r.max_speed_rad_s),
-            ));
-        }
-    }
-    let pose = &spec.pose;
-    if !(all_finite(pose.translation.as_slice()) && pose.rotation.coords.iter().all(|c| c.is_finite())) {
-        return Err(refuse("pose", "must be finite".into()));
-    }
-    if !all_finite(spec.velocity_w.as_slice()) {
-        return Err(refuse("velocity", "must be finite".into()));
-    }
-    if !all_finite(spec.omega_b.as_slice()) {
-        return Err(refuse("angular_velocity", "must be finite".into()));
-    }
-    if !(spec.model.mass_kg.is_finite() && spec.model.mass_kg > 0.0) {
-        return Err(refuse(
-            "model.mass",
-            format!("{} kg must be finite and positive", spec.model.mass_kg),
-        ));
-    }
-    Ok(())
-}
-
 /// One vehicle of a [`Sim`], read through [`Sim::vehicle`]: the index was checked once.
 #[derive(Clone, Copy)]
 pub struct VehicleRef<'a> {
@@ -200,7 +154,7 @@ impl<'a> VehicleRef<'a> {
 
     /// The vehicle as placed in the world (name, simulated and nominal models, start).
     pub fn spec(&self) -> &'a VehicleSpec {
-        &self.sim.world.vehicles[self.index]
+        &self.sim.world.vehicles()[self.index]
     }
 
     /// Base link state.
@@ -245,19 +199,16 @@ impl<'a> VehicleRef<'a> {
 }
 
 impl Sim {
-    /// Builds the simulation of `world`: every vehicle spec is checked, every shape becomes a
-    /// collider, and no vehicle may start inside something.
+    /// Builds the simulation of `world` (valid by construction): every shape becomes a collider,
+    /// and no vehicle may start inside something.
     pub fn new(world: impl Into<Arc<WorldModel>>) -> Result<Sim, SimError> {
         let world: Arc<WorldModel> = world.into();
-        for spec in &world.vehicles {
-            validate_spec(spec)?;
-        }
-        let mut physics = PhysicsState::new(world.dt_s);
-        if let Some(g) = &world.ground {
+        let mut physics = PhysicsState::new(world.dt_s());
+        if let Some(g) = &world.ground() {
             physics.add_ground(g.height, g.friction, g.restitution);
         }
         let mut obstacles = Vec::new();
-        for (i, o) in world.obstacles.iter().enumerate() {
+        for (i, o) in world.obstacles().iter().enumerate() {
             let body = physics
                 .add_obstacle(i, &o.shape, o.friction, o.restitution, o.movable)
                 .map_err(|source| SimError::ObstacleShape {
@@ -268,7 +219,7 @@ impl Sim {
         }
         let mut vehicles = Vec::new();
         let mut derived = Vec::new();
-        for (i, spec) in world.vehicles.iter().enumerate() {
+        for (i, spec) in world.vehicles().iter().enumerate() {
             let m = &spec.model;
             let body = physics
                 .add_vehicle(i, &spec.pose, m.mass_kg, &m.com_b, &m.inertia_b, &m.collision)
@@ -285,7 +236,7 @@ impl Sim {
                 .iter()
                 .map(|r| {
                     if m.effects.motor_lag {
-                        MotorLag::new(r.time_constant_up_s, r.time_constant_down_s, world.dt_s)
+                        MotorLag::new(r.time_constant_up_s, r.time_constant_down_s, world.dt_s())
                     } else {
                         MotorLag::instant()
                     }
@@ -313,11 +264,11 @@ impl Sim {
             if let Some((other, depth)) = physics.deepest_overlap(&vs.body, START_OVERLAP_TOLERANCE_M) {
                 let other = match other {
                     Body::Ground => "the ground".to_string(),
-                    Body::Obstacle(j) => format!("obstacle {:?}", world.obstacles[j].shape.name),
-                    Body::Vehicle(j) => format!("vehicle {:?}", world.vehicles[j].name),
+                    Body::Obstacle(j) => format!("obstacle {:?}", world.obstacles()[j].shape.name),
+                    Body::Vehicle(j) => format!("vehicle {:?}", world.vehicles()[j].name),
                 };
                 return Err(SimError::StartsInside {
-                    vehicle: world.vehicles[i].name.clone(),
+                    vehicle: world.vehicles()[i].name.clone(),
                     index: i,
                     depth_mm: depth * 1e3,
                     other,
@@ -329,7 +280,7 @@ impl Sim {
             physics,
             vehicles,
             obstacles,
-            base_wind_w: world.wind_w,
+            base_wind_w: world.wind_w(),
             gusts: Vec::new(),
             pushes: Vec::new(),
             moves: Vec::new(),
@@ -358,12 +309,12 @@ impl Sim {
 
     /// Simulated time, s.
     pub fn time_s(&self) -> f64 {
-        tick_seconds(self.world.dt_ns, self.state.tick)
+        tick_seconds(self.world.dt_ns(), self.state.tick)
     }
 
     /// The scenario's duration has been simulated.
     pub fn finished(&self) -> bool {
-        self.state.tick >= self.world.duration_ticks
+        self.state.tick >= self.world.duration_ticks()
     }
 
     /// Number of vehicles.
@@ -391,15 +342,15 @@ impl Sim {
     pub fn body_name(&self, body: Body) -> &str {
         match body {
             Body::Ground => "ground",
-            Body::Obstacle(i) => self.world.obstacles.get(i).map_or("?", |o| o.shape.name.as_str()),
-            Body::Vehicle(i) => self.world.vehicles.get(i).map_or("?", |v| v.name.as_str()),
+            Body::Obstacle(i) => self.world.obstacles().get(i).map_or("?", |o| o.shape.name.as_str()),
+            Body::Vehicle(i) => self.world.vehicles().get(i).map_or("?", |v| v.name.as_str()),
         }
     }
 
     /// Sets the rotor speed commands (rad/s, motor order) held from the next step on.
     /// Values are clamped to [0, ω_max]; a non-finite value is refused and nothing changes.
     pub fn set_motor_commands(&mut self, vehicle: usize, commands: &[f64]) -> Result<(), SimError> {
-        let spec = self.world.vehicles.get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
+        let spec = self.world.vehicles().get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
         let rotors = &spec.model.rotors;
         if commands.len() != rotors.len() {
             return Err(SimError::CommandCount {
@@ -433,7 +384,7 @@ impl Sim {
 
     /// Fails (or repairs) a rotor: a failed rotor's command is 0, it spins down with the lag.
     pub fn set_rotor_failed(&mut self, vehicle: usize, rotor: usize, failed: bool) -> Result<(), SimError> {
-        let spec = self.world.vehicles.get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
+        let spec = self.world.vehicles().get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
         let rotors = spec.model.rotors.len();
         if rotor >= rotors {
             return Err(SimError::NoRotor {
@@ -449,16 +400,15 @@ impl Sim {
     /// Teleports a vehicle to a base link state (keeps rotor speeds); a non-finite state is
     /// refused.
     pub fn set_vehicle_state(&mut self, vehicle: usize, s: &RigidState) -> Result<(), SimError> {
-        let spec = self.world.vehicles.get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
+        let spec = self.world.vehicles().get(vehicle).ok_or(SimError::NoVehicle(vehicle))?;
         let finite = all_finite(s.position_w.as_slice())
             && all_finite(s.velocity_w.as_slice())
             && all_finite(s.omega_b.as_slice())
             && s.q_wb.coords.iter().all(|c| c.is_finite());
         if !finite {
-            return Err(SimError::Spec {
+            return Err(SimError::NotFinite {
                 vehicle: spec.name.clone(),
-                field: "state",
-                message: "must be finite".into(),
+                what: "state",
             });
         }
         let com_b = spec.model.com_b;
@@ -538,7 +488,7 @@ impl Sim {
         let tick = self.state.tick;
         self.state.gusts.retain(|g| g.end_tick > tick);
         self.state.pushes.retain(|p| p.end_tick > tick);
-        while let Some(e) = self.world.events.get(self.state.next_event) {
+        while let Some(e) = self.world.events().get(self.state.next_event) {
             if e.tick > tick {
                 break;
             }
@@ -593,7 +543,7 @@ impl Sim {
 
     fn surroundings(&self, vehicle: usize, tick: u64) -> Surroundings {
         Surroundings {
-            gravity_w: self.world.gravity_w,
+            gravity_w: self.world.gravity_w(),
             wind_w: self.wind_at(tick),
             external_force_w: self.push_on(vehicle),
         }
@@ -603,7 +553,7 @@ impl Sim {
         let vs = &self.state.vehicles[vehicle];
         let (p, q) = self.state.physics.base_pose(&vs.body);
         BodyState {
-            p_com_w: p + q * self.world.vehicles[vehicle].model.com_b,
+            p_com_w: p + q * self.world.vehicles()[vehicle].model.com_b,
             v_com_w: vs.v_com_w,
             q_wb: q,
             omega_b: vs.omega_b,
@@ -613,7 +563,7 @@ impl Sim {
     /// Advances the world by one physics step (stages in the module docs).
     pub fn step(&mut self) -> StepOutcome {
         self.apply_events();
-        let dt = self.world.dt_s;
+        let dt = self.world.dt_s();
         let tick = self.state.tick;
         let n = self.state.vehicles.len();
         self.scratch_vehicles.resize_with(n, StepScratch::default);
@@ -622,7 +572,7 @@ impl Sim {
         for i in 0..n {
             let env = self.surroundings(i, tick);
             let y0 = self.body_state(i);
-            let model = &self.world.vehicles[i].model;
+            let model = &self.world.vehicles()[i].model;
             let d = &self.derived[i];
             let vs = &self.state.vehicles[i];
             let sc = &mut self.scratch_vehicles[i];

@@ -295,15 +295,15 @@ pub struct WorldOptions {
 /// `rotorsim world`: runs the world, publishes sensors, takes motor commands, in lockstep.
 pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions) -> Result<RunSummary, RunError> {
     let mut bus = Membership::join(instance, "world")?;
-    let names: Vec<String> = world.vehicles.iter().map(|v| v.name.clone()).collect();
-    let timeout = Duration::from_secs_f64(world.sitl.command_timeout_s);
+    let names: Vec<String> = world.vehicles().iter().map(|v| v.name.clone()).collect();
+    let timeout = Duration::from_secs_f64(world.sitl().command_timeout_s);
     let waiter = bus.waiter(WORLD_SCOPE, Wake::World).map_err(t)?;
     let mut motors: Vec<Sub<ActuatorMotors>> = Vec::new();
     let mut estimates: Vec<Sub<VehicleStateEstimate>> = Vec::new();
     let mut phases: Vec<Sub<FlightPhase>> = Vec::new();
     let mut pubs = Vec::new();
     let mut wake_estimator: Vec<Notify> = Vec::new();
-    for v in &world.vehicles {
+    for v in world.vehicles() {
         motors.push(bus.subscriber(&v.name, Topic::Motors).map_err(t)?);
         estimates.push(bus.subscriber(&v.name, Topic::Estimate).map_err(t)?);
         phases.push(bus.subscriber(&v.name, Topic::Phase).map_err(t)?);
@@ -510,7 +510,7 @@ pub fn serve_estimator(
     mut estimator: Box<dyn crate::estimator::Estimator>,
     instance: &Instance,
 ) -> Result<u64, RunError> {
-    let name = &world.vehicles[vehicle].name;
+    let name = &world.vehicles()[vehicle].name;
     let bus = Membership::join(instance, &Instance::node_name("estimator", Some(name)))?;
     let subs = SensorSubs::new(&bus, name)?;
     let waiter = bus.waiter(name, Wake::Estimator).map_err(t)?;
@@ -549,7 +549,7 @@ pub fn serve_controller(
     mut controller: Box<dyn crate::controller::Controller>,
     instance: &Instance,
 ) -> Result<u64, RunError> {
-    let name = &world.vehicles[vehicle].name;
+    let name = &world.vehicles()[vehicle].name;
     let bus = Membership::join(instance, &Instance::node_name("controller", Some(name)))?;
     let estimates = bus
         .subscriber::<VehicleStateEstimate>(name, Topic::Estimate)
@@ -561,7 +561,7 @@ pub fn serve_controller(
     let wake_world = bus.notifier(WORLD_SCOPE, Wake::World).map_err(t)?;
     // The world's clock of a tick reaches the estimator and this process one after the other:
     // the estimate can be here before the clock is.
-    let clock_wait = Duration::from_secs_f64(world.sitl.command_timeout_s);
+    let clock_wait = Duration::from_secs_f64(world.sitl().command_timeout_s);
     let mut ticks = 0;
     loop {
         let est = next(&bus, &waiter, &estimates, ticks)?;

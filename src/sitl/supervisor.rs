@@ -203,7 +203,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     let mut procs = Vec::new();
     let interrupted = opts.stop.clone().unwrap_or_default();
     let started = (|| -> Result<(), SitlError> {
-        for v in &world.vehicles {
+        for v in world.vehicles() {
             let mut e = vec![
                 "estimator".into(),
                 world_path.clone(),

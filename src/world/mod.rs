@@ -3,44 +3,55 @@
 //! Nothing here changes during a run.
 
 pub mod autopilot;
+mod builder;
+mod compile;
 mod error;
 pub mod file;
 pub mod mission;
 pub mod spans;
 
+pub use builder::WorldBuilder;
 pub use error::{InvalidField, WorldError};
 pub use file::WorldFile;
 
 use std::path::{Path, PathBuf};
 
-use file::{EventSection, GustProfile, ShapeSection};
-use spans::{path_string, Seg};
-
-use crate::math::{all_finite, Quat, Transform, Vec3};
-use crate::model::{load_vehicle, VehicleModel};
+use crate::math::{Quat, Transform, Vec3};
+use crate::model::VehicleModel;
 use crate::sensors::SensorConfig;
-use crate::shape::{load_mesh, Geometry, PlacedShape};
-use crate::time::{step_at_or_after, step_ns, tick_seconds};
+use crate::shape::PlacedShape;
+use crate::time::tick_seconds;
+use file::GustProfile;
 
+/// The ground plane.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Ground {
+    /// Height of the plane, world z, m.
     pub height: f64,
+    /// Coulomb friction coefficient.
     pub friction: f64,
+    /// Restitution in [0, 1].
     pub restitution: f64,
 }
 
+/// A static (or script-moved) obstacle.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Obstacle {
+    /// Name, shape and pose in the world.
     pub shape: PlacedShape,
+    /// Coulomb friction coefficient.
     pub friction: f64,
+    /// Restitution in [0, 1].
     pub restitution: f64,
-    /// Some scripted event moves it (so the physics makes it kinematic instead of fixed).
+    /// Some scripted event moves it (so the physics makes it kinematic instead of fixed); set
+    /// when the world is built, from its events.
     pub movable: bool,
 }
 
 /// A vehicle placed in the world.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleSpec {
+    /// Unique name (topics, logs, reports).
     pub name: String,
     /// The vehicle as simulated: the model with this world's overrides and mismatch applied.
     pub model: VehicleModel,
@@ -54,38 +65,53 @@ pub struct VehicleSpec {
     pub omega_b: Vec3,
     /// Initial rotor speeds and commands, motor order, rad/s.
     pub rotor_speeds: Vec<f64>,
+    /// Sensor suite (rates, noise, ranges).
     pub sensors: SensorConfig,
+    /// What the mission controller flies.
     pub mission: mission::MissionConfig,
     /// How an external autopilot's servo outputs drive the rotors (`rotorsim ardupilot`).
     pub autopilot: autopilot::AutopilotConfig,
 }
 
+/// Why a vehicle spec cannot be simulated: the field (below `vehicles[i]`) and why.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field}: {message}")]
+pub struct SpecError {
+    /// The field, e.g. `rotor_speeds`.
+    pub field: &'static str,
+    /// Why it is refused.
+    pub message: String,
+}
+
 /// A scripted event at a physics step.
 #[derive(Debug, Clone, PartialEq)]
 pub struct ScheduledEvent {
+    /// Physics step at which it happens.
     pub tick: u64,
+    /// What happens.
     pub kind: EventKind,
 }
 
+/// What a scripted event does. Vehicles, rotors and obstacles are indices into the world's.
 #[derive(Debug, Clone, PartialEq)]
 pub enum EventKind {
+    /// A gust: the wind changes by `delta_w` (m/s, world) following `profile` until `end_tick`.
     Gust {
         delta_w: Vec3,
         end_tick: u64,
         profile: GustProfile,
     },
-    SetWind {
-        wind_w: Vec3,
-    },
+    /// The constant wind becomes `wind_w` (m/s, world).
+    SetWind { wind_w: Vec3 },
+    /// A force `force_w` (N, world) on a vehicle's centre of mass until `end_tick`.
     Push {
         vehicle: usize,
         force_w: Vec3,
         end_tick: u64,
     },
-    MotorFailure {
-        vehicle: usize,
-        rotor: usize,
-    },
+    /// A rotor stops for good.
+    MotorFailure { vehicle: usize, rotor: usize },
+    /// An obstacle moves to `target`, arriving at `end_tick`.
     MoveObstacle {
         obstacle: usize,
         target: Transform,
@@ -102,25 +128,26 @@ pub struct SitlSettings {
     pub command_timeout_s: f64,
 }
 
+/// A validated world: built from a file ([`WorldModel::load`]) or in code
+/// ([`WorldModel::builder`]), read through accessors, never changed afterwards. To make a
+/// variation (another seed, a model mismatch), go back to a builder with
+/// [`WorldModel::to_builder`]: it validates again.
 #[derive(Debug, Clone, PartialEq)]
 pub struct WorldModel {
-    pub source: PathBuf,
-    pub name: String,
-    pub description: String,
-    pub dt_ns: u64,
-    /// dt_ns in seconds.
-    pub dt_s: f64,
-    pub gravity_w: Vec3,
-    pub seed: u64,
-    /// Scenario length in physics steps.
-    pub duration_ticks: u64,
-    pub ground: Option<Ground>,
-    pub wind_w: Vec3,
-    pub obstacles: Vec<Obstacle>,
-    pub vehicles: Vec<VehicleSpec>,
-    /// Sorted by tick; same-tick events keep file order.
-    pub events: Vec<ScheduledEvent>,
-    pub sitl: SitlSettings,
+    source: PathBuf,
+    name: String,
+    description: String,
+    dt_ns: u64,
+    dt_s: f64,
+    gravity_w: Vec3,
+    seed: u64,
+    duration_ticks: u64,
+    ground: Option<Ground>,
+    wind_w: Vec3,
+    obstacles: Vec<Obstacle>,
+    vehicles: Vec<VehicleSpec>,
+    events: Vec<ScheduledEvent>,
+    sitl: SitlSettings,
 }
 
 impl WorldModel {
@@ -136,79 +163,98 @@ impl WorldModel {
 
     /// Same as [`WorldModel::load`] for text in memory; `path` names it and anchors relative paths.
     pub fn from_str(text: &str, path: &Path) -> Result<WorldModel, WorldError> {
-        let file = path.display().to_string();
-        let parse_error = |e: toml::de::Error, path: String| {
-            let (line, col) = match e.span() {
-                Some(s) => {
-                    let line = spans::line_at(text, s.start);
-                    let line_start = text[..s.start].rfind('\n').map(|p| p + 1).unwrap_or(0);
-                    (line, (s.start - line_start) as u32 + 1)
-                }
-                None => (0, 0),
-            };
-            let message = e.message().trim();
-            // The field's path too: a wrong type's message ("invalid type: string, expected f64")
-            // names no field.
-            let message = if path.is_empty() || path == "." {
-                message.to_string()
-            } else {
-                format!("{path}: {message}")
-            };
-            WorldError::Parse {
-                file: file.clone(),
-                line,
-                col,
-                message,
-            }
-        };
-        let de = toml::Deserializer::parse(text).map_err(|e| parse_error(e, String::new()))?;
-        let parsed: WorldFile = serde_path_to_error::deserialize(de).map_err(|e| {
-            let path = e.path().to_string();
-            parse_error(e.into_inner(), path)
-        })?;
-        Compiler {
-            text,
-            file: &file,
-            dir: path.parent().unwrap_or(Path::new(".")),
-        }
-        .compile(path, &parsed)
+        compile::compile(text, path)
     }
 
-    pub fn vehicle_index(&self, name: &str) -> Option<usize> {
-        self.vehicles.iter().position(|v| v.name == name)
+    /// A world built in code, starting from a ground plane and nothing else (see
+    /// [`WorldBuilder`]).
+    pub fn builder(name: &str, dt_s: f64) -> Result<WorldBuilder, WorldError> {
+        WorldBuilder::new(name, dt_s)
     }
 
+    /// A builder holding this world, to make a validated variation of it.
+    pub fn to_builder(&self) -> WorldBuilder {
+        WorldBuilder::from_world(self.clone())
+    }
+
+    /// The file this world came from (`<name>` for a world built in code).
+    pub fn source(&self) -> &Path {
+        &self.source
+    }
+
+    /// Scenario name (names the run directory).
+    pub fn name(&self) -> &str {
+        &self.name
+    }
+
+    /// One line on what happens in the scenario.
+    pub fn description(&self) -> &str {
+        &self.description
+    }
+
+    /// Physics step, ns.
+    pub fn dt_ns(&self) -> u64 {
+        self.dt_ns
+    }
+
+    /// Physics step, s (exactly `dt_ns` · 1e-9).
+    pub fn dt_s(&self) -> f64 {
+        self.dt_s
+    }
+
+    /// Gravity, world ENU, m/s² (points down).
+    pub fn gravity_w(&self) -> Vec3 {
+        self.gravity_w
+    }
+
+    /// Seed of every random process (sensor noise, biases).
+    pub fn seed(&self) -> u64 {
+        self.seed
+    }
+
+    /// Scenario length in physics steps.
+    pub fn duration_ticks(&self) -> u64 {
+        self.duration_ticks
+    }
+
+    /// Scenario length, s.
     pub fn duration_s(&self) -> f64 {
         tick_seconds(self.dt_ns, self.duration_ticks)
     }
 
-    /// A world built in code: a ground plane and nothing else; add vehicles and obstacles to
-    /// the returned value before creating the simulation.
-    pub fn empty(name: &str, dt_s: f64) -> Result<WorldModel, crate::time::TimeError> {
-        let dt_ns = step_ns(dt_s)?;
-        Ok(WorldModel {
-            source: PathBuf::from(format!("<{name}>")),
-            name: name.to_string(),
-            description: String::new(),
-            dt_ns,
-            dt_s: dt_ns as f64 * 1e-9,
-            gravity_w: Vec3::new(0.0, 0.0, -crate::math::STANDARD_GRAVITY),
-            seed: 0,
-            duration_ticks: step_at_or_after(dt_ns, 10.0),
-            ground: Some(Ground {
-                height: 0.0,
-                friction: 0.8,
-                restitution: 0.0,
-            }),
-            wind_w: Vec3::zeros(),
-            obstacles: Vec::new(),
-            vehicles: Vec::new(),
-            events: Vec::new(),
-            sitl: SitlSettings {
-                control_steps: crate::time::steps_per_period(dt_ns, 250.0).unwrap_or(1),
-                command_timeout_s: 1.0,
-            },
-        })
+    /// The ground plane, if the world has one.
+    pub fn ground(&self) -> Option<&Ground> {
+        self.ground.as_ref()
+    }
+
+    /// Constant wind at the start, world ENU, m/s.
+    pub fn wind_w(&self) -> Vec3 {
+        self.wind_w
+    }
+
+    /// Obstacles, in file order (events refer to them by index).
+    pub fn obstacles(&self) -> &[Obstacle] {
+        &self.obstacles
+    }
+
+    /// Vehicles, in file order (everything refers to them by index).
+    pub fn vehicles(&self) -> &[VehicleSpec] {
+        &self.vehicles
+    }
+
+    /// Scripted events, sorted by tick (same-tick events keep file order).
+    pub fn events(&self) -> &[ScheduledEvent] {
+        &self.events
+    }
+
+    /// Lockstep settings.
+    pub fn sitl(&self) -> &SitlSettings {
+        &self.sitl
+    }
+
+    /// Index of the vehicle named `name`.
+    pub fn vehicle_index(&self, name: &str) -> Option<usize> {
+        self.vehicles.iter().position(|v| v.name == name)
     }
 
     /// Control period, ns.
@@ -237,510 +283,59 @@ impl VehicleSpec {
             autopilot: autopilot::AutopilotConfig::default(),
         }
     }
-}
 
-/// Longest scenario, s (a day; logs and timing keep every tick).
-const MAX_DURATION_S: f64 = 86_400.0;
-/// Longest a SITL process waits for a peer's message, s.
-const MAX_COMMAND_TIMEOUT_S: f64 = 3_600.0;
-
-struct Compiler<'a> {
-    text: &'a str,
-    file: &'a str,
-    dir: &'a Path,
-}
-
-impl<'a> Compiler<'a> {
-    fn invalid(&self, path: &[Seg], message: impl Into<String>) -> WorldError {
-        WorldError::Invalid(self.field(path, message))
-    }
-
-    fn field(&self, path: &[Seg], message: impl Into<String>) -> InvalidField {
-        InvalidField {
-            file: self.file.to_string(),
-            line: spans::line_of(self.text, path),
-            field: path_string(path),
-            message: message.into(),
-        }
-    }
-
-    fn finite(&self, path: &[Seg], v: &[f64]) -> Result<(), WorldError> {
-        if all_finite(v) {
-            Ok(())
-        } else {
-            Err(self.invalid(path, format!("= {v:?}: must be finite")))
-        }
-    }
-
-    fn positive_up_to(&self, path: &[Seg], v: f64, max: f64) -> Result<f64, WorldError> {
-        if v.is_finite() && v > 0.0 && v <= max {
-            Ok(v)
-        } else {
-            let shown = if v.abs() >= 1e6 {
-                format!("{v:e}")
-            } else {
-                v.to_string()
-            };
-            Err(self.invalid(path, format!("= {shown}: must be positive and at most {max}")))
-        }
-    }
-
-    /// Gravity along −z (ENU, SPEC.md): the estimators align on it and hover from it.
-    fn gravity(&self, path: &[Seg], g: &[f64; 3]) -> Result<(), WorldError> {
-        self.finite(path, g)?;
-        if g[2] < 0.0 && g[0] == 0.0 && g[1] == 0.0 {
-            Ok(())
-        } else {
-            Err(self.invalid(
-                path,
-                format!("= {g:?}: must point down, [0, 0, -g] with g > 0 (the world is ENU)"),
-            ))
-        }
-    }
-
-    fn non_negative(&self, path: &[Seg], v: f64) -> Result<f64, WorldError> {
-        if v.is_finite() && v >= 0.0 {
-            Ok(v)
-        } else {
-            Err(self.invalid(path, format!("= {v}: must be finite and not negative")))
-        }
-    }
-
-    fn compile(&self, path: &Path, w: &WorldFile) -> Result<WorldModel, WorldError> {
-        use Seg::*;
-        let dt_ns = step_ns(w.physics.dt).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e.to_string()))?;
-        self.gravity(&[Key("physics"), Key("gravity")], &w.physics.gravity)?;
-        let control_steps = crate::time::steps_per_period(dt_ns, w.sitl.control_rate)
-            .map_err(|e| self.invalid(&[Key("sitl"), Key("control_rate")], e.to_string()))?;
-        let command_timeout_s = self.positive_up_to(
-            &[Key("sitl"), Key("command_timeout")],
-            w.sitl.command_timeout,
-            MAX_COMMAND_TIMEOUT_S,
-        )?;
-        let duration = w.scenario.duration.unwrap_or(10.0);
-        self.positive_up_to(&[Key("scenario"), Key("duration")], duration, MAX_DURATION_S)?;
-
-        let ground = if w.ground.enabled {
-            self.finite(&[Key("ground"), Key("height")], &[w.ground.height])?;
-            Some(Ground {
-                height: w.ground.height,
-                friction: self.non_negative(&[Key("ground"), Key("friction")], w.ground.friction)?,
-                restitution: self.restitution(&[Key("ground"), Key("restitution")], w.ground.restitution)?,
-            })
-        } else {
-            None
-        };
-        self.finite(&[Key("wind"), Key("velocity")], &w.wind.velocity)?;
-
-        let mut obstacles = Vec::new();
-        for (i, o) in w.obstacles.iter().enumerate() {
-            let at = |k| [Key("obstacles"), Index(i), Key(k)];
-            if o.name.is_empty() || obstacles.iter().any(|x: &Obstacle| x.shape.name == o.name) {
-                return Err(self.invalid(
-                    &at("name"),
-                    format!("{:?}: obstacle names must be unique and not empty", o.name),
-                ));
-            }
-            self.finite(&at("position"), &o.position)?;
-            self.finite(&at("rpy"), &o.rpy)?;
-            let geometry = self.geometry(&at("shape"), &o.shape)?;
-            obstacles.push(Obstacle {
-                shape: PlacedShape {
-                    name: o.name.clone(),
-                    pose: Transform::from_xyz_rpy(o.position, o.rpy),
-                    geometry,
-                },
-                friction: self.non_negative(&at("friction"), o.friction)?,
-                restitution: self.restitution(&at("restitution"), o.restitution)?,
-                movable: false,
+    /// Checks that the spec can be simulated: the start rotor speeds match the rotor table and
+    /// lie within [0, ω_max], pose and velocities are finite. Returns the field and why.
+    pub fn validate(&self) -> Result<(), SpecError> {
+        let rotors = self.model.rotors.len();
+        if self.rotor_speeds.len() != rotors {
+            return Err(SpecError {
+                field: "rotor_speeds",
+                message: format!("{} values for {rotors} rotors", self.rotor_speeds.len()),
             });
         }
-
-        let gravity = Vec3::from(w.physics.gravity).norm();
-        let mut vehicles: Vec<VehicleSpec> = Vec::new();
-        if w.vehicles.is_empty() {
-            return Err(self.invalid(
-                &[Key("vehicles")],
-                "the world has no vehicle (add a [[vehicles]] table)",
-            ));
-        }
-        for (i, v) in w.vehicles.iter().enumerate() {
-            vehicles.push(self.vehicle(i, v, gravity, &vehicles, dt_ns, control_steps)?);
-            if let Some(g) = ground.as_ref().filter(|g| v.position[2] < g.height) {
-                return Err(self.invalid(
-                    &[Key("vehicles"), Index(i), Key("position")],
-                    format!("z = {} is below the ground (height {})", v.position[2], g.height),
-                ));
+        for (i, (&w, r)) in self.rotor_speeds.iter().zip(&self.model.rotors).enumerate() {
+            if !(w.is_finite() && (0.0..=r.max_speed_rad_s).contains(&w)) {
+                return Err(SpecError {
+                    field: "rotor_speeds",
+                    message: format!("rotor {i}: {w} rad/s is not within [0, {}]", r.max_speed_rad_s),
+                });
             }
         }
-
-        let mut events = Vec::new();
-        for (i, e) in w.events.iter().enumerate() {
-            events.push(self.event(i, e, dt_ns, &vehicles, &mut obstacles)?);
+        let finite = |v: &[f64]| v.iter().all(|x| x.is_finite());
+        if !(finite(self.pose.translation.as_slice()) && finite(self.pose.rotation.coords.as_slice())) {
+            return Err(SpecError {
+                field: "position",
+                message: "must be finite".into(),
+            });
         }
-        events.sort_by_key(|e: &ScheduledEvent| e.tick);
-
-        if let Some(n) = &w.scenario.name {
-            let path_like =
-                n.is_empty() || n.starts_with('.') || n.chars().any(|c| c == '/' || c == '\\' || c.is_control());
-            if path_like {
-                return Err(self.invalid(
-                    &[Key("scenario"), Key("name")],
-                    format!("{n:?}: names the run directory, so it must not be empty, start with '.' or hold a path separator"),
-                ));
-            }
+        if !finite(self.velocity_w.as_slice()) {
+            return Err(SpecError {
+                field: "velocity",
+                message: "must be finite".into(),
+            });
         }
-        let name = w.scenario.name.clone().unwrap_or_else(|| {
-            path.file_stem()
-                .map(|s| s.to_string_lossy().into_owned())
-                .unwrap_or_else(|| "world".into())
-        });
-        Ok(WorldModel {
-            source: path.to_path_buf(),
-            name,
-            description: w.scenario.description.clone().unwrap_or_default(),
-            dt_ns,
-            dt_s: dt_ns as f64 * 1e-9,
-            gravity_w: Vec3::from(w.physics.gravity),
-            seed: w.physics.seed,
-            duration_ticks: step_at_or_after(dt_ns, duration),
-            ground,
-            wind_w: Vec3::from(w.wind.velocity),
-            obstacles,
-            vehicles,
-            events,
-            sitl: SitlSettings {
-                control_steps,
-                command_timeout_s,
-            },
-        })
-    }
-
-    fn restitution(&self, path: &[Seg], v: f64) -> Result<f64, WorldError> {
-        if (0.0..=1.0).contains(&v) {
-            Ok(v)
-        } else {
-            Err(self.invalid(path, format!("= {v}: must lie in [0, 1]")))
+        if !finite(self.omega_b.as_slice()) {
+            return Err(SpecError {
+                field: "angular_velocity",
+                message: "must be finite".into(),
+            });
         }
-    }
-
-    fn geometry(&self, path: &[Seg], s: &ShapeSection) -> Result<Geometry, WorldError> {
-        let g = match s {
-            ShapeSection::Box { size } => Geometry::Box {
-                half_extents: Vec3::from(*size) * 0.5,
-            },
-            ShapeSection::Sphere { radius } => Geometry::Sphere { radius: *radius },
-            ShapeSection::Cylinder { radius, length } => Geometry::Cylinder {
-                radius: *radius,
-                half_length: length * 0.5,
-            },
-            ShapeSection::Capsule { radius, length } => Geometry::Capsule {
-                radius: *radius,
-                half_length: length * 0.5,
-            },
-            ShapeSection::Mesh { file, scale } => {
-                let mut p = path.to_vec();
-                p.push(Seg::Key("scale"));
-                self.finite(&p, scale)?;
-                p.pop();
-                p.push(Seg::Key("file"));
-                load_mesh(&self.dir.join(file), Vec3::from(*scale)).map_err(|m| self.invalid(&p, m))?
-            }
-        };
-        g.validate().map_err(|m| self.invalid(path, m))?;
-        Ok(g)
-    }
-
-    fn vehicle(
-        &self,
-        i: usize,
-        v: &file::VehicleSection,
-        gravity: f64,
-        earlier: &[VehicleSpec],
-        dt_ns: u64,
-        control_steps: u64,
-    ) -> Result<VehicleSpec, WorldError> {
-        use Seg::*;
-        let at = |k| [Key("vehicles"), Index(i), Key(k)];
-        if v.name.is_empty() || earlier.iter().any(|x| x.name == v.name) {
-            return Err(self.invalid(
-                &at("name"),
-                format!("{:?}: vehicle names must be unique and not empty", v.name),
-            ));
+        if self.model.rotors.len() != self.nominal.rotors.len() {
+            return Err(SpecError {
+                field: "model",
+                message: "the simulated and nominal models must have the same rotors".into(),
+            });
         }
-        if !v
-            .name
-            .chars()
-            .all(|c| c.is_ascii_alphanumeric() || c == '_' || c == '-')
-        {
-            return Err(self.invalid(
-                &at("name"),
-                format!(
-                    "{:?}: use letters, digits, '_' or '-' (it becomes part of topic names)",
-                    v.name
+        if rotors > crate::messages::MAX_ROTORS {
+            return Err(SpecError {
+                field: "model",
+                message: format!(
+                    "{rotors} rotors: the messages carry at most {}",
+                    crate::messages::MAX_ROTORS
                 ),
-            ));
+            });
         }
-        let model_path = self.dir.join(&v.model);
-        if !model_path.is_file() {
-            let what = if model_path.is_dir() {
-                "a directory, not a URDF file"
-            } else {
-                "no such file"
-            };
-            return Err(self.invalid(
-                &at("model"),
-                format!("{:?}: {what} ({})", v.model, model_path.display()),
-            ));
-        }
-        let base = load_vehicle(&model_path).map_err(|source| WorldError::Model {
-            context: self.field(&at("model"), ""),
-            source: Box::new(source),
-        })?;
-        let nominal = v.overrides.apply(&base).map_err(|e| {
-            let path = [Key("vehicles"), Index(i), Key("overrides"), Key(e.field)];
-            self.invalid(&path, e.message)
-        })?;
-        let model = v.mismatch.apply(&nominal).map_err(|e| {
-            let path = [Key("vehicles"), Index(i), Key("mismatch"), Key(e.field)];
-            self.invalid(&path, e.message)
-        })?;
-        for (k, val) in [
-            ("position", &v.position),
-            ("rpy", &v.rpy),
-            ("velocity", &v.velocity),
-            ("angular_velocity", &v.angular_velocity),
-        ] {
-            self.finite(&at(k), val)?;
-        }
-        let n = model.rotors.len();
-        let rotor_speeds = match (&v.rotor_speeds, v.hover) {
-            (Some(_), true) => {
-                return Err(self.invalid(
-                    &at("rotor_speeds"),
-                    "give either hover = true or rotor_speeds, not both",
-                ))
-            }
-            (Some(speeds), false) => {
-                if speeds.len() != n {
-                    return Err(self.invalid(
-                        &at("rotor_speeds"),
-                        format!("has {} values but {} has {n} rotors", speeds.len(), model.name),
-                    ));
-                }
-                for (r, &w) in model.rotors.iter().zip(speeds) {
-                    if !(w.is_finite() && (0.0..=r.max_speed_rad_s).contains(&w)) {
-                        return Err(self.invalid(
-                            &at("rotor_speeds"),
-                            format!("= {w}: must lie in [0, {}] rad/s", r.max_speed_rad_s),
-                        ));
-                    }
-                }
-                speeds.clone()
-            }
-            (None, true) => {
-                let w = model.hover_speed(gravity);
-                if model.rotors.iter().any(|r| w > r.max_speed_rad_s) {
-                    return Err(self.invalid(
-                        &at("hover"),
-                        format!("hover speed {w:.0} rad/s exceeds the rotor speed limit: the vehicle cannot hover"),
-                    ));
-                }
-                vec![w; n]
-            }
-            (None, false) => vec![0.0; n],
-        };
-        let pose = Transform::from_xyz_rpy(v.position, v.rpy);
-        let sensors = v
-            .sensors
-            .resolve()
-            .and_then(|s| crate::sensors::check_timing(&s, dt_ns, control_steps).map(|_| s))
-            .map_err(|e| {
-                let mut path = vec![Key("vehicles"), Index(i), Key("sensors")];
-                let segs: Vec<&str> = e.field.split('.').collect();
-                for s in &segs {
-                    path.push(Key(sensor_key(s)));
-                }
-                self.invalid(&path, e.message)
-            })?;
-        let mission = v.mission.compile().map_err(|(field, message)| {
-            let mut path = vec![Key("vehicles"), Index(i), Key("mission")];
-            for seg in field.split('.') {
-                path.push(Key(mission_key(seg)));
-            }
-            self.invalid(&path, message)
-        })?;
-        let autopilot = v.autopilot.compile(n).map_err(|(field, message)| {
-            self.invalid(&[Key("vehicles"), Index(i), Key("autopilot"), Key(field)], message)
-        })?;
-        Ok(VehicleSpec {
-            name: v.name.clone(),
-            model,
-            nominal,
-            pose,
-            velocity_w: Vec3::from(v.velocity),
-            omega_b: Vec3::from(v.angular_velocity),
-            rotor_speeds,
-            sensors,
-            mission,
-            autopilot,
-        })
+        Ok(())
     }
-
-    fn event(
-        &self,
-        i: usize,
-        e: &EventSection,
-        dt_ns: u64,
-        vehicles: &[VehicleSpec],
-        obstacles: &mut [Obstacle],
-    ) -> Result<ScheduledEvent, WorldError> {
-        use Seg::*;
-        let at = |k| [Key("events"), Index(i), Key(k)];
-        let t = match e {
-            EventSection::Gust { t, .. }
-            | EventSection::SetWind { t, .. }
-            | EventSection::Push { t, .. }
-            | EventSection::MotorFailure { t, .. }
-            | EventSection::MoveObstacle { t, .. } => *t,
-        };
-        let tick = step_at_or_after(dt_ns, self.non_negative(&at("t"), t)?);
-        let end = |duration: f64| -> Result<u64, WorldError> {
-            Ok(step_at_or_after(
-                dt_ns,
-                t + self.non_negative(&at("duration"), duration)?,
-            ))
-        };
-        let vehicle = |name: &str| {
-            vehicles
-                .iter()
-                .position(|v| v.name == name)
-                .ok_or_else(|| self.invalid(&at("vehicle"), format!("{name:?}: no vehicle of that name")))
-        };
-        let kind = match e {
-            EventSection::Gust {
-                velocity,
-                duration,
-                profile,
-                ..
-            } => {
-                self.finite(&at("velocity"), velocity)?;
-                EventKind::Gust {
-                    delta_w: Vec3::from(*velocity),
-                    end_tick: end(*duration)?,
-                    profile: *profile,
-                }
-            }
-            EventSection::SetWind { velocity, .. } => {
-                self.finite(&at("velocity"), velocity)?;
-                EventKind::SetWind {
-                    wind_w: Vec3::from(*velocity),
-                }
-            }
-            EventSection::Push {
-                vehicle: name,
-                force,
-                duration,
-                ..
-            } => {
-                self.finite(&at("force"), force)?;
-                EventKind::Push {
-                    vehicle: vehicle(name)?,
-                    force_w: Vec3::from(*force),
-                    end_tick: end(*duration)?,
-                }
-            }
-            EventSection::MotorFailure {
-                vehicle: name, rotor, ..
-            } => {
-                let v = vehicle(name)?;
-                let n = vehicles[v].model.rotors.len();
-                if *rotor >= n {
-                    return Err(self.invalid(&at("rotor"), format!("= {rotor}: {name:?} has motors 0..{}", n - 1)));
-                }
-                EventKind::MotorFailure {
-                    vehicle: v,
-                    rotor: *rotor,
-                }
-            }
-            EventSection::MoveObstacle {
-                obstacle,
-                position,
-                rpy,
-                duration,
-                ..
-            } => {
-                self.finite(&at("position"), position)?;
-                self.finite(&at("rpy"), rpy)?;
-                let o = obstacles
-                    .iter()
-                    .position(|o| o.shape.name == *obstacle)
-                    .ok_or_else(|| self.invalid(&at("obstacle"), format!("{obstacle:?}: no obstacle of that name")))?;
-                obstacles[o].movable = true;
-                EventKind::MoveObstacle {
-                    obstacle: o,
-                    target: Transform::from_xyz_rpy(*position, *rpy),
-                    end_tick: end(*duration)?,
-                }
-            }
-        };
-        Ok(ScheduledEvent { tick, kind })
-    }
-}
-
-/// Interns the keys of sensor field paths (`imu.rate`) for span lookup.
-fn sensor_key(s: &str) -> &'static str {
-    const KEYS: &[&str] = &[
-        "preset",
-        "home",
-        "imu",
-        "baro",
-        "mag",
-        "gps",
-        "rangefinder",
-        "esc",
-        "rate",
-        "noise",
-        "drift",
-        "field",
-        "delay",
-        "accel_noise_density",
-        "accel_random_walk",
-        "accel_bias_correlation_time",
-        "accel_turn_on_bias_sigma",
-        "accel_range",
-        "gyro_noise_density",
-        "gyro_random_walk",
-        "gyro_bias_correlation_time",
-        "gyro_turn_on_bias_sigma",
-        "gyro_range",
-        "noise_density",
-        "random_walk",
-        "bias_correlation_time",
-        "turn_on_bias_sigma",
-        "horizontal_noise",
-        "vertical_noise",
-        "velocity_noise",
-        "enabled",
-        "min_distance",
-        "max_distance",
-        "position",
-        "direction",
-    ];
-    KEYS.iter().find(|k| **k == s).copied().unwrap_or("sensors")
-}
-
-/// Interns the keys of mission field paths for span lookup.
-fn mission_key(s: &str) -> &'static str {
-    const KEYS: &[&str] = &[
-        "takeoff_altitude",
-        "hold",
-        "waypoints",
-        "acceptance_radius",
-        "flip",
-        "altitude",
-        "duration",
-        "land",
-    ];
-    KEYS.iter().find(|k| s.starts_with(**k)).copied().unwrap_or("mission")
 }

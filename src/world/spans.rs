@@ -6,22 +6,37 @@ use toml::de::{DeTable, DeValue};
 /// One step of a field path.
 #[derive(Debug, Clone, PartialEq)]
 pub enum Seg {
+    /// A key written in the code (`physics`, `dt`).
     Key(&'static str),
+    /// A key that comes from elsewhere (a component's own error path).
+    Field(String),
+    /// An array element.
     Index(usize),
+}
+
+impl Seg {
+    fn key(&self) -> Option<&str> {
+        match self {
+            Seg::Key(k) => Some(k),
+            Seg::Field(k) => Some(k),
+            Seg::Index(_) => None,
+        }
+    }
 }
 
 /// Formats a path as `a.b[2].c`.
 pub fn path_string(path: &[Seg]) -> String {
     let mut s = String::new();
     for seg in path {
-        match seg {
-            Seg::Key(k) => {
+        match (seg.key(), seg) {
+            (Some(k), _) => {
                 if !s.is_empty() {
                     s.push('.');
                 }
                 s.push_str(k);
             }
-            Seg::Index(i) => s.push_str(&format!("[{i}]")),
+            (None, Seg::Index(i)) => s.push_str(&format!("[{i}]")),
+            (None, _) => {}
         }
     }
     s
@@ -41,8 +56,9 @@ pub fn line_of(text: &str, path: &[Seg]) -> Option<u32> {
     let mut value: Option<&DeValue> = None;
     for seg in path {
         let next = match (seg, table, value) {
-            (Seg::Key(k), Some(t), _) => t.get(*k),
             (Seg::Index(i), _, Some(DeValue::Array(a))) => a.get(*i),
+            (Seg::Index(_), _, _) => None,
+            (key, Some(t), _) => key.key().and_then(|k| t.get(k)),
             _ => None,
         };
         let Some(next) = next else { break };

@@ -6,7 +6,7 @@ use std::path::PathBuf;
 use rotorsim::math::{Vec3, STANDARD_GRAVITY};
 use rotorsim::model::{load_vehicle, EffectOverrides, ModelOverrides, VehicleModel};
 use rotorsim::sim::Sim;
-use rotorsim::world::{VehicleSpec, WorldModel};
+use rotorsim::world::{VehicleSpec, WorldBuilder, WorldModel};
 
 pub const DT: f64 = 0.001;
 
@@ -41,12 +41,18 @@ pub fn without_aero(m: &VehicleModel) -> VehicleModel {
 
 /// A world with one vehicle at `position`; `ground` adds the z = 0 plane.
 pub fn world_with(model: VehicleModel, position: Vec3, hover: bool, ground: bool) -> WorldModel {
-    let mut w = WorldModel::empty("test", DT).expect("dt");
+    builder_with(model, position, hover, ground)
+        .build()
+        .expect("a valid world")
+}
+
+/// [`world_with`] before it is built, to add to it.
+pub fn builder_with(model: VehicleModel, position: Vec3, hover: bool, ground: bool) -> WorldBuilder {
+    let mut w = WorldModel::builder("test", DT).expect("dt");
     if !ground {
-        w.ground = None;
+        w.ground(None);
     }
-    w.vehicles
-        .push(VehicleSpec::new("quad", model, position, STANDARD_GRAVITY, hover));
+    w.vehicle(VehicleSpec::new("quad", model, position, STANDARD_GRAVITY, hover));
     w
 }
 

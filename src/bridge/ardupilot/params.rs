@@ -220,7 +220,7 @@ impl ArduCopterParams {
 /// tuned on; a `mismatch` only changes the physics), its servo mapping, the world's gravity and
 /// physics step.
 pub fn parm_for_vehicle(world: &WorldModel, vehicle: usize) -> Result<String, MappingError> {
-    let spec = &world.vehicles[vehicle];
+    let spec = &world.vehicles()[vehicle];
     if spec.nominal.rotors.len() != 4 {
         return Err(MappingError(format!(
             "{} has {} rotors: parameter files are estimated for quad X vehicles only",
@@ -229,8 +229,8 @@ pub fn parm_for_vehicle(world: &WorldModel, vehicle: usize) -> Result<String, Ma
         )));
     }
     let map = MotorMap::new(&spec.nominal, &spec.autopilot)?;
-    let p = ArduCopterParams::estimate(&spec.nominal, &map, world.gravity_w.norm());
-    Ok(p.parm_file(&spec.nominal, &map, world.dt_s))
+    let p = ArduCopterParams::estimate(&spec.nominal, &map, world.gravity_w().norm());
+    Ok(p.parm_file(&spec.nominal, &map, world.dt_s()))
 }
 
 #[cfg(test)]

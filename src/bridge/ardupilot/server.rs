@@ -204,8 +204,8 @@ pub struct Bridge {
 
 impl Bridge {
     /// Prepares the world and binds the socket; nothing is stepped until ArduPilot sends.
-    pub fn new(mut world: WorldModel, opts: BridgeOptions, paths: &RecordPaths) -> Result<Bridge, BridgeError> {
-        let file = world.source.display().to_string();
+    pub fn new(world: WorldModel, opts: BridgeOptions, paths: &RecordPaths) -> Result<Bridge, BridgeError> {
+        let file = world.source().display().to_string();
         let vehicle = match &opts.vehicle {
             Some(name) => world
                 .vehicle_index(name)
@@ -218,7 +218,7 @@ impl Bridge {
                 opts.timeout_s
             )));
         }
-        let spec = &world.vehicles[vehicle];
+        let spec = &world.vehicles()[vehicle];
         let map = MotorMap::new(&spec.model, &spec.autopilot)
             .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].autopilot.channels: {e}")))?;
         let bind = match opts.bind.or(spec.autopilot.bind) {
@@ -249,11 +249,12 @@ impl Bridge {
         // One world tick per physics step, so a frame can be any whole number of steps; the
         // bridged vehicle's IMU publishes every step so each reply carries the freshest samples
         // (the IMU samples every physics step anyway; only its publication period changes).
-        let record_every = world.sitl.control_steps;
-        world.sitl.control_steps = 1;
-        world.vehicles[vehicle].sensors.imu.rate_hz = 1e9 / world.dt_ns as f64;
+        let record_every = world.sitl().control_steps;
+        let mut bridged = world.to_builder();
+        bridged.control_steps(1);
+        bridged.vehicles_mut()[vehicle].sensors.imu.rate_hz = 1e9 / world.dt_ns() as f64;
         let end_tick = match opts.duration_s {
-            Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns, d)),
+            Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns(), d)),
             Some(d) => {
                 return Err(BridgeError::Config(format!(
                     "duration {d} s: must be a positive number of seconds"
@@ -262,10 +263,11 @@ impl Bridge {
             None => None,
         };
         // The scenario's own duration does not end an autopilot session.
-        world.duration_ticks = end_tick.unwrap_or(u64::MAX / 4);
-        let gravity_w = world.gravity_w;
-        let name = world.vehicles[vehicle].name.clone();
-        let n = world.vehicles.len();
+        bridged.duration_ticks(end_tick.unwrap_or(u64::MAX / 4));
+        let world = bridged.build().map_err(|e| BridgeError::Config(e.to_string()))?;
+        let gravity_w = world.gravity_w();
+        let name = world.vehicles()[vehicle].name.clone();
+        let n = world.vehicles().len();
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
         let socket = UdpSocket::bind(bind).map_err(|e| BridgeError::Socket(format!("cannot listen on {bind}: {e}")))?;
@@ -355,7 +357,7 @@ impl Bridge {
             });
         }
         if tick.is_multiple_of(self.record_every) {
-            let dt_ns = self.runner.world().dt_ns;
+            let dt_ns = self.runner.world().dt_ns();
             for v in 0..self.pending.len() {
                 let Some(mut f) = self.pending[v].take() else {
                     continue;
@@ -368,7 +370,7 @@ impl Bridge {
                     .vehicle(v)
                     .expect("a vehicle of the world")
                     .motor_commands();
-                let limits = self.runner.world().vehicles[v]
+                let limits = self.runner.world().vehicles()[v]
                     .model
                     .rotors
                     .iter()
@@ -393,13 +395,13 @@ impl Bridge {
     /// Applies the frame's commands and steps the world one ArduPilot frame.
     fn step_frame(&mut self, p: &ServoPacket) -> Result<Reply, BridgeError> {
         self.commands = self.map.rotor_commands(&p.pwm);
-        let steps = steps_per_frame(self.runner.world().dt_ns, p.frame_rate_hz);
+        let steps = steps_per_frame(self.runner.world().dt_ns(), p.frame_rate_hz);
         self.frame_imu = ImuSum::default();
         for _ in 0..steps {
             let tick = self.runner.tick();
             let stamp = crate::messages::Stamp {
                 tick,
-                time_ns: tick * self.runner.world().dt_ns,
+                time_ns: tick * self.runner.world().dt_ns(),
             };
             let cmd = ActuatorMotors::new(stamp, &self.commands, true);
             self.runner.apply(self.vehicle, &cmd)?;
@@ -456,7 +458,7 @@ impl Bridge {
             self.peer = Some(from);
             self.report.peer = Some(from.to_string());
         }
-        let dt_ns = self.runner.world().dt_ns;
+        let dt_ns = self.runner.world().dt_ns();
         let k = steps_per_frame(dt_ns, p.frame_rate_hz);
         if k != self.steps_per_frame {
             let physics_hz = 1e9 / dt_ns as f64;
