@@ -161,6 +161,29 @@ fn main() -> ExitCode {
             };
             commands::ardupilot(a, &recording, verbosity)
         }
+        Command::Px4 {
+            world,
+            bind,
+            instance,
+            vehicle,
+            timeout,
+            duration,
+            print_params,
+            recording,
+            live,
+        } => {
+            let a = cli::px4::Px4Args {
+                world,
+                bind,
+                instance,
+                vehicle,
+                timeout,
+                duration,
+                print_params,
+                foxglove: live.foxglove,
+            };
+            cli::px4::px4(a, &recording, verbosity)
+        }
         Command::Messages => {
             print!("{}", rotorsim::messages::layout::layout_markdown());
             Ok(())

@@ -2,3 +2,5 @@
 //! interfaces. Frame conventions of the autopilot (NED/FRD) exist only inside these modules.
 
 pub mod ardupilot;
+#[cfg(feature = "px4")]
+pub mod px4;

@@ -274,6 +274,37 @@ pub enum Command {
         #[command(flatten)]
         live: Live,
     },
+    /// Be PX4 SITL's simulator: accept PX4's MAVLink connection (TCP 4560 + instance) and fly
+    /// the world's vehicle in lockstep (docs/px4.md).
+    Px4 {
+        world: PathBuf,
+        /// TCP address to listen on (default 127.0.0.1:4560 + instance, where PX4's
+        /// simulator_mavlink connects).
+        #[arg(long)]
+        bind: Option<SocketAddr>,
+        /// PX4 instance (`px4 -i N`): port 4560 + N, PX4 system id N + 1, vehicle N of the
+        /// world unless --vehicle names one.
+        #[arg(long, default_value_t = 0, value_parser = clap::value_parser!(u32).range(0..=254))]
+        instance: u32,
+        /// Vehicle PX4 flies (default: vehicle number --instance).
+        #[arg(long)]
+        vehicle: Option<String>,
+        /// Wall seconds allowed for PX4's first message, for each lockstep answer, and for PX4
+        /// to reconnect after it has gone.
+        #[arg(long, default_value_t = 10.0, value_parser = link_timeout, allow_negative_numbers = true)]
+        timeout: f64,
+        /// Stop after this many simulated seconds (default: only when PX4 goes away or on
+        /// Ctrl-C; the world's scenario duration does not apply).
+        #[arg(long, value_parser = simulated_seconds, allow_negative_numbers = true)]
+        duration: Option<f64>,
+        /// Print the PX4 parameter file (px4-rc.params) for the vehicle and exit.
+        #[arg(long)]
+        print_params: bool,
+        #[command(flatten)]
+        recording: Recording,
+        #[command(flatten)]
+        live: Live,
+    },
 }
 
 /// Most runs a batch takes (its table and JSON hold every run).

@@ -35,7 +35,7 @@ pub enum Verbosity {
 
 /// Loads a world and builds it once, so that mistakes which only show when the shapes are placed
 /// (a vehicle inside a wall) are reported against the file before any process starts.
-fn load_world(path: &Path) -> Result<WorldModel, Failure> {
+pub(super) fn load_world(path: &Path) -> Result<WorldModel, Failure> {
     let w = load_world_unbuilt(path)?;
     Sim::new(w.clone()).map_err(|e| Failure::BadInput(format!("{}: {e}", path.display())))?;
     Ok(w)
@@ -194,7 +194,10 @@ fn create_run_dir(asked: Option<&Path>, scenario: &str) -> Result<RunDir, Failur
 }
 
 /// The run directory (if recording) and the record paths for it.
-fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
+pub(super) fn recording_paths(
+    rec: &Recording,
+    scenario: &str,
+) -> Result<(Option<RunDir>, RecordPaths, Option<PathBuf>), Failure> {
     // The run directory first: --log and --summary may point into it.
     let dir = if rec.no_record {
         None
@@ -229,7 +232,7 @@ fn recording_paths(rec: &Recording, scenario: &str) -> Result<(Option<RunDir>, R
     Ok((Some(dir), paths, summary))
 }
 
-fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recording, verbosity: Verbosity) -> Outcome {
+pub(super) fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recording, verbosity: Verbosity) -> Outcome {
     if let Some(p) = &rec.summary {
         s.write(p).map_err(|e| Failure::Run(format!("{}: {e}", p.display())))?;
     }

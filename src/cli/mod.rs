@@ -2,4 +2,5 @@
 
 pub mod args;
 pub mod commands;
+pub mod px4;
 pub mod signals;
