@@ -21,9 +21,9 @@ use mavlink::dialects::common::{HilSensorUpdatedFlags, HIL_GPS_DATA, HIL_SENSOR_
 
 use crate::bridge::ardupilot::frames::{attitude_to_ned_frd, enu_to_ned, flu_to_frd};
 use crate::math::{Vec3, STANDARD_GRAVITY};
+use crate::messages::{SensorBaro, SensorGps, SensorMag, VehicleImu, VehicleOdometry};
 use crate::sensors::baro::altitude_from_pressure;
 use crate::sensors::geo::Home;
-use crate::transport::messages::{SensorBaro, SensorGps, SensorMag, VehicleImu, VehicleOdometry};
 
 /// `fields_updated` bits of one accelerometer (x, y, z).
 pub const ACCEL: u32 = 0x7;
@@ -189,7 +189,7 @@ pub fn hil_state_quaternion(
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::transport::messages::Stamp;
+    use crate::messages::Stamp;
 
     #[test]
     fn bits_are_pxs_sensor_sources() {

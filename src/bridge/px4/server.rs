@@ -37,11 +37,11 @@ use crate::controller::ControlOutput;
 use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
 use crate::math::Vec3;
+use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, Stamp};
 use crate::record::{LockstepStats, RunSummary};
+use crate::run::recorder::{RecordPaths, Recorder};
+use crate::run::{RunError, WorldRunner};
 use crate::sensors::geo::Home;
-use crate::sitl::recorder::{RecordPaths, Recorder};
-use crate::sitl::{RunError, WorldRunner};
-use crate::transport::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, Stamp};
 use crate::world::WorldModel;
 
 /// PX4 instance N connects to TCP port 4560 + N.
