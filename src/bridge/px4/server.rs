@@ -700,11 +700,20 @@ impl Bridge {
             }
             if !lockstep {
                 self.report.free_run_steps += 1;
+                // Until the step is due on the free-running clock, take what PX4 sends: its
+                // first answer ends the free run at once.
+                let due = Duration::from_secs_f64((self.t_s() - free_start.1).max(0.0) / self.opts.free_run_speed);
+                if free_start.0.elapsed() > due + Duration::from_secs(1) {
+                    // Fell behind (a loaded machine): do not try to catch up in a burst.
+                    free_start = (Instant::now(), self.t_s());
+                }
                 let mut closed = None;
                 loop {
-                    match link.recv(None) {
+                    let left = due.saturating_sub(free_start.0.elapsed());
+                    let poll = (left >= Duration::from_millis(1)).then(|| left.min(POLL));
+                    match link.recv(poll) {
                         Received::Message(h, m) => {
-                            if self.handle(h, &m).is_some() && !lockstep {
+                            if self.handle(h, &m).is_some() {
                                 lockstep = true;
                                 let n = self.report.free_run_steps;
                                 let ms = (self.t_s() - free_start.1) * 1e3;
@@ -715,9 +724,14 @@ impl Bridge {
                                 ));
                                 lockstep_start = Some((Instant::now(), self.t_s()));
                                 reply_at = Some(Instant::now());
+                                break;
                             }
                         }
-                        Received::Idle => break,
+                        Received::Idle => {
+                            if poll.is_none() || self.stop_requested() {
+                                break;
+                            }
+                        }
                         Received::Closed(e) => {
                             closed = Some(e);
                             break;
@@ -728,17 +742,6 @@ impl Bridge {
                 if let Some(e) = closed {
                     self.say(format!("PX4 {e} at t = {:.3} s (before lockstep began)", self.t_s()));
                     break Ended::Disconnected;
-                }
-                if !lockstep {
-                    // Pace the free-running start.
-                    let due = Duration::from_secs_f64((self.t_s() - free_start.1).max(0.0) / self.opts.free_run_speed);
-                    let now = free_start.0.elapsed();
-                    if due > now {
-                        std::thread::sleep(due - now);
-                    } else if now > due + Duration::from_secs(1) {
-                        // Fell behind (a loaded machine): do not try to catch up in a burst.
-                        free_start = (Instant::now(), self.t_s());
-                    }
                 }
                 continue;
             }
