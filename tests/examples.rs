@@ -145,3 +145,25 @@ fn own_controller_flies_in_one_process_and_as_a_sitl_peer_with_identical_logs() 
     assert!(out.contains("logs identical: true"), "{out}");
     assert!(number_after(&out, "max horizontal excursion") < 0.5, "{out}");
 }
+
+#[test]
+fn px4_client_climbs_and_lands_through_the_mavlink_bridge() {
+    let out = run("px4_client", &["--steps", "2500"]);
+    assert!(out.contains("2500 steps"), "{out}");
+    assert!(number_after(&out, "altitude range") > 1.0, "{out}");
+    assert!(out.contains("0 missed, 0 duplicated"), "{out}");
+    // The last HIL_SENSOR: back at rest on the ground, specific force (0, 0, -g) in FRD.
+    let line = out
+        .lines()
+        .find(|l| l.starts_with("last HIL_SENSOR:"))
+        .expect("last HIL_SENSOR line");
+    let z: f64 = line
+        .split("accel FRD [")
+        .nth(1)
+        .and_then(|r| r.split(']').next())
+        .and_then(|v| v.split(", ").nth(2))
+        .expect("accel z")
+        .parse()
+        .unwrap();
+    assert!((z + 9.81).abs() < 0.05, "{out}");
+}
