@@ -393,7 +393,7 @@ fn at_rest_the_imu_reads_minus_g_north_is_north_and_yaw_is_clockwise() {
             .all(|s| s.xgyro.abs() < 0.02 && s.ygyro.abs() < 0.02 && s.zgyro.abs() < 0.02));
         // The magnetometer sees the world field in the body: north along the nose when the
         // vehicle faces north.
-        let psi = (90.0 - yaw_enu as f64).to_radians();
+        let psi = (90.0 - yaw_enu).to_radians();
         let expect = [
             field_ned[0] * psi.cos() + field_ned[1] * psi.sin(),
             -field_ned[0] * psi.sin() + field_ned[1] * psi.cos(),

@@ -158,7 +158,7 @@ pub struct BridgeReport {
     pub latency: Option<LockstepStats>,
     /// Wall time from a HIL_SENSOR leaving to PX4's answer arriving, per lockstep step.
     pub px4_latency: Option<LockstepStats>,
-    /// Warnings and events in order (the first [`MESSAGES_KEPT`]).
+    /// Warnings and events in order (the first 200).
     pub messages: Vec<String>,
 }
 
