@@ -416,12 +416,12 @@ impl Bridge {
             };
             let out = ControlOutput {
                 motors: ActuatorMotors::new(f.clock.stamp, cmds, armed),
-                phase: FlightPhase {
+                phase: Some(FlightPhase {
                     stamp: f.clock.stamp,
                     phase: phase_ids::IDLE,
                     flags: saturated as u32,
                     ..Default::default()
-                },
+                }),
             };
             self.recorder.record(&self.runner, v, f, &est, &out)?;
         }
