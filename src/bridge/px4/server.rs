@@ -137,7 +137,9 @@ pub struct BridgeReport {
     pub late_replies: u64,
     /// Answers repeating the previous answer's time_usec.
     pub duplicate_replies: u64,
-    /// Lockstep steps whose answer never came (the next answer was for a later step).
+    /// Lockstep steps taken without their answer, or answered for a step not yet sent: 0
+    /// unless PX4's clock disagrees with the bridge's (the bridge waits for every answer, or
+    /// fails as stalled).
     pub missed_steps: u64,
     pub gps_messages: u64,
     pub state_messages: u64,
@@ -753,6 +755,7 @@ impl Bridge {
                         Some(reply_us) if reply_us >= t_us => {
                             if reply_us > t_us {
                                 // PX4's clock is ours: an answer from the future is a confused peer.
+                                self.report.missed_steps += 1;
                                 self.say(format!(
                                     "warning: HIL_ACTUATOR_CONTROLS for t = {reply_us} us while waiting for t = {t_us} us"
                                 ));
