@@ -134,7 +134,18 @@ impl Link {
             Err(MessageReadError::Io(e)) if e.kind() == std::io::ErrorKind::UnexpectedEof => {
                 Received::Closed("closed the connection".into())
             }
-            Err(MessageReadError::Io(e)) => Received::Closed(e.to_string()),
+            // Closing with unread data resets the connection instead of ending it.
+            Err(MessageReadError::Io(e))
+                if matches!(
+                    e.kind(),
+                    std::io::ErrorKind::ConnectionReset
+                        | std::io::ErrorKind::ConnectionAborted
+                        | std::io::ErrorKind::BrokenPipe
+                ) =>
+            {
+                Received::Closed("closed the connection (reset)".into())
+            }
+            Err(MessageReadError::Io(e)) => Received::Closed(format!("lost the connection: {e}")),
             Err(MessageReadError::Parse(e)) => Received::Undecodable(e.to_string()),
         }
     }

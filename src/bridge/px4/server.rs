@@ -692,7 +692,10 @@ impl Bridge {
             self.step(&mut link)?;
             let t_us = self.time_us();
             if let Err(e) = link.flush() {
-                self.say(format!("PX4 connection lost at t = {:.3} s: {e}", self.t_s()));
+                self.say(format!(
+                    "PX4 closed the connection (sending failed: {e}) at t = {:.3} s",
+                    self.t_s()
+                ));
                 break Ended::Disconnected;
             }
             let sent = Instant::now();
