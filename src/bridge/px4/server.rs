@@ -449,11 +449,11 @@ impl Bridge {
         let f = &frames[self.vehicle];
         let t_us = self.time_us();
         let Some(imu) = &f.imu else {
-            return Err(BridgeError::Run(RunError::Config(format!(
+            return Err(BridgeError::Config(format!(
                 "vehicle {}: no IMU message at t = {} s (the IMU period is the tick)",
                 self.report.vehicle,
                 self.t_s()
-            ))));
+            )));
         };
         let sensor = hil::hil_sensor(t_us, imu, f.mag.as_ref(), f.baro.as_ref());
         let finite = [
