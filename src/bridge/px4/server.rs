@@ -266,6 +266,7 @@ impl Bridge {
             })?,
         };
         let spec = &world.vehicles[vehicle];
+        let spec_rotors = spec.model.rotors.len();
         let map = ControlMap::new(&spec.model, &spec.autopilot)
             .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].autopilot.channels: {e}")))?;
         let imu_hz = spec.sensors.imu.rate_hz;
@@ -329,7 +330,7 @@ impl Bridge {
             .set_nonblocking(true)
             .map_err(|e| BridgeError::Socket(e.to_string()))?;
         let addr = listener.local_addr().map_err(|e| BridgeError::Socket(e.to_string()))?;
-        let commands = vec![0.0; runner.sim().motor_commands(vehicle).len()];
+        let commands = vec![0.0; spec_rotors];
         let tick_us = (runner.world().dt_ns * steps_per_tick) as f64 / 1e3;
         let mut bridge = Bridge {
             listener,
@@ -404,7 +405,12 @@ impl Bridge {
     fn record(&mut self, frames: &[SensorFrame]) -> Result<(), RunError> {
         for (v, f) in frames.iter().enumerate() {
             let est = GroundTruth.update(f);
-            let cmds = self.runner.sim().motor_commands(v);
+            let cmds = self
+                .runner
+                .sim()
+                .vehicle(v)
+                .expect("a vehicle of the world")
+                .motor_commands();
             let limits = self.runner.world().vehicles[v]
                 .model
                 .rotors
