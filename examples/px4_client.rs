@@ -37,10 +37,10 @@ fn main() {
     let world_path =
         arg("--world").unwrap_or_else(|| concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/x500_px4.toml").into());
     let world = WorldModel::load(std::path::Path::new(&world_path)).unwrap_or_else(|e| panic!("{e}"));
-    let m = &world.vehicles[0].model;
+    let m = &world.vehicles()[0].model;
     let hover_u = m.hover_speed(STANDARD_GRAVITY) / m.rotors[0].max_speed_rad_s;
     let climb_u = (1.05 * hover_u) as f32;
-    let tick_s = 1.0 / world.vehicles[0].sensors.imu.rate_hz;
+    let tick_s = 1.0 / world.vehicles()[0].sensors.imu.rate_hz;
 
     let stop = Arc::new(AtomicBool::new(false));
     let (addr, bridge): (SocketAddr, Option<std::thread::JoinHandle<_>>) = match arg("--connect") {

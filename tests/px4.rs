@@ -368,7 +368,7 @@ fn at_rest_the_imu_reads_minus_g_north_is_north_and_yaw_is_clockwise() {
     let field_ned = [field_enu[1], field_enu[0], -field_enu[2]];
     for yaw_enu in [0.0, 90.0, -120.0] {
         let w = on_ground(yaw_enu);
-        let home = w.vehicles[0].sensors.home;
+        let home = w.vehicles()[0].sensors.home;
         let b = start(w);
         let mut p = Px4::connect(b.addr, 1);
         let mut last = enter_lockstep(&mut p, 1, &[0.0; 4]);
@@ -483,7 +483,7 @@ fn equal_controls_above_hover_climb_at_the_rate_the_thrust_curve_predicts() {
     let u = (1.15 * w_hover / w_max) as f32;
     let wc = u as f64 * w_max;
     let w = in_air();
-    let z0 = w.vehicles[0].sensors.home.altitude_m + 10.0;
+    let z0 = w.vehicles()[0].sensors.home.altitude_m + 10.0;
     let b = start(w);
     let mut p = Px4::connect(b.addr, 1);
     // Answer the very first HIL_SENSOR: its step (0..4 ms) ran with the rotors commanded to
@@ -780,10 +780,9 @@ fn a_bad_option_or_world_is_one_line() {
         text.contains("instance 3") && text.contains("--vehicle") && !text.contains('\n'),
         "{text}"
     );
-    let fast_imu = world("x_quad.urdf", [0.0, 0.0, 0.12], 0.0, "").to_owned();
-    let mut fast = fast_imu;
-    fast.vehicles[0].sensors.imu.rate_hz = 1000.0;
-    let e = Bridge::new(fast, BridgeOptions::default(), &RecordPaths::default())
+    let mut fast = world("x_quad.urdf", [0.0, 0.0, 0.12], 0.0, "").to_builder();
+    fast.vehicles_mut()[0].sensors.imu.rate_hz = 1000.0;
+    let e = Bridge::new(fast.build().unwrap(), BridgeOptions::default(), &RecordPaths::default())
         .err()
         .unwrap();
     assert!(e.to_string().contains("IMU_GYRO_RATEMAX"), "{e}");
@@ -816,7 +815,7 @@ fn bundled_parameter_files_are_what_the_bridge_estimates() {
                 .unwrap_or_else(|| panic!("{name} in {dir}"));
             l.split_whitespace().nth(3).unwrap().parse().unwrap()
         };
-        let m = &w.vehicles[0].nominal;
+        let m = &w.vehicles()[0].nominal;
         let full: f64 = m
             .rotors
             .iter()

@@ -72,11 +72,11 @@ pub fn px4(a: Px4Args, rec: &Recording, verbosity: Verbosity) -> Outcome {
             .ok_or_else(|| Failure::BadInput(format!("{file}: no vehicle named {name:?}")))?,
         None => a.instance as usize,
     };
-    if vehicle >= w.vehicles.len() {
+    if vehicle >= w.vehicles().len() {
         return Err(Failure::BadInput(format!(
             "{file}: PX4 instance {} flies vehicle {vehicle} by default, but the world has {} (name one with --vehicle)",
             a.instance,
-            w.vehicles.len()
+            w.vehicles().len()
         )));
     }
     if a.print_params {
@@ -86,7 +86,7 @@ pub fn px4(a: Px4Args, rec: &Recording, verbosity: Verbosity) -> Outcome {
         return Ok(());
     }
     let stop = super::signals::stop_flag();
-    let (dir, mut paths, _) = recording_paths(rec, &w.name)?;
+    let (dir, mut paths, _) = recording_paths(rec, w.name())?;
     paths.live = a.foxglove;
     let opts = BridgeOptions {
         bind: a.bind,

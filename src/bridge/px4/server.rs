@@ -226,19 +226,19 @@ fn hex(bytes: &[u8]) -> String {
 
 impl Bridge {
     /// Prepares the world and listens; nothing is stepped until PX4 connects.
-    pub fn new(mut world: WorldModel, opts: BridgeOptions, paths: &RecordPaths) -> Result<Bridge, BridgeError> {
-        let file = world.source.display().to_string();
+    pub fn new(world: WorldModel, opts: BridgeOptions, paths: &RecordPaths) -> Result<Bridge, BridgeError> {
+        let file = world.source().display().to_string();
         let vehicle = match &opts.vehicle {
             Some(name) => world
                 .vehicle_index(name)
                 .ok_or_else(|| BridgeError::Config(format!("{file}: no vehicle named {name:?}")))?,
             None => {
                 let v = opts.instance as usize;
-                if v >= world.vehicles.len() {
+                if v >= world.vehicles().len() {
                     return Err(BridgeError::Config(format!(
                         "{file}: PX4 instance {v} flies vehicle {v} by default, but the world has {} vehicle{} (name one with --vehicle)",
-                        world.vehicles.len(),
-                        if world.vehicles.len() == 1 { "" } else { "s" }
+                        world.vehicles().len(),
+                        if world.vehicles().len() == 1 { "" } else { "s" }
                     )));
                 }
                 v
@@ -265,7 +265,7 @@ impl Bridge {
                 ))
             })?,
         };
-        let spec = &world.vehicles[vehicle];
+        let spec = &world.vehicles()[vehicle];
         let spec_rotors = spec.model.rotors.len();
         let map = ControlMap::new(&spec.model, &spec.autopilot)
             .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].autopilot.channels: {e}")))?;
@@ -276,7 +276,7 @@ impl Bridge {
                  (IMU_GYRO_RATEMAX, {MAX_IMU_RATE_HZ} Hz for multicopters), so lockstep needs an IMU rate up to that (PX4's own is 250 Hz)"
             )));
         }
-        let steps_per_tick = crate::time::steps_per_period(world.dt_ns, imu_hz)
+        let steps_per_tick = crate::time::steps_per_period(world.dt_ns(), imu_hz)
             .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].sensors.imu.rate: {e}")))?;
         let port = opts
             .instance
@@ -308,9 +308,10 @@ impl Bridge {
 
         // One world tick per IMU period: every tick carries exactly one IMU message, and is one
         // exchange with PX4. The log records every tick.
-        world.sitl.control_steps = steps_per_tick;
+        let mut bridged = world.to_builder();
+        bridged.control_steps(steps_per_tick);
         let end_tick = match opts.duration_s {
-            Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns, d)),
+            Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns(), d)),
             Some(d) => {
                 return Err(BridgeError::Config(format!(
                     "duration {d} s: must be a positive number of seconds"
@@ -319,9 +320,10 @@ impl Bridge {
             None => None,
         };
         // The scenario's own duration does not end an autopilot session.
-        world.duration_ticks = end_tick.unwrap_or(u64::MAX / 4);
-        let wind_w = world.wind_w;
-        let name = world.vehicles[vehicle].name.clone();
+        bridged.duration_ticks(end_tick.unwrap_or(u64::MAX / 4));
+        let world = bridged.build().map_err(|e| BridgeError::Config(e.to_string()))?;
+        let wind_w = world.wind_w();
+        let name = world.vehicles()[vehicle].name.clone();
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
         let listener =
@@ -331,7 +333,7 @@ impl Bridge {
             .map_err(|e| BridgeError::Socket(e.to_string()))?;
         let addr = listener.local_addr().map_err(|e| BridgeError::Socket(e.to_string()))?;
         let commands = vec![0.0; spec_rotors];
-        let tick_us = (runner.world().dt_ns * steps_per_tick) as f64 / 1e3;
+        let tick_us = (runner.world().dt_ns() * steps_per_tick) as f64 / 1e3;
         let mut bridge = Bridge {
             listener,
             addr,
@@ -358,7 +360,7 @@ impl Bridge {
             last_reply_us: None,
             intro,
         };
-        let frames: Vec<SensorFrame> = (0..bridge.runner.world().vehicles.len())
+        let frames: Vec<SensorFrame> = (0..bridge.runner.world().vehicles().len())
             .map(|v| bridge.runner.frame(v))
             .collect();
         bridge.record(&frames)?;
@@ -398,7 +400,7 @@ impl Bridge {
 
     /// World time of the current tick, µs (PX4's clock).
     fn time_us(&self) -> u64 {
-        self.runner.tick() * self.steps_per_tick * self.runner.world().dt_ns / 1000
+        self.runner.tick() * self.steps_per_tick * self.runner.world().dt_ns() / 1000
     }
 
     /// Records every vehicle's frame of the current tick.
@@ -411,7 +413,7 @@ impl Bridge {
                 .vehicle(v)
                 .expect("a vehicle of the world")
                 .motor_commands();
-            let limits = self.runner.world().vehicles[v]
+            let limits = self.runner.world().vehicles()[v]
                 .model
                 .rotors
                 .iter()
@@ -441,12 +443,12 @@ impl Bridge {
         let tick = self.runner.tick();
         let stamp = Stamp {
             tick,
-            time_ns: tick * self.steps_per_tick * self.runner.world().dt_ns,
+            time_ns: tick * self.steps_per_tick * self.runner.world().dt_ns(),
         };
         let cmd = ActuatorMotors::new(stamp, &self.commands, self.armed);
         self.runner.apply(self.vehicle, &cmd)?;
         self.runner.advance()?;
-        let frames: Vec<SensorFrame> = (0..self.runner.world().vehicles.len())
+        let frames: Vec<SensorFrame> = (0..self.runner.world().vehicles().len())
             .map(|v| self.runner.frame(v))
             .collect();
         self.record(&frames)?;
@@ -548,7 +550,7 @@ impl Bridge {
             MavMessage::COMMAND_LONG(c)
                 if c.command == MavCmd::MAV_CMD_SET_MESSAGE_INTERVAL && c.param1 == HIL_STATE_QUATERNION_ID =>
             {
-                let tick_us = (self.runner.world().dt_ns * self.steps_per_tick) as f64 / 1e3;
+                let tick_us = (self.runner.world().dt_ns() * self.steps_per_tick) as f64 / 1e3;
                 let interval = c.param2 as f64;
                 self.state_every = if interval < 0.0 {
                     0
