@@ -167,12 +167,12 @@ fn arg(name: &str) -> Option<String> {
 fn main() -> std::process::ExitCode {
     main_with(|| {
         if let Some(id) = arg("--simulate") {
-            return simulate(&Instance::new(&id)?);
+            return simulate(&Instance::new(&id).map_err(|e| e.to_string())?);
         }
         let vehicle = arg("--vehicle").unwrap_or_else(|| "quad".into());
         let (instance, ports, child) = match arg("--instance") {
             Some(id) => {
-                let instance = Instance::new(&id)?;
+                let instance = Instance::new(&id).map_err(|e| e.to_string())?;
                 let ports = attach(&instance, &vehicle)?;
                 (instance, ports, None)
             }

@@ -2,9 +2,43 @@
 //! triangle-mesh loading from OBJ (tobj) and STL (stl_io). Sizes in metres; cylinders and
 //! capsules have their axis along local z, as in URDF.
 
-use std::path::Path;
+use std::path::{Path, PathBuf};
 
 use crate::math::{Transform, Vec3};
+
+/// Why a geometry is not a usable collision shape.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum GeometryError {
+    /// A size (named as in the files: `size.x`, `radius`, `length`) that is not positive.
+    #[error("{field} = {value}: must be finite and positive")]
+    NotPositive { field: &'static str, value: f64 },
+    #[error("mesh has no triangles")]
+    NoTriangles,
+    #[error("mesh has a non-finite vertex")]
+    NonFiniteVertex,
+    #[error("mesh triangle refers to a missing vertex")]
+    MissingVertex,
+}
+
+/// Why a mesh file could not be loaded.
+#[derive(Debug, thiserror::Error)]
+pub enum MeshError {
+    #[error("{}: unsupported mesh format {extension:?} (use .obj or .stl)", .path.display())]
+    Format { path: PathBuf, extension: String },
+    #[error("{}: cannot read {format}: {source}", .path.display())]
+    Read {
+        path: PathBuf,
+        format: &'static str,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+    #[error("{}: {source}", .path.display())]
+    Invalid {
+        path: PathBuf,
+        #[source]
+        source: GeometryError,
+    },
+}
 
 /// A collision shape in its own local frame.
 #[derive(Debug, Clone, PartialEq)]
@@ -44,18 +78,18 @@ pub struct PlacedShape {
 impl Geometry {
     /// Checks that every size is finite and positive and a mesh has triangles; the message
     /// names the offending field.
-    pub fn validate(&self) -> Result<(), String> {
-        let positive = |name: &str, v: f64| {
-            if v.is_finite() && v > 0.0 {
+    pub fn validate(&self) -> Result<(), GeometryError> {
+        let positive = |field: &'static str, value: f64| {
+            if value.is_finite() && value > 0.0 {
                 Ok(())
             } else {
-                Err(format!("{name} = {v}: must be finite and positive"))
+                Err(GeometryError::NotPositive { field, value })
             }
         };
         match self {
             Geometry::Box { half_extents } => {
-                for (axis, v) in ["x", "y", "z"].iter().zip(half_extents.iter()) {
-                    positive(&format!("size.{axis}"), 2.0 * v)?;
+                for (field, v) in ["size.x", "size.y", "size.z"].into_iter().zip(half_extents.iter()) {
+                    positive(field, 2.0 * v)?;
                 }
                 Ok(())
             }
@@ -66,14 +100,14 @@ impl Geometry {
             }
             Geometry::Mesh { vertices, triangles } => {
                 if triangles.is_empty() {
-                    return Err("mesh has no triangles".into());
+                    return Err(GeometryError::NoTriangles);
                 }
                 if vertices.iter().any(|v| !v.iter().all(|c| c.is_finite())) {
-                    return Err("mesh has a non-finite vertex".into());
+                    return Err(GeometryError::NonFiniteVertex);
                 }
                 let n = vertices.len() as u32;
                 if triangles.iter().flatten().any(|&i| i >= n) {
-                    return Err("mesh triangle refers to a missing vertex".into());
+                    return Err(GeometryError::MissingVertex);
                 }
                 Ok(())
             }
@@ -82,7 +116,7 @@ impl Geometry {
 }
 
 /// Loads a triangle mesh from an `.obj` or `.stl` file and scales it per axis.
-pub fn load_mesh(path: &Path, scale: Vec3) -> Result<Geometry, String> {
+pub fn load_mesh(path: &Path, scale: Vec3) -> Result<Geometry, MeshError> {
     let ext = path
         .extension()
         .and_then(|e| e.to_str())
@@ -92,28 +126,38 @@ pub fn load_mesh(path: &Path, scale: Vec3) -> Result<Geometry, String> {
         "obj" => load_obj(path)?,
         "stl" => load_stl(path)?,
         other => {
-            return Err(format!(
-                "{}: unsupported mesh format {other:?} (use .obj or .stl)",
-                path.display()
-            ))
+            return Err(MeshError::Format {
+                path: path.to_path_buf(),
+                extension: other.to_string(),
+            })
         }
     };
     let vertices = vertices.into_iter().map(|v| v.component_mul(&scale)).collect();
     let mesh = Geometry::Mesh { vertices, triangles };
-    mesh.validate().map_err(|e| format!("{}: {e}", path.display()))?;
+    mesh.validate().map_err(|source| MeshError::Invalid {
+        path: path.to_path_buf(),
+        source,
+    })?;
     Ok(mesh)
 }
 
 type MeshData = (Vec<Vec3>, Vec<[u32; 3]>);
 
-fn load_obj(path: &Path) -> Result<MeshData, String> {
+fn read_error(path: &Path, format: &'static str, e: impl std::error::Error + Send + Sync + 'static) -> MeshError {
+    MeshError::Read {
+        path: path.to_path_buf(),
+        format,
+        source: Box::new(e),
+    }
+}
+
+fn load_obj(path: &Path) -> Result<MeshData, MeshError> {
     let options = tobj::LoadOptions {
         triangulate: true,
         single_index: true,
         ..Default::default()
     };
-    let (models, _) =
-        tobj::load_obj(path, &options).map_err(|e| format!("{}: cannot read OBJ: {e}", path.display()))?;
+    let (models, _) = tobj::load_obj(path, &options).map_err(|e| read_error(path, "OBJ", e))?;
     let mut vertices = Vec::new();
     let mut triangles = Vec::new();
     for model in models {
@@ -133,9 +177,9 @@ fn load_obj(path: &Path) -> Result<MeshData, String> {
     Ok((vertices, triangles))
 }
 
-fn load_stl(path: &Path) -> Result<MeshData, String> {
-    let mut file = std::fs::File::open(path).map_err(|e| format!("{}: cannot open: {e}", path.display()))?;
-    let mesh = stl_io::read_stl(&mut file).map_err(|e| format!("{}: cannot read STL: {e}", path.display()))?;
+fn load_stl(path: &Path) -> Result<MeshData, MeshError> {
+    let mut file = std::fs::File::open(path).map_err(|e| read_error(path, "STL", e))?;
+    let mesh = stl_io::read_stl(&mut file).map_err(|e| read_error(path, "STL", e))?;
     let vertices = mesh
         .vertices
         .iter()

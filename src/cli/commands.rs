@@ -10,7 +10,7 @@ use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::run::recorder::RecordPaths;
 use rotorsim::sim::{Sim, StepOutcome};
 use rotorsim::sitl::processes;
-use rotorsim::sitl::supervisor::{SitlError, SitlOptions};
+use rotorsim::sitl::supervisor::SitlOptions;
 use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
 use rotorsim::world::WorldModel;
@@ -307,7 +307,7 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         );
     }
     let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match e {
-        SitlError::Spawn(m) => Failure::BadInput(m),
+        e if e.is_bad_input() => Failure::BadInput(e.to_string()),
         other => Failure::Run(other.to_string()),
     })?;
     print_summary(&s);
@@ -326,7 +326,7 @@ fn free_port(address: std::net::SocketAddr) -> Result<std::net::SocketAddr, Fail
 }
 
 fn instance(arg: Option<&str>) -> Result<Instance, Failure> {
-    Instance::from_arg_or_env(arg).map_err(Failure::BadInput)
+    Instance::from_arg_or_env(arg).map_err(|e| Failure::BadInput(e.to_string()))
 }
 
 pub fn pin(cpu: Option<usize>) -> Outcome {

@@ -5,7 +5,7 @@
 use roxmltree::{Document, Node};
 
 use super::error::Invalid;
-use super::plugins::{invalid, line_of};
+use super::plugins::{invalid, line_of, NumberError};
 
 /// (element, attribute, count of numbers, required).
 const NUMERIC: &[(&str, &str, usize, bool)] = &[
@@ -51,7 +51,7 @@ pub fn check(doc: &Document, file: &str) -> Result<(), Invalid> {
                     None if required => return Err(invalid(file, line, &element, &field, "missing")),
                     None => {}
                     Some(text) => {
-                        numbers(text, count).map_err(|m| invalid(file, line, &element, &field, &m))?;
+                        numbers(text, count).map_err(|m| invalid(file, line, &element, &field, m))?;
                     }
                 }
             }
@@ -72,18 +72,19 @@ fn path_below(owner: Node, node: Node) -> String {
     tags.join("/")
 }
 
-fn numbers(text: &str, count: usize) -> Result<(), String> {
+fn numbers(text: &str, count: usize) -> Result<(), NumberError> {
     let parts: Vec<&str> = text.split_whitespace().collect();
     if parts.len() != count {
-        let want = if count == 1 {
-            "one number".to_string()
-        } else {
-            format!("{count} numbers")
-        };
-        return Err(format!("= {text:?}: expected {want}"));
+        return Err(NumberError::Count {
+            text: text.to_string(),
+            count,
+        });
     }
     match parts.iter().find(|p| p.parse::<f64>().is_err()) {
-        Some(bad) => Err(format!("= {text:?}: {bad:?} is not a number")),
+        Some(bad) => Err(NumberError::BadWord {
+            text: text.to_string(),
+            word: bad.to_string(),
+        }),
         None => Ok(()),
     }
 }

@@ -161,20 +161,27 @@ impl VehicleModel {
     }
 }
 
+/// Why an inertia tensor is not one a real body can have.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum InertiaError {
+    #[error("not positive definite (principal moments {:.4e} {:.4e} {:.4e})", .moments[0], .moments[1], .moments[2])]
+    NotPositiveDefinite { moments: [f64; 3] },
+    #[error("principal moments {:.4e} {:.4e} {:.4e} violate the triangle inequality (no real body has them)", .moments[0], .moments[1], .moments[2])]
+    TriangleInequality { moments: [f64; 3] },
+}
+
 /// A physical inertia tensor: positive definite, principal moments within the triangle
 /// inequality (each at most the sum of the others, as for every real body).
-pub fn check_inertia(inertia: &Mat3) -> Result<(), String> {
+pub fn check_inertia(inertia: &Mat3) -> Result<(), InertiaError> {
     let eig = nalgebra::SymmetricEigen::new(*inertia).eigenvalues;
     let (min, max) = (eig.min(), eig.max());
-    let moments = format!("principal moments {:.4e} {:.4e} {:.4e}", eig[0], eig[1], eig[2]);
+    let moments = [eig[0], eig[1], eig[2]];
     if min.is_nan() || min <= 1e-12 * max.max(1e-30) {
-        return Err(format!("not positive definite ({moments})"));
+        return Err(InertiaError::NotPositiveDefinite { moments });
     }
     let sum: f64 = eig.iter().sum();
     if eig.iter().any(|&e| e > sum - e + 1e-9 * sum) {
-        return Err(format!(
-            "{moments} violate the triangle inequality (no real body has them)"
-        ));
+        return Err(InertiaError::TriangleInequality { moments });
     }
     Ok(())
 }

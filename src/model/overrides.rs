@@ -106,9 +106,9 @@ impl ModelOverrides {
             m.inertia_b *= check("inertia_scale", v, false)?;
         }
         if self.inertia.is_some() {
-            super::check_inertia(&m.inertia_b).map_err(|message| OverrideError {
+            super::check_inertia(&m.inertia_b).map_err(|e| OverrideError {
                 field: "inertia",
-                message,
+                message: e.to_string(),
             })?;
         }
         for r in &mut m.rotors {

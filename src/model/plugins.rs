@@ -184,7 +184,7 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
                     line,
                     &element,
                     attr.name(),
-                    &format!("unknown attribute (expected one of {})", allowed.join(", ")),
+                    format!("unknown attribute (expected one of {})", allowed.join(", ")),
                 ));
             }
         }
@@ -193,14 +193,14 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
                 let v = node
                     .attribute("value")
                     .ok_or_else(|| invalid(file, line, &element, "value", "missing"))?;
-                let j = parse_number(v).map_err(|m| invalid(file, line, &element, "value", &m))?;
+                let j = parse_number(v).map_err(|m| invalid(file, line, &element, "value", m))?;
                 if !(j.is_finite() && j >= 0.0) {
                     return Err(invalid(
                         file,
                         line,
                         &element,
                         "value",
-                        &format!("= {j}: must be finite and not negative"),
+                        format!("= {j}: must be finite and not negative"),
                     ));
                 }
                 ext.rotor_inertia = Some(j);
@@ -209,7 +209,7 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
                 ext.body_drag_line = line;
                 for (attr, slot) in [("linear", &mut ext.linear_drag), ("angular", &mut ext.angular_drag)] {
                     if let Some(v) = node.attribute(attr) {
-                        *slot = Some(parse_triple(v).map_err(|m| invalid(file, line, &element, attr, &m))?);
+                        *slot = Some(parse_triple(v).map_err(|m| invalid(file, line, &element, attr, m))?);
                     }
                 }
             }
@@ -224,7 +224,7 @@ pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
     Ok(ext)
 }
 
-pub fn invalid(file: &str, line: u32, element: &str, field: &str, message: &str) -> Invalid {
+pub fn invalid(file: &str, line: u32, element: &str, field: &str, message: impl std::fmt::Display) -> Invalid {
     Invalid {
         file: file.to_string(),
         line: Some(line),
@@ -234,16 +234,30 @@ pub fn invalid(file: &str, line: u32, element: &str, field: &str, message: &str)
     }
 }
 
-pub fn parse_number(text: &str) -> Result<f64, String> {
-    text.trim()
-        .parse::<f64>()
-        .map_err(|_| format!("= {text:?}: not a number"))
+/// A number in an XML attribute or element that does not read as one.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum NumberError {
+    #[error("= {text:?}: not a number")]
+    NotANumber { text: String },
+    /// `word` of `text` is not a number.
+    #[error("= {text:?}: {word:?} is not a number")]
+    BadWord { text: String, word: String },
+    #[error("= {text:?}: expected {}", if *.count == 1 { "one number".to_string() } else { format!("{} numbers", .count) })]
+    Count { text: String, count: usize },
+    #[error("= {text:?}: expected three numbers (x y z)")]
+    Triple { text: String },
 }
 
-fn parse_triple(text: &str) -> Result<[f64; 3], String> {
+pub fn parse_number(text: &str) -> Result<f64, NumberError> {
+    text.trim()
+        .parse::<f64>()
+        .map_err(|_| NumberError::NotANumber { text: text.to_string() })
+}
+
+fn parse_triple(text: &str) -> Result<[f64; 3], NumberError> {
     let parts: Vec<&str> = text.split_whitespace().collect();
     if parts.len() != 3 {
-        return Err(format!("= {text:?}: expected three numbers (x y z)"));
+        return Err(NumberError::Triple { text: text.to_string() });
     }
     let mut out = [0.0; 3];
     for (o, p) in out.iter_mut().zip(parts) {

@@ -340,7 +340,7 @@ impl<'a> Loader<'a> {
                     f.line,
                     &p.element(),
                     "motorNumber",
-                    &format!(
+                    format!(
                         "= {} is also used by the plugin of joint {:?}",
                         rotor.motor_number, other.joint
                     ),
@@ -352,7 +352,7 @@ impl<'a> Loader<'a> {
                     p.line,
                     &p.element(),
                     "jointName",
-                    &format!(
+                    format!(
                         "joint {:?} already has a motor plugin (motor {})",
                         other.joint, other.motor_number
                     ),
@@ -384,7 +384,7 @@ impl<'a> Loader<'a> {
                     p.line,
                     &p.element(),
                     "motorNumber",
-                    &format!(
+                    format!(
                         "motor numbers must be 0..{} without gaps; {} is missing",
                         rotors.len() - 1,
                         i
@@ -413,7 +413,7 @@ impl<'a> Loader<'a> {
                 (None, Some(d)) => return Ok(d),
                 (None, None) => return Err(invalid(self.file, p.line, &element, tag, "missing")),
             };
-            let v = parse_number(&f.text).map_err(|m| invalid(self.file, f.line, &element, tag, &m))?;
+            let v = parse_number(&f.text).map_err(|m| invalid(self.file, f.line, &element, tag, m))?;
             let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
             if !ok {
                 let what = if allow_zero {
@@ -426,7 +426,7 @@ impl<'a> Loader<'a> {
                     f.line,
                     &element,
                     tag,
-                    &format!("= {:?}: must be {what}", f.text),
+                    format!("= {:?}: must be {what}", f.text),
                 ));
             }
             Ok(v)
@@ -453,7 +453,7 @@ impl<'a> Loader<'a> {
                     joint_field.line,
                     &element,
                     "jointName",
-                    &format!("= {:?}: no such joint", joint_field.text),
+                    format!("= {:?}: no such joint", joint_field.text),
                 )
             })?;
         if !matches!(
@@ -465,7 +465,7 @@ impl<'a> Loader<'a> {
                 joint_field.line,
                 &element,
                 "jointName",
-                &format!("joint {:?} must be continuous (or revolute)", joint.name),
+                format!("joint {:?} must be continuous (or revolute)", joint.name),
             ));
         }
         let link_field = require("linkName")?;
@@ -475,7 +475,7 @@ impl<'a> Loader<'a> {
                 link_field.line,
                 &element,
                 "linkName",
-                &format!("= {:?}: no such link", link_field.text),
+                format!("= {:?}: no such link", link_field.text),
             ));
         }
         if joint.child.link != link_field.text {
@@ -484,7 +484,7 @@ impl<'a> Loader<'a> {
                 link_field.line,
                 &element,
                 "linkName",
-                &format!(
+                format!(
                     "= {:?} but joint {:?} moves link {:?}",
                     link_field.text, joint.name, joint.child.link
                 ),
@@ -500,7 +500,7 @@ impl<'a> Loader<'a> {
                     dir_field.line,
                     &element,
                     "turningDirection",
-                    &format!("= {:?}: expected cw or ccw", dir_field.text),
+                    format!("= {:?}: expected cw or ccw", dir_field.text),
                 ))
             }
         };
@@ -511,7 +511,7 @@ impl<'a> Loader<'a> {
                 num_field.line,
                 &element,
                 "motorNumber",
-                &format!("= {:?}: expected a whole number ≥ 0", num_field.text),
+                format!("= {:?}: expected a whole number ≥ 0", num_field.text),
             )
         })?;
 
@@ -562,14 +562,14 @@ impl<'a> Loader<'a> {
         for (name, value, line) in &ext.effects {
             let element = "<rotorsim><effects>";
             if name == "axial_thrust_loss_speed" {
-                let v = parse_number(value).map_err(|m| invalid(self.file, *line, element, name, &m))?;
+                let v = parse_number(value).map_err(|m| invalid(self.file, *line, element, name, m))?;
                 if !(v.is_finite() && v > 0.0) {
                     return Err(invalid(
                         self.file,
                         *line,
                         element,
                         name,
-                        &format!("= {value:?}: must be finite and positive (m/s)"),
+                        format!("= {value:?}: must be finite and positive (m/s)"),
                     ));
                 }
                 e.axial_thrust_loss_speed = Some(v);
@@ -584,7 +584,7 @@ impl<'a> Loader<'a> {
                         *line,
                         element,
                         name,
-                        &format!("= {value:?}: expected true or false"),
+                        format!("= {value:?}: expected true or false"),
                     ))
                 }
             };
@@ -610,7 +610,7 @@ impl<'a> Loader<'a> {
                     ext.body_drag_line,
                     "<rotorsim><body_drag>",
                     attr,
-                    &format!("= {v:?}: must be finite and not negative"),
+                    format!("= {v:?}: must be finite and not negative"),
                 ));
             }
             Ok(Vec3::from(v))
@@ -650,12 +650,12 @@ impl<'a> Loader<'a> {
                         };
                         let scale = scale.map(|s| Vec3::from(s.0)).unwrap_or(Vec3::new(1.0, 1.0, 1.0));
                         load_mesh(&self.dir.join(rel), scale)
-                            .map_err(|m| self.err("link", &link.name, "collision/geometry/mesh", m))?
+                            .map_err(|m| self.err("link", &link.name, "collision/geometry/mesh", m.to_string()))?
                     }
                 };
                 geometry
                     .validate()
-                    .map_err(|m| self.err("link", &link.name, "collision/geometry", m))?;
+                    .map_err(|m| self.err("link", &link.name, "collision/geometry", m.to_string()))?;
                 out.push(PlacedShape { name, pose, geometry });
             }
         }

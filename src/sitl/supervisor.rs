@@ -19,16 +19,47 @@ use crate::transport::ipc::remove_instance;
 use crate::transport::Instance;
 use crate::world::WorldModel;
 
+/// Why a SITL run did not complete. [`SitlError::World`], [`SitlError::Instance`] and
+/// [`SitlError::InstanceInUse`] are the user's input; the others are failures of the run.
 #[derive(Debug, Error)]
 pub enum SitlError {
-    #[error("{0}")]
-    Spawn(String),
+    #[error(transparent)]
+    World(#[from] crate::world::WorldError),
+    #[error("--instance {0}")]
+    Instance(#[from] crate::transport::names::InstanceIdError),
+    #[error("--instance {id}: in use by running processes ({}); pick another id", .alive.join(", "))]
+    InstanceInUse { id: String, alive: Vec<String> },
+    /// A process could not be started.
+    #[error("cannot start {process} ({}): {source}", .exe.display())]
+    Spawn {
+        process: String,
+        exe: PathBuf,
+        #[source]
+        source: std::io::Error,
+    },
+    #[error("cannot find the rotorsim executable: {0}")]
+    Executable(#[source] std::io::Error),
     #[error("{process} (pid {pid}) {how}")]
     ProcessFailed { process: String, pid: u32, how: String },
     #[error("interrupted")]
     Interrupted,
-    #[error("{0}")]
-    Summary(String),
+    /// The world's summary could not be read back.
+    #[error("{}: {source}", .path.display())]
+    Summary {
+        path: PathBuf,
+        #[source]
+        source: Box<dyn std::error::Error + Send + Sync>,
+    },
+}
+
+impl SitlError {
+    /// The run never started because of the user's input (exit code 2 in the CLI).
+    pub fn is_bad_input(&self) -> bool {
+        matches!(
+            self,
+            SitlError::World(_) | SitlError::Instance(_) | SitlError::InstanceInUse { .. } | SitlError::Spawn { .. }
+        )
+    }
 }
 
 #[derive(Debug, Clone)]
@@ -86,7 +117,11 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
         .stdout(Stdio::piped())
         .stderr(Stdio::piped())
         .spawn()
-        .map_err(|e| SitlError::Spawn(format!("cannot start {label} ({}): {e}", exe.display())))?;
+        .map_err(|source| SitlError::Spawn {
+            process: label.to_string(),
+            exe: exe.to_path_buf(),
+            source,
+        })?;
     let last_error = Arc::new(std::sync::Mutex::new(String::new()));
     let streams = [
         (
@@ -151,18 +186,15 @@ fn terminate(procs: &mut [Proc]) {
 
 /// Runs a world as separate processes; returns the world's summary.
 pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
-    let world = WorldModel::load(&opts.world).map_err(|e| SitlError::Spawn(e.to_string()))?;
+    let world = WorldModel::load(&opts.world)?;
     let instance = match &opts.instance {
         Some(id) => {
-            let i = Instance::new(id).map_err(SitlError::Spawn)?;
+            let i = Instance::new(id)?;
             // A run of this instance still going is not ours to clobber; one killed earlier
             // left only files, which are freed.
             let alive = crate::transport::ipc::alive_nodes_of(&i);
             if !alive.is_empty() {
-                return Err(SitlError::Spawn(format!(
-                    "--instance {id}: in use by running processes ({}); pick another id",
-                    alive.join(", ")
-                )));
+                return Err(SitlError::InstanceInUse { id: id.clone(), alive });
             }
             remove_instance(&i);
             i
@@ -170,8 +202,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
         None => Instance::unique(),
     };
     let _guard = InstanceGuard(instance.clone());
-    let exe =
-        std::env::current_exe().map_err(|e| SitlError::Spawn(format!("cannot find the rotorsim executable: {e}")))?;
+    let exe = std::env::current_exe().map_err(SitlError::Executable)?;
     let world_path = opts.world.display().to_string();
     let summary_path = opts
         .summary
@@ -287,10 +318,15 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
             .filter(|_| opts.summary.is_none());
         return Err(f);
     }
-    let text = std::fs::read_to_string(&summary_path)
-        .map_err(|e| SitlError::Summary(format!("{}: {e}", summary_path.display())))?;
+    let text = std::fs::read_to_string(&summary_path).map_err(|e| SitlError::Summary {
+        path: summary_path.clone(),
+        source: Box::new(e),
+    })?;
     if opts.summary.is_none() {
         let _ = std::fs::remove_file(&summary_path);
     }
-    serde_json::from_str(&text).map_err(|e| SitlError::Summary(format!("{}: {e}", summary_path.display())))
+    serde_json::from_str(&text).map_err(|e| SitlError::Summary {
+        path: summary_path.clone(),
+        source: Box::new(e),
+    })
 }

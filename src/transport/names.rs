@@ -62,6 +62,11 @@ impl Wake {
     }
 }
 
+/// An instance id that cannot name a run.
+#[derive(Debug, Clone, PartialEq, Eq, thiserror::Error)]
+#[error("instance id {0:?}: use 1–24 letters, digits, '-' or '_'")]
+pub struct InstanceIdError(pub String);
+
 /// Which run a process belongs to.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Instance {
@@ -70,15 +75,15 @@ pub struct Instance {
 
 impl Instance {
     /// An instance id: letters, digits, '-' and '_', at most 24 characters.
-    pub fn new(id: &str) -> Result<Instance, String> {
+    pub fn new(id: &str) -> Result<Instance, InstanceIdError> {
         if id.is_empty() || id.len() > 24 || !id.chars().all(|c| c.is_ascii_alphanumeric() || c == '-' || c == '_') {
-            return Err(format!("instance id {id:?}: use 1–24 letters, digits, '-' or '_'"));
+            return Err(InstanceIdError(id.to_string()));
         }
         Ok(Instance { id: id.to_string() })
     }
 
     /// From `--instance`, else `ROTORSIM_INSTANCE`, else "default".
-    pub fn from_arg_or_env(arg: Option<&str>) -> Result<Instance, String> {
+    pub fn from_arg_or_env(arg: Option<&str>) -> Result<Instance, InstanceIdError> {
         match arg {
             Some(a) => Instance::new(a),
             None => Instance::new(&std::env::var(INSTANCE_ENV).unwrap_or_else(|_| "default".into())),

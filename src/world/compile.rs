@@ -259,10 +259,10 @@ impl<'a> Compiler<'a> {
                 self.finite(&p, scale)?;
                 p.pop();
                 p.push(Seg::Key("file"));
-                load_mesh(&self.dir.join(file), Vec3::from(*scale)).map_err(|m| self.invalid(&p, m))?
+                load_mesh(&self.dir.join(file), Vec3::from(*scale)).map_err(|m| self.invalid(&p, m.to_string()))?
             }
         };
-        g.validate().map_err(|m| self.invalid(path, m))?;
+        g.validate().map_err(|m| self.invalid(path, m.to_string()))?;
         Ok(g)
     }
 
@@ -375,19 +375,10 @@ impl<'a> Compiler<'a> {
                 path.extend(e.path.into_iter().map(Seg::Field));
                 self.invalid(&path, e.message)
             })?;
-        let mission = v.mission.compile().map_err(|(field, message)| {
+        let mission = v.mission.compile().map_err(|e| {
             let mut path = vec![Key("vehicles"), Index(i), Key("mission")];
-            // "waypoints[2]": the key, then the index.
-            for seg in field.split('.') {
-                match seg
-                    .split_once('[')
-                    .and_then(|(k, i)| Some((k, i.strip_suffix(']')?.parse().ok()?)))
-                {
-                    Some((k, i)) => path.extend([Seg::Field(k.to_string()), Index(i)]),
-                    None => path.push(Seg::Field(seg.to_string())),
-                }
-            }
-            self.invalid(&path, message)
+            path.extend(e.path);
+            self.invalid(&path, e.message)
         })?;
         let autopilot = v.autopilot.compile(n).map_err(|(field, message)| {
             self.invalid(&[Key("vehicles"), Index(i), Key("autopilot"), Key(field)], message)

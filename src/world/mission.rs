@@ -3,6 +3,8 @@
 
 use serde::{Deserialize, Serialize};
 
+use super::spans::Seg;
+
 /// `[vehicles.mission]` as written.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
@@ -64,33 +66,71 @@ impl Default for MissionConfig {
     }
 }
 
+/// A rejected mission setting: the field path below `mission` and why.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MissionError {
+    /// Keys (and array indices) from `mission` down to the field.
+    pub path: Vec<Seg>,
+    /// Why the value is refused.
+    pub message: String,
+}
+
+impl MissionError {
+    fn at(path: &[Seg], message: String) -> Self {
+        MissionError {
+            path: path.to_vec(),
+            message,
+        }
+    }
+}
+
+impl std::fmt::Display for MissionError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        write!(f, "mission")?;
+        for seg in &self.path {
+            match seg {
+                Seg::Key(k) => write!(f, ".{k}")?,
+                Seg::Field(k) => write!(f, ".{k}")?,
+                Seg::Index(i) => write!(f, "[{i}]")?,
+            }
+        }
+        write!(f, " {}", self.message)
+    }
+}
+
+impl std::error::Error for MissionError {}
+
 impl MissionSection {
     /// Validates; errors name the field below `mission`.
-    pub fn compile(&self) -> Result<MissionConfig, (String, String)> {
-        let positive = |field: &str, v: f64| {
+    pub fn compile(&self) -> Result<MissionConfig, MissionError> {
+        use Seg::{Index, Key};
+        let positive = |path: &[Seg], v: f64| {
             if v.is_finite() && v > 0.0 {
                 Ok(v)
             } else {
-                Err((field.to_string(), format!("= {v}: must be finite and positive")))
+                Err(MissionError::at(path, format!("= {v}: must be finite and positive")))
             }
         };
         if let Some(a) = self.takeoff_altitude {
-            positive("takeoff_altitude", a)?;
+            positive(&[Key("takeoff_altitude")], a)?;
         }
         for (i, w) in self.waypoints.iter().enumerate() {
             if !w.iter().all(|c| c.is_finite()) {
-                return Err((format!("waypoints[{i}]"), format!("= {w:?}: must be finite")));
+                return Err(MissionError::at(
+                    &[Key("waypoints"), Index(i)],
+                    format!("= {w:?}: must be finite"),
+                ));
             }
         }
         let flip = match &self.flip {
             Some(f) => {
                 if let Some(a) = f.altitude {
-                    positive("flip.altitude", a)?;
+                    positive(&[Key("flip"), Key("altitude")], a)?;
                 }
-                let duration_s = positive("flip.duration", f.duration.unwrap_or(1.0))?;
+                let duration_s = positive(&[Key("flip"), Key("duration")], f.duration.unwrap_or(1.0))?;
                 if !(0.5..=3.0).contains(&duration_s) {
-                    return Err((
-                        "flip.duration".into(),
+                    return Err(MissionError::at(
+                        &[Key("flip"), Key("duration")],
                         format!("= {duration_s}: plan a flip of 0.5 to 3 s"),
                     ));
                 }
@@ -109,13 +149,13 @@ impl MissionSection {
                     if h.is_finite() && h >= 0.0 {
                         Ok(h)
                     } else {
-                        Err(("hold".to_string(), format!("= {h}: must not be negative")))
+                        Err(MissionError::at(&[Key("hold")], format!("= {h}: must not be negative")))
                     }
                 })
                 .transpose()?
                 .unwrap_or(1.0),
             waypoints: self.waypoints.clone(),
-            acceptance_radius: positive("acceptance_radius", self.acceptance_radius.unwrap_or(0.2))?,
+            acceptance_radius: positive(&[Key("acceptance_radius")], self.acceptance_radius.unwrap_or(0.2))?,
             flip,
             land: self.land,
         })
