@@ -20,6 +20,12 @@ pub fn pressure_at(h_m: f64) -> f64 {
     P0_PA * (1.0 - h_m / H_SCALE_M).powf(EXPONENT)
 }
 
+/// Metres of altitude per pascal at ISA pressure `p` (the magnitude of the derivative of
+/// [`altitude_from_pressure`]), m/Pa: converts a pressure noise into an altitude noise.
+pub fn altitude_per_pascal(p_pa: f64) -> f64 {
+    H_SCALE_M / (EXPONENT * P0_PA) * (p_pa / P0_PA).powf(1.0 / EXPONENT - 1.0)
+}
+
 /// Altitude above mean sea level of ISA pressure `p`, m (SPEC.md §5).
 pub fn altitude_from_pressure(p_pa: f64) -> f64 {
     H_SCALE_M * (1.0 - (p_pa / P0_PA).powf(1.0 / EXPONENT))
