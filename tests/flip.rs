@@ -1,6 +1,6 @@
 //! The showpiece in lockstep SITL: the default world's iLQR flip, flown by separate world,
-//! estimator (EKF) and controller processes, meets the acceptance figures (issue 5) and the
-//! estimator's through-the-flip figures (issue 4), then lands. The same seed gives the
+//! estimator (EKF) and controller processes, meets the flip acceptance figures (README) and the
+//! estimator's through-the-flip figures (README, "Measured figures"), then lands. The same seed gives the
 //! checked-in flip report, in one process and across processes: any change of behaviour shows
 //! up in review as a change of `tests/data/flip_default.json` (rewrite it with
 //! `ROTORSIM_BLESS=1 cargo test --release --test flip`).

@@ -1,4 +1,4 @@
-//! The iLQR trajectory optimiser and its quadrotor model (issue 5, part 3).
+//! The iLQR trajectory optimiser and its quadrotor model.
 //!
 //! Claims checked here:
 //! - the analytic Jacobians A = ∂x⁺/∂δx, B = ∂x⁺/∂u (error-state coordinates, right
@@ -7,7 +7,7 @@
 //!   sparsity the backward pass relies on;
 //! - one 20 ms step of the controller model agrees with the world's own integrator (RK4 at
 //!   1 kHz, `sim::dynamics`) to the documented error, far better than the thesis's explicit Euler;
-//! - the thesis's cost as written (raw quaternion components, SPEC.md §7) reproduces issue 5's
+//! - the thesis's cost as written (raw quaternion components, SPEC.md §7) reproduces the thesis's
 //!   finding: J ≈ 8186 and only ≈ 102° of roll; ≈ 317° with R/100;
 //! - the flip objective plans a full 360° roll of the X quad that ends upright and at rest
 //!   near the start, drifting less than 8 cm sideways, inside the control box, at N = 115
@@ -38,7 +38,7 @@ const STEP_POS_TOL_M: f64 = 1e-4;
 const STEP_VEL_TOL_M_S: f64 = 2e-3;
 const STEP_ATT_TOL_RAD: f64 = 1e-3;
 const STEP_RATE_TOL_RAD_S: f64 = 2e-3;
-/// Thesis reproduction: issue 5's figures and how close we must come.
+/// Thesis reproduction: the thesis's figures and how close we must come.
 const THESIS_J: f64 = 8186.0;
 const THESIS_J_REL_TOL: f64 = 0.02;
 const THESIS_ROLL_DEG: (f64, f64) = (90.0, 115.0);
@@ -50,7 +50,7 @@ const FLIP_MAX_FINAL_RATE_RAD_S: f64 = 0.5;
 const FLIP_MAX_FINAL_SPEED_M_S: f64 = 0.5;
 const FLIP_MAX_FINAL_POSITION_ERROR_M: f64 = 0.3;
 const FLIP_MAX_ALTITUDE_LOSS_M: f64 = 0.5;
-/// Sideways drift of the plan (issue 5 asks ≤ 0.15 m in closed loop; the plan leaves room for
+/// Sideways drift of the plan (the flip acceptance asks ≤ 0.15 m in closed loop; the plan leaves room for
 /// the estimator's errors).
 const FLIP_MAX_HORIZONTAL_DEVIATION_M: f64 = 0.08;
 /// Iterations a warm-started re-solve after a one-step shift may take: typically 3; the first

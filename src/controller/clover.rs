@@ -100,7 +100,7 @@ mod tests {
         )))
         .unwrap();
         let a = peak_roll_acceleration(&m);
-        // Issue 5: "the X layout gives at most ≈ 31 rad/s²".
+        // The X layout of the reference quad gives at most ≈ 31 rad/s² of roll acceleration.
         assert!((a - 30.8).abs() < 0.2, "{a}");
     }
 }

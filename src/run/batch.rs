@@ -19,7 +19,7 @@ use crate::record::flip::FlipReport;
 use crate::world::file::GustProfile;
 use crate::world::{EventKind, ScheduledEvent, WorldModel};
 
-/// The acceptance of issue 5 for one flip.
+/// The flip acceptance figures (README "The flip") for one flip.
 pub const MAX_ALTITUDE_LOSS_M: f64 = 0.5;
 pub const MAX_HORIZONTAL_DEVIATION_M: f64 = 0.15;
 pub const MAX_OVER_ROTATION_DEG: f64 = 10.0;

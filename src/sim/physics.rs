@@ -2,12 +2,13 @@
 //! rapier's (glam DVec3/DQuat of rapier3d-f64) here and nowhere else.
 //!
 //! # How the step is split between rotorsim and rapier
-//! rapier never sees a force: gravity is zero in rapier and rotorsim applies every force as a
-//! velocity kick it computes itself (see `sim::step`). rapier performs the drift
-//! (x += dt·v, q ← exp(dt·ω) q about the centre of mass), collision detection and the contact
-//! solve. One solver substep per step (`num_solver_iterations = 1`) keeps the drift exactly
-//! one dt long, which the kick-drift-kick integrator relies on; at 1 kHz that is still four
-//! times rapier's default substep rate.
+//! rapier never sees a force: gravity is zero in rapier and rotorsim computes every motion
+//! itself (see `sim::step`). In free flight rotorsim integrates the step with RK4 and hands
+//! rapier the constant velocities that carry the body exactly to the RK4 pose; rapier's drift
+//! (x += dt·v, q ← normalise((1, ½ω dt) ⊗ q)) then lands on it, and rapier only detects
+//! collisions. In contact rotorsim applies a symplectic-Euler velocity kick and rapier's solver
+//! corrects it. One solver substep per step (`num_solver_iterations = 1`) keeps the drift
+//! exactly one dt long; at 1 kHz that is still four times rapier's default substep rate.
 
 use rapier3d::prelude::*;
 

@@ -110,7 +110,7 @@ pub struct BridgeReport {
     pub stop: String,
     /// Wall time from a servo packet's arrival to its reply leaving, per new frame.
     pub latency: Option<LockstepStats>,
-    /// Warnings and events in order (the first [`MESSAGES_KEPT`]).
+    /// Warnings and events in order (the first 200).
     pub messages: Vec<String>,
 }
 

@@ -304,7 +304,7 @@ impl RawWeights {
 /// z = [p, v, q_w, q_x, q_y, q_z, ω] (13), ℓ = (z − z_r)ᵀ Q (z − z_r) + (u − u_r)ᵀ R (u − u_r).
 /// It is *not* a proper attitude cost — q and −q are the same attitude but far apart in these
 /// components (SPEC.md §7) — and exists to reproduce the thesis. Rotor speeds are not weighted.
-/// Derivative of q wrt δθ: ∂(q ⊗ Exp(δθ))/∂δθ = ½ [−q_vᵀ; q_w I + [q_v]×].
+/// Derivative of q wrt δθ: ∂(q ⊗ Exp(δθ))/∂δθ = ½ [−q_vᵀ; q_w I + \[q_v\]×].
 #[derive(Debug, Clone, PartialEq)]
 pub struct RawQuaternionCost {
     states: Vec<QuadState>,

@@ -14,7 +14,7 @@
 //!    Q_x = ℓ_x + Aᵀ V_x, Q_u = ℓ_u + Bᵀ V_x, Q_xx = ℓ_xx + Aᵀ V_xx A,
 //!    Q_uu = ℓ_uu + Bᵀ V_xx B, Q_ux = ℓ_ux + Bᵀ V_xx A;
 //!    the feedforward k solves the box QP min ½ δuᵀ(Q_uu + μI)δu + Q_uᵀδu,
-//!    u_min − u_k ≤ δu ≤ u_max − u_k by projected Newton (Tassa 2014 Alg. 3, [`boxqp`]); the
+//!    u_min − u_k ≤ δu ≤ u_max − u_k by projected Newton (Tassa 2014 Alg. 3, module `boxqp`); the
 //!    feedback K = −(Q_uu + μI)_ff⁻¹ Q_ux,f acts on the free (unclamped) controls only, 0 on the
 //!    clamped ones; V_x = Q_x + Kᵀ Q_uu k + Kᵀ Q_u + Q_uxᵀ k,
 //!    V_xx = Q_xx + Kᵀ Q_uu K + Kᵀ Q_ux + Q_uxᵀ K; expected change ΔJ(α) = α Σ kᵀQ_u + ½α² Σ kᵀQ_uu k.

@@ -8,7 +8,7 @@ use crate::controller::model::{Control, ErrorState, Integrator, QuadModel, QuadS
 use crate::math::{attitude, so3, Quat, Vec3};
 use crate::model::VehicleModel;
 
-/// The thesis's flip problem (thesis §2.4, issue 5): cost on raw quaternion components, roll
+/// The thesis's flip problem (thesis §2.4): cost on raw quaternion components, roll
 /// reference rising linearly 0 → 2π over `flip_duration_s`, hover start.
 ///
 /// Defaults (the reproduction mode): Q, R = 1e-3 I, Q_f as written (SPEC.md §7) with no ½
@@ -156,7 +156,7 @@ pub struct ThesisReport {
 /// (bang-bang in acceleration) roll reference, and a recovery to hover at the start point —
 /// with as little sideways drift as the physics allows (below).
 ///
-/// Why these durations (SPEC.md §3 quad, issue 5): a rest-to-rest 2π roll in T needs a peak roll
+/// Why these durations (SPEC.md §3 quad): a rest-to-rest 2π roll in T needs a peak roll
 /// acceleration 4·2π/T² — 25 rad/s² for T = 1 s against ≈ 31 rad/s² available (two rotors at
 /// w_max, two stopped) — so T = 1.1 s (21 rad/s²) leaves margin for thrust and motor lag. While
 /// inverted the thrust cannot hold altitude, so the plan climbs first (≈ g T/2 upwards at the
