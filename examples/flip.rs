@@ -31,7 +31,7 @@ fn main() -> std::process::ExitCode {
         println!("peak body roll rate {peak_roll_rate:.1} rad/s");
         match summary.flip.first() {
             Some(f) if f.completed => Ok(()),
-            Some(_) => Err("the flip did not complete a full rotation".into()),
+            Some(f) => Err(format!("the flip failed: {}", f.failure.map_or("?", |x| x.describe()))),
             None => Err("no flip was flown".into()),
         }
     })

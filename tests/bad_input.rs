@@ -285,6 +285,8 @@ fn the_cli_reports_bad_input_in_one_line_with_exit_code_2() {
 fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
     let world = repo_path("worlds/hover.toml");
     let w = world.to_str().unwrap();
+    let flip_world = repo_path("worlds/default.toml");
+    let d = flip_world.to_str().unwrap();
     let cases: &[(&[&str], &str)] = &[
         (&["sitl", w, "--speed", "0"], "--speed"),
         (&["sitl", w, "--speed=-1"], "--speed"),
@@ -326,6 +328,17 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         (&["batch", w, "--jobs", "0"], "--jobs"),
         (&["batch", w, "--mismatch", "1.5"], "mismatch half-width"),
         (&["batch", w, "--gust", "-1"], "the gust must be"),
+        (
+            &["batch", d, "--condition", "gust-5"],
+            "not one of default, gust-4, gust-6, mismatch-20",
+        ),
+        (&["batch", d, "--wind", "1,2"], "--wind"),
+        (&["batch", d, "--wind", "1,2,99"], "three speeds in [-30, 30] m/s"),
+        (&["batch", d, "--suite", "--gust", "3"], "cannot be used with"),
+        (
+            &["batch", d, "--vehicle", "/no/such.urdf"],
+            "--vehicle /no/such.urdf: no such file",
+        ),
         (&["sitl", w, "--estimator", "ekff"], "a similar value exists: 'ekf'"),
         // clap's details folded into the line: which arguments are missing, what is possible.
         (&["replay", w], "not provided: --commands <COMMANDS> --out <OUT>"),

@@ -6,7 +6,7 @@
 mod common;
 
 use common::repo_path;
-use rotorsim::run::batch::{batch, variations, varied_world, BatchOptions, BatchReport};
+use rotorsim::run::batch::{batch, variations, varied_world, BatchCondition, BatchOptions, BatchReport};
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::world::{EventKind, WorldModel};
 
@@ -16,8 +16,7 @@ fn options(runs: usize) -> BatchOptions {
         seed: 1,
         controllers: vec![ControllerKind::Mission, ControllerKind::Clover],
         estimator: EstimatorKind::Ekf,
-        mismatch: 0.1,
-        gust_m_s: 2.0,
+        condition: BatchCondition::default(),
         jobs: 2,
         log_dir: None,
     }
@@ -34,7 +33,7 @@ fn stats<'a>(r: &'a BatchReport, controller: &str) -> &'a rotorsim::run::batch::
 fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_baseline() {
     let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
     let opts = options(10);
-    let report = batch(&world, &opts, &|_, _| {});
+    let report = batch(&world, &opts, &|_, _| {}).unwrap();
     assert_eq!(report.runs.len(), 20, "10 variations × 2 controllers");
     for r in &report.runs {
         assert!(
@@ -55,23 +54,70 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     // past 360° (without it: median 10°, up to 17°).
     let max = |d: &Option<rotorsim::run::batch::Distribution>| d.as_ref().expect("flip figures").max;
     assert!(max(&ilqr.over_rotation_deg) <= 10.0, "{:?}", ilqr.over_rotation_deg);
-    assert!(max(&ilqr.time_to_upright_s) <= 0.5, "{:?}", ilqr.time_to_upright_s);
+    assert!(
+        max(&ilqr.time_to_restabilise_s) <= 0.5,
+        "{:?}",
+        ilqr.time_to_restabilise_s
+    );
 
-    // The same seed gives the same batch (runs finish in any order; the report is sorted).
-    let again = batch(&world, &opts, &|_, _| {});
+    // The same seed gives the same batch, run for run, whatever the threads do: every run
+    // depends only on the seed, its index and the condition (one thread here, two above).
+    let again = batch(&world, &BatchOptions { jobs: 1, ..opts }, &|_, _| {}).unwrap();
     let flips = |r: &BatchReport| {
         r.runs
             .iter()
             .map(|x| {
-                (
-                    x.variation,
-                    x.controller.clone(),
-                    x.flip.as_ref().map(|f| f.over_rotation_deg),
-                )
+                let mut v = serde_json::to_value(x).unwrap();
+                if let Some(t) = v.pointer_mut("/flip/timing") {
+                    *t = serde_json::Value::Null;
+                }
+                v
             })
             .collect::<Vec<_>>()
     };
     assert_eq!(flips(&report), flips(&again));
+}
+
+/// The conditions are named options: a vehicle swapped in (physics and the controller's model,
+/// at its own hover speed), wind added, and both in the report's `condition`.
+#[test]
+fn a_condition_swaps_the_vehicle_adds_wind_and_is_named_in_the_report() {
+    use rotorsim::run::batch::{condition_world, standard_condition, standard_conditions};
+    let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
+    let names: Vec<String> = standard_conditions().into_iter().map(|c| c.name).collect();
+    assert_eq!(names, ["default", "gust-4", "gust-6", "mismatch-20"]);
+    let gust6 = standard_condition("gust-6").unwrap();
+    assert_eq!(
+        (gust6.gust_m_s, gust6.limits.horizontal_deviation_m, gust6.target_within),
+        (6.0, 0.25, Some(0.9))
+    );
+    let c = BatchCondition {
+        name: "x500-windy".into(),
+        wind_m_s: [1.0, -0.5, 0.0],
+        vehicle: Some(repo_path("models/x500.urdf")),
+        ..BatchCondition::default()
+    };
+    let w = condition_world(&world, &c).unwrap();
+    let v = &w.vehicles[0];
+    assert_eq!(v.model.name, "x500");
+    assert_eq!(v.model, v.nominal, "the controller knows the swapped-in vehicle");
+    let hover = v.model.hover_speed(w.gravity_w.norm());
+    assert!(
+        v.rotor_speeds.iter().all(|s| (s - hover).abs() < 1e-9),
+        "{:?}",
+        v.rotor_speeds
+    );
+    assert_eq!(w.wind_w, world.wind_w + rotorsim::math::Vec3::new(1.0, -0.5, 0.0));
+    let opts = BatchOptions {
+        controllers: vec![ControllerKind::Mission],
+        condition: c.clone(),
+        ..options(1)
+    };
+    let report = batch(&world, &opts, &|_, _| {}).unwrap();
+    let json = serde_json::to_value(&report).unwrap();
+    assert_eq!(json["condition"]["name"], "x500-windy");
+    assert_eq!(json["condition"]["wind_m_s"], serde_json::json!([1.0, -0.5, 0.0]));
+    assert!(report.runs[0].error.is_none(), "{:?}", report.runs[0]);
 }
 
 #[test]
@@ -173,7 +219,7 @@ fn with_a_log_dir_every_run_leaves_its_log() {
         log_dir: Some(dir.clone()),
         ..options(2)
     };
-    let report = batch(&world, &opts, &|_, _| {});
+    let report = batch(&world, &opts, &|_, _| {}).unwrap();
     let logs: Vec<String> = (0..2)
         .map(|i| std::fs::read_to_string(dir.join(format!("mission-{i}.csv"))))
         .collect::<Result<_, _>>()

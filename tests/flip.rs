@@ -1,5 +1,5 @@
 //! The showpiece in lockstep SITL: the default world's iLQR flip, flown by separate world,
-//! estimator (EKF) and controller processes, meets the acceptance figures (issue 5) and the
+//! estimator (EKF) and controller processes, meets the acceptance figures hover to hover (issue 17) and the
 //! estimator's through-the-flip figures (issue 4), then lands. The same seed gives the
 //! checked-in flip report, in one process and across processes: any change of behaviour shows
 //! up in review as a change of `tests/data/flip_default.json` (rewrite it with
@@ -15,6 +15,7 @@ use common::repo_path;
 use procs::{patient_world, TempDir, TestInstance};
 use rotorsim::record::flip::FlipReport;
 use rotorsim::record::RunSummary;
+use rotorsim::run::batch::FlipLimits;
 use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
 use rotorsim::run::{recorder::RecordPaths, run_in_process};
 use rotorsim::world::WorldModel;
@@ -75,14 +76,13 @@ fn the_default_flip_in_lockstep_sitl_on_the_ekf_meets_acceptance_and_lands() {
     assert_eq!(s.mode, "sitl");
     let f = s.flip.first().expect("a flip report");
     assert!(f.completed, "{f:?}");
-    assert!(f.altitude_loss_m <= 0.5, "altitude loss {} m", f.altitude_loss_m);
-    assert!(
-        f.max_horizontal_deviation_m <= 0.15,
-        "horizontal deviation {} m",
-        f.max_horizontal_deviation_m
-    );
-    assert!(f.over_rotation_deg <= 10.0, "over-rotation {} deg", f.over_rotation_deg);
-    assert!(f.time_to_upright_s <= 0.5, "upright after {} s", f.time_to_upright_s);
+    // Hover to hover (record::flip): the issue-17 limits, the climb as flown before the
+    // planner flies closer to the limit.
+    let limits = FlipLimits {
+        climb_m: 2.0,
+        ..FlipLimits::default()
+    };
+    assert_eq!(limits.violations(f), Vec::<String>::new(), "{f:?}");
     // Then it lands: at rest on its legs at the end.
     let v = &s.vehicles[0];
     let speed = v.final_velocity_m_s.iter().map(|x| x * x).sum::<f64>().sqrt();
@@ -130,5 +130,51 @@ fn a_fixed_seed_gives_the_checked_in_flip_report() {
     assert_eq!(
         first, checked_in,
         "the flip changed; if on purpose, bless it and review the diff"
+    );
+}
+
+/// `flip.png` marks the window of the run's own flip report: the plot recomputes it from the
+/// logged ground truth and phases with the same tracker, and gets the same figures.
+#[cfg(feature = "plot")]
+#[test]
+fn the_flip_plot_marks_the_window_the_flip_report_measured() {
+    let dir = std::env::temp_dir().join(format!("rotorsim-flip-plot-{}", std::process::id()));
+    std::fs::create_dir_all(&dir).unwrap();
+    let log = dir.join("log.csv");
+    let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
+    let components = Components::built_in(&world, EstimatorKind::Ekf, ControllerKind::Mission).unwrap();
+    let paths = RecordPaths {
+        log: Some(log.clone()),
+        ..Default::default()
+    };
+    let s = run_in_process(world, components, &paths).unwrap();
+    let from_log = rotorsim::record::plot::flips_from_log(&log).unwrap();
+    let written = rotorsim::record::plot::plot_run(&dir).unwrap();
+    std::fs::remove_dir_all(&dir).ok();
+    assert!(written.iter().any(|p| p.ends_with("flip.png")), "{written:?}");
+    let (run, plot) = (s.flip.first().unwrap(), from_log.first().unwrap());
+    assert_eq!(
+        (run.start_s, run.rotation_s, run.duration_s, run.window_s, run.failure),
+        (
+            plot.start_s,
+            plot.rotation_s,
+            plot.duration_s,
+            plot.window_s,
+            plot.failure
+        )
+    );
+    assert_eq!(
+        (
+            run.altitude_loss_m,
+            run.max_climb_m,
+            run.max_horizontal_deviation_m,
+            run.over_rotation_deg
+        ),
+        (
+            plot.altitude_loss_m,
+            plot.max_climb_m,
+            plot.max_horizontal_deviation_m,
+            plot.over_rotation_deg
+        )
     );
 }

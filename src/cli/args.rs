@@ -186,7 +186,8 @@ pub enum Command {
         #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
     },
-    /// Monte-Carlo flips with model mismatch, noise seeds and a gust, per controller, in parallel.
+    /// Monte-Carlo flips with model mismatch, noise seeds and a gust, per controller, in parallel;
+    /// `--suite` runs the standard conditions for the world's vehicle and the x500 in one table.
     Batch {
         #[arg(default_value = "worlds/default.toml")]
         world: PathBuf,
@@ -201,12 +202,29 @@ pub enum Command {
         controllers: Vec<ControllerKind>,
         #[arg(long, value_parser = estimator_kind(), default_value = "ekf")]
         estimator: EstimatorKind,
-        /// Mass / inertia / kf mismatch half-width in [0, 0.5) (0.1 = ±10 %).
-        #[arg(long, default_value_t = 0.1, value_parser = mismatch_fraction, allow_negative_numbers = true)]
-        mismatch: f64,
-        /// Peak gust, m/s (0 for none).
-        #[arg(long, default_value_t = 2.0, value_parser = gust_speed, allow_negative_numbers = true)]
-        gust: f64,
+        /// A standard condition: default (±10 % mismatch, 2 m/s gust), gust-4, gust-6 (deviation
+        /// limit 0.25 m), mismatch-20; the options below change it.
+        #[arg(long, conflicts_with = "suite")]
+        condition: Option<String>,
+        /// The condition's name in batch.json (default: the standard one's, `-custom` if changed).
+        #[arg(long, conflicts_with = "suite")]
+        name: Option<String>,
+        /// Mass / inertia / kf mismatch half-width in [0, 0.5) (0.1 = ±10 %; default: the condition's).
+        #[arg(long, value_parser = mismatch_fraction, allow_negative_numbers = true, conflicts_with = "suite")]
+        mismatch: Option<f64>,
+        /// Peak gust, m/s (0 for none; default: the condition's).
+        #[arg(long, value_parser = gust_speed, allow_negative_numbers = true, conflicts_with = "suite")]
+        gust: Option<f64>,
+        /// Steady wind added to the world's, m/s: X,Y,Z (world ENU).
+        #[arg(long, value_parser = wind_vector, allow_negative_numbers = true, conflicts_with = "suite")]
+        wind: Option<[f64; 3]>,
+        /// Fly this URDF in place of the world's vehicle (its physics and the controller's model).
+        #[arg(long, conflicts_with = "suite")]
+        vehicle: Option<PathBuf>,
+        /// Run the standard suite: every standard condition for the world's vehicle and for
+        /// x500.urdf beside its model, iLQR and Clover side by side, one table (+ suite.json).
+        #[arg(long)]
+        suite: bool,
         /// Parallel runs (default: the number of CPUs).
         #[arg(long, value_parser = job_count)]
         jobs: Option<usize>,
@@ -315,6 +333,18 @@ fn gust_speed(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
         Ok(v) if (0.0..=50.0).contains(&v) => Ok(v),
         _ => Err("the gust must be a speed in [0, 50] m/s".into()),
+    }
+}
+
+/// `--wind X,Y,Z`: three components, m/s, each in [−30, 30].
+fn wind_vector(s: &str) -> Result<[f64; 3], String> {
+    let parts: Vec<Option<f64>> = s
+        .split(',')
+        .map(|p| p.trim().parse::<f64>().ok().filter(|v| (-30.0..=30.0).contains(v)))
+        .collect();
+    match parts.as_slice() {
+        [Some(x), Some(y), Some(z)] => Ok([*x, *y, *z]),
+        _ => Err("the wind must be X,Y,Z: three speeds in [-30, 30] m/s".into()),
     }
 }
 

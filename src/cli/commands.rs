@@ -412,15 +412,78 @@ pub struct BatchArgs {
     pub seed: u64,
     pub controllers: Vec<ControllerKind>,
     pub estimator: EstimatorKind,
-    pub mismatch: f64,
-    pub gust: f64,
+    /// A standard condition by name (default: `default`), changed by the options below.
+    pub condition: Option<String>,
+    pub name: Option<String>,
+    pub mismatch: Option<f64>,
+    pub gust: Option<f64>,
+    pub wind: Option<[f64; 3]>,
+    pub vehicle: Option<PathBuf>,
+    /// Run the standard suite (every standard condition, the world's vehicle and the x500).
+    pub suite: bool,
     pub jobs: Option<usize>,
     pub run_dir: Option<PathBuf>,
     pub logs: bool,
 }
 
+/// The condition the arguments ask for: a standard one, with what was given changed.
+fn batch_condition(a: &BatchArgs) -> Result<rotorsim::run::batch::BatchCondition, Failure> {
+    use rotorsim::run::batch::{standard_condition, standard_conditions};
+    let base = a.condition.as_deref().unwrap_or("default");
+    let mut c = standard_condition(base).ok_or_else(|| {
+        let names: Vec<String> = standard_conditions().into_iter().map(|c| c.name).collect();
+        Failure::BadInput(format!("--condition {base:?}: not one of {}", names.join(", ")))
+    })?;
+    let changed = a.mismatch.is_some() || a.gust.is_some() || a.wind.is_some() || a.vehicle.is_some();
+    if let Some(m) = a.mismatch {
+        c.mismatch = m;
+    }
+    if let Some(g) = a.gust {
+        c.gust_m_s = g;
+    }
+    if let Some(w) = a.wind {
+        c.wind_m_s = w;
+    }
+    if let Some(v) = &a.vehicle {
+        if !v.is_file() {
+            return Err(Failure::BadInput(format!("--vehicle {}: no such file", v.display())));
+        }
+        load_vehicle(v).map_err(|e| Failure::BadInput(format!("--vehicle: {e}")))?;
+        c.vehicle = Some(v.clone());
+    }
+    if changed {
+        // Not the standard condition any more: its target does not apply.
+        c.target_within = None;
+        c.name = format!("{}-custom", c.name);
+    }
+    if let Some(n) = &a.name {
+        c.name = n.clone();
+    }
+    Ok(c)
+}
+
+fn progress_bar(total: u64, verbosity: Verbosity) -> indicatif::ProgressBar {
+    let bar = if verbosity == Verbosity::Quiet {
+        indicatif::ProgressBar::hidden()
+    } else {
+        indicatif::ProgressBar::new(total)
+    };
+    bar.set_style(
+        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
+            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
+    );
+    bar
+}
+
+fn write_json(path: &Path, value: &impl serde::Serialize) -> Outcome {
+    let text = serde_json::to_string_pretty(value).map_err(|e| Failure::Run(e.to_string()))?;
+    std::fs::write(path, text + "\n").map_err(|e| Failure::Run(format!("{}: {e}", path.display())))
+}
+
 pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
-    use rotorsim::run::batch::{batch, table, BatchOptions};
+    use rotorsim::run::batch::{
+        batch, standard_conditions, suite_table, table, BatchCondition, BatchOptions, SuiteBatch,
+    };
     let w = load_world(&a.world)?;
     // Every figure of a batch is about the flip: refuse a batch that cannot fly one.
     if w.vehicles[0].mission.flip.is_none() {
@@ -438,52 +501,102 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     for &kind in &a.controllers {
         check_controller(&a.world, &w, kind, 0..w.vehicles.len())?;
     }
+    // The suite: every standard condition for the world's vehicle, then for the x500 beside it.
+    let conditions: Vec<(String, BatchCondition)> = if a.suite {
+        let x500 = w.vehicles[0].model.source.with_file_name("x500.urdf");
+        if !x500.is_file() {
+            return Err(Failure::BadInput(format!(
+                "--suite flies the x500 too, and {} is not there",
+                x500.display()
+            )));
+        }
+        let own = w.vehicles[0].model.name.clone();
+        let mut all: Vec<(String, BatchCondition)> =
+            standard_conditions().into_iter().map(|c| (own.clone(), c)).collect();
+        all.extend(standard_conditions().into_iter().map(|c| {
+            (
+                "x500".to_string(),
+                BatchCondition {
+                    name: c.name.clone(),
+                    vehicle: Some(x500.clone()),
+                    ..c
+                },
+            )
+        }));
+        all
+    } else {
+        let c = batch_condition(&a)?;
+        let vehicle = match &c.vehicle {
+            Some(v) => v
+                .file_stem()
+                .map(|s| s.to_string_lossy().into_owned())
+                .unwrap_or_default(),
+            None => w.vehicles[0].model.name.clone(),
+        };
+        vec![(vehicle, c)]
+    };
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
-    let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-batch", w.name))?;
-    let log_dir = if a.logs {
-        let d = dir.path.join("runs");
-        std::fs::create_dir_all(&d).map_err(|e| Failure::Run(format!("{}: {e}", d.display())))?;
-        Some(d)
-    } else {
-        None
-    };
-    let opts = BatchOptions {
-        runs: a.runs,
-        seed: a.seed,
-        controllers: a.controllers,
-        estimator: a.estimator,
-        mismatch: a.mismatch,
-        gust_m_s: a.gust,
-        jobs,
-        log_dir,
-    };
-    let total = (opts.runs * opts.controllers.len()) as u64;
-    let bar = if verbosity == Verbosity::Quiet {
-        indicatif::ProgressBar::hidden()
-    } else {
-        indicatif::ProgressBar::new(total)
-    };
-    bar.set_style(
-        indicatif::ProgressStyle::with_template("{bar:40} {pos}/{len} runs, {elapsed} elapsed, ETA {eta}")
-            .unwrap_or_else(|_| indicatif::ProgressStyle::default_bar()),
-    );
-    let report = batch(&w, &opts, &|done, _| bar.set_position(done as u64));
-    bar.finish_and_clear();
-    print!("{}", table(&report));
-    for r in report.runs.iter().filter(|r| r.error.is_some()) {
-        println!(
-            "run {} ({}): {}",
-            r.variation,
-            r.controller,
-            r.error.as_deref().unwrap_or("")
-        );
+    let tag = if a.suite { "suite" } else { "batch" };
+    let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-{tag}", w.name))?;
+    let mut batches = Vec::new();
+    let total = (a.runs * a.controllers.len() * conditions.len()) as u64;
+    let bar = progress_bar(total, verbosity);
+    for (k, (vehicle, condition)) in conditions.into_iter().enumerate() {
+        let sub = if a.suite {
+            dir.path.join(format!("{vehicle}-{}", condition.name))
+        } else {
+            dir.path.clone()
+        };
+        std::fs::create_dir_all(&sub).map_err(|e| Failure::Run(format!("{}: {e}", sub.display())))?;
+        let log_dir = if a.logs {
+            let d = sub.join("runs");
+            std::fs::create_dir_all(&d).map_err(|e| Failure::Run(format!("{}: {e}", d.display())))?;
+            Some(d)
+        } else {
+            None
+        };
+        let opts = BatchOptions {
+            runs: a.runs,
+            seed: a.seed,
+            controllers: a.controllers.clone(),
+            estimator: a.estimator,
+            condition,
+            jobs,
+            log_dir,
+        };
+        let done_before = (k * a.runs * a.controllers.len()) as u64;
+        let report = batch(&w, &opts, &|done, _| bar.set_position(done_before + done as u64))
+            .map_err(|e| Failure::BadInput(e.to_string()))?;
+        if !a.suite {
+            bar.finish_and_clear();
+            print!("{}", table(&report));
+        }
+        for r in report.runs.iter().filter(|r| r.error.is_some()) {
+            println!(
+                "{vehicle} {} run {} ({}): {}",
+                report.condition.name,
+                r.variation,
+                r.controller,
+                r.error.as_deref().unwrap_or("")
+            );
+        }
+        write_json(&sub.join("batch.json"), &report)?;
+        batches.push(SuiteBatch { vehicle, report });
     }
-    let path = dir.path.join("batch.json");
-    let text = serde_json::to_string_pretty(&report).map_err(|e| Failure::Run(e.to_string()))?;
-    std::fs::write(&path, text + "\n").map_err(|e| Failure::Run(format!("{}: {e}", path.display())))?;
-    println!("batch report: {}", path.display());
+    bar.finish_and_clear();
+    if a.suite {
+        print!("{}", suite_table(&batches));
+        let path = dir.path.join("suite.json");
+        write_json(&path, &batches)?;
+        println!(
+            "suite report: {} (and one batch.json per condition beside it)",
+            path.display()
+        );
+    } else {
+        println!("batch report: {}", dir.path.join("batch.json").display());
+    }
     Ok(())
 }
 

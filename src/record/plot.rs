@@ -1,6 +1,7 @@
 //! `rotorsim plot <run-dir>`: PNG plots of a run from its `log.csv`, the counterparts of the
 //! thesis's figures — trajectory, altitude, attitude and cumulative roll, rotor speeds, and
-//! estimator error against ground truth. Fonts are bundled (DejaVu Sans), so plots render the
+//! estimator error against ground truth, and the flip with its hover-to-hover metric window
+//! (`flip.png`, the window of [`crate::record::flip`] computed from the log). Fonts are bundled (DejaVu Sans), so plots render the
 //! same on any machine.
 
 use std::collections::BTreeMap;
@@ -272,6 +273,10 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
         )?;
         written.push(p);
 
+        if let Some(p) = flip_chart(&file("flip"), vehicle, c)? {
+            written.push(p);
+        }
+
         let p = file("rotor_speeds");
         let mut s = Vec::new();
         for i in 1..=8 {
@@ -387,4 +392,177 @@ pub fn plot_run(dir: &Path) -> Result<Vec<PathBuf>, String> {
         }
     }
     Ok(written)
+}
+
+/// The flip reports of a run log (`log.csv`), per vehicle that flipped: what `flip.png` marks.
+/// The log's ground truth and phases go through the one
+/// [`FlipTracker`](crate::record::flip::FlipTracker) the run itself reports from; saturation
+/// and solver figures are not logged and read 0.
+pub fn flips_from_log(path: &Path) -> Result<Vec<crate::record::flip::FlipReport>, String> {
+    Ok(read_log(path)?
+        .iter()
+        .filter_map(|(vehicle, c)| {
+            flip_from_log(c).map(|f| crate::record::flip::FlipReport {
+                vehicle: vehicle.clone(),
+                ..f
+            })
+        })
+        .collect())
+}
+
+fn flip_from_log(c: &Columns) -> Option<crate::record::flip::FlipReport> {
+    use crate::messages::{FlightPhase, Stamp, VehicleOdometry};
+    let t = c.get("t");
+    let col = |n: &str, i: usize| c.get(n).get(i).copied().unwrap_or(f64::NAN);
+    let mut tracker = crate::record::flip::FlipTracker::new("");
+    for (i, ti) in t.iter().enumerate() {
+        let truth = VehicleOdometry {
+            stamp: Stamp {
+                time_ns: (ti * 1e9).round() as u64,
+                ..Default::default()
+            },
+            position_m: [col("px", i), col("py", i), col("pz", i)],
+            velocity_m_s: [col("vx", i), col("vy", i), col("vz", i)],
+            q_wxyz: [col("qw", i), col("qx", i), col("qy", i), col("qz", i)],
+            angular_velocity_rad_s: [col("wx", i), col("wy", i), col("wz", i)],
+            ..Default::default()
+        };
+        let phase = FlightPhase {
+            phase: col("phase", i) as u32,
+            ..Default::default()
+        };
+        tracker.observe(&truth, &phase);
+    }
+    tracker.report()
+}
+
+/// Altitude (relative to the flip's start) and cumulative roll through the flip, the metric
+/// window shaded and its events marked; `None` when the log has no flip.
+fn flip_chart(path: &Path, vehicle: &str, c: &Columns) -> Result<Option<PathBuf>, String> {
+    let Some(f) = flip_from_log(c) else {
+        return Ok(None);
+    };
+    register_font();
+    let e = |e: &dyn std::fmt::Display| format!("{}: {e}", path.display());
+    let t = c.get("t");
+    let (t0, t_end) = (f.start_s, f.start_s + f.window_s);
+    let (from, to) = (t0 - 0.5, t_end + 1.0);
+    let idx: Vec<usize> = (0..t.len()).filter(|&i| t[i] >= from && t[i] <= to).collect();
+    let Some(&first) = idx.first() else {
+        return Ok(None);
+    };
+    let start = t.iter().position(|x| *x >= t0).unwrap_or(first);
+    let z0 = c.get("pz")[start];
+    let q = quats(c, "");
+    let roll = crate::math::attitude::cumulative_roll(&q[start..]);
+    let alt: Vec<(f64, f64)> = idx.iter().map(|&i| (t[i] - t0, c.get("pz")[i] - z0)).collect();
+    let rolled: Vec<(f64, f64)> = idx
+        .iter()
+        .filter(|&&i| i >= start)
+        .map(|&i| (t[i] - t0, roll[i - start].to_degrees()))
+        .collect();
+    let root = BitMapBackend::new(path, (1000, 800)).into_drawing_area();
+    root.fill(&WHITE).map_err(|x| e(&x))?;
+    let verdict = match f.failure {
+        None => format!(
+            "hover to hover {:.2} s: loss {:.3} m, climb {:.2} m, deviation {:.3} m, over-rotation {:.1}°",
+            f.duration_s.unwrap_or(f64::NAN),
+            f.altitude_loss_m,
+            f.max_climb_m,
+            f.max_horizontal_deviation_m,
+            f.over_rotation_deg
+        ),
+        Some(why) => format!("failed: {why}"),
+    };
+    let root = root
+        .titled(&format!("{vehicle}: flip — {verdict}"), ("sans-serif", 22))
+        .map_err(|x| e(&x))?;
+    let panels = root.split_evenly((2, 1));
+    let (x0, x1) = (from - t0, to - t0);
+    let marks: Vec<(f64, &str, RGBColor)> = [
+        (Some(0.0), "flip starts", COLORS[7]),
+        (f.rotation_s, "360°", COLORS[3]),
+        (
+            f.rotation_s.zip(f.time_to_upright_s).map(|(a, b)| a + b),
+            "upright",
+            COLORS[4],
+        ),
+        (f.duration_s, "back in hover", COLORS[2]),
+        (Some(f.window_s), "window ends", COLORS[5]),
+    ]
+    .into_iter()
+    .filter_map(|(t, name, color)| t.map(|t| (t, name, color)))
+    .collect();
+    for (k, (panel, (name, y_label, points))) in panels
+        .iter()
+        .zip([
+            ("altitude − start altitude (ground truth)", "Δz (m)", alt),
+            ("cumulative roll (ground truth)", "roll (deg)", rolled),
+        ])
+        .enumerate()
+    {
+        let series = [Series {
+            name: name.into(),
+            points,
+            color: &COLORS[0],
+        }];
+        let (y0, y1) = range(&series, |p| p.1);
+        let mut ch = ChartBuilder::on(panel)
+            .margin(15)
+            .x_label_area_size(40)
+            .y_label_area_size(70)
+            .build_cartesian_2d(x0..x1, y0..y1)
+            .map_err(|x| e(&x))?;
+        ch.configure_mesh()
+            .x_desc("time since the flip started (s)")
+            .y_desc(y_label)
+            .label_style(("sans-serif", 15))
+            .draw()
+            .map_err(|x| e(&x))?;
+        ch.draw_series(std::iter::once(Rectangle::new(
+            [(0.0, y0), (f.window_s, y1)],
+            COLORS[2].mix(0.12).filled(),
+        )))
+        .map_err(|x| e(&x))?
+        .label("metric window")
+        .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 20, y + 6)], COLORS[2].mix(0.3).filled()));
+        let level = if k == 0 { 0.0 } else { 360.0 };
+        ch.draw_series(LineSeries::new(
+            vec![(x0, level), (x1, level)],
+            BLACK.mix(0.5).stroke_width(1),
+        ))
+        .map_err(|x| e(&x))?;
+        if k == 0 {
+            let low = -f.altitude_loss_m;
+            ch.draw_series(LineSeries::new(
+                vec![(0.0, low), (f.window_s, low)],
+                COLORS[6].stroke_width(2),
+            ))
+            .map_err(|x| e(&x))?
+            .label(format!("altitude loss {:.3} m", f.altitude_loss_m))
+            .legend(|(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], COLORS[6].stroke_width(2)));
+        }
+        for (tm, label, color) in &marks {
+            let color = *color;
+            ch.draw_series(LineSeries::new(vec![(*tm, y0), (*tm, y1)], color.stroke_width(2)))
+                .map_err(|x| e(&x))?
+                .label(format!("{label} ({tm:.2} s)"))
+                .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+        }
+        let color = COLORS[0];
+        let pts: Vec<(f64, f64)> = series[0].points.iter().copied().filter(|p| p.1.is_finite()).collect();
+        ch.draw_series(LineSeries::new(pts, color.stroke_width(2)))
+            .map_err(|x| e(&x))?
+            .label(name)
+            .legend(move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], color.stroke_width(3)));
+        ch.configure_series_labels()
+            .position(SeriesLabelPosition::LowerRight)
+            .background_style(WHITE.mix(0.85))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 13))
+            .draw()
+            .map_err(|x| e(&x))?;
+    }
+    root.present().map_err(|x| e(&x))?;
+    Ok(Some(path.to_path_buf()))
 }

@@ -107,11 +107,25 @@ impl std::fmt::Display for RunSummary {
             )?;
         }
         for f in &s.flip {
+            let secs = |x: Option<f64>| x.map_or("-".to_string(), |v| format!("{v:.2}"));
+            let outcome = match f.failure {
+                None => "completed".to_string(),
+                Some(why) => format!("FAILED ({why})"),
+            };
             writeln!(
-            out,
-            "{} flip: completed {}, altitude loss {:.3} m, max horizontal deviation {:.3} m, over-rotation {:.1} deg, upright {:.2} s after 360 deg, peak rate {:.1} rad/s, rotors saturated {:.0} % of the flip",
-            f.vehicle, f.completed, f.altitude_loss_m, f.max_horizontal_deviation_m, f.over_rotation_deg, f.time_to_upright_s, f.peak_rate_rad_s, f.saturated_fraction * 100.0
-        )?;
+                out,
+                "{} flip (hover to hover): {outcome} in {} s, altitude loss {:.3} m, climb {:.3} m, max horizontal deviation {:.3} m, over-rotation {:.1} deg, upright {} s and back in hover {} s after 360 deg, peak rate {:.1} rad/s, rotors saturated {:.0} % of the flip",
+                f.vehicle,
+                secs(f.duration_s),
+                f.altitude_loss_m,
+                f.max_climb_m,
+                f.max_horizontal_deviation_m,
+                f.over_rotation_deg,
+                secs(f.time_to_upright_s),
+                secs(f.time_to_restabilise_s),
+                f.peak_rate_rad_s,
+                f.saturated_fraction * 100.0
+            )?;
             let t = &f.timing;
             if t.mpc_solves > 0 {
                 writeln!(

@@ -1,8 +1,14 @@
 //! `rotorsim batch`: Monte-Carlo runs of a world with seeded variations — mass, inertia and kf
 //! mismatch between the flying vehicle and the model the estimator and controller are given,
-//! sensor noise seeds, and a 2 m/s gust near the flip — flown by each requested controller on
-//! the same variations, in parallel over the cores. Reports success rates and the distribution
-//! of every flip metric.
+//! sensor noise seeds, and a gust near the flip — flown by each requested controller on the same
+//! variations, in parallel over the cores. Reports success rates and the distribution of every
+//! flip metric (hover to hover, [`crate::record::flip`]).
+//!
+//! What varies is a named [`BatchCondition`] (mismatch range, gust speed, steady wind, the
+//! vehicle flown, the limits a flip must stay within); [`standard_conditions`] is the suite of
+//! issue 17 that `rotorsim batch --suite` runs for the world's vehicle and the x500. Every run
+//! depends only on the batch seed, its index and the condition — never on which thread ran it or
+//! when — so a batch can be reproduced run for run elsewhere.
 
 use std::sync::atomic::{AtomicUsize, Ordering};
 use std::sync::Mutex;
@@ -19,11 +25,124 @@ use crate::record::flip::FlipReport;
 use crate::world::file::GustProfile;
 use crate::world::{EventKind, ScheduledEvent, WorldModel};
 
-/// The acceptance of issue 5 for one flip.
-pub const MAX_ALTITUDE_LOSS_M: f64 = 0.5;
-pub const MAX_HORIZONTAL_DEVIATION_M: f64 = 0.15;
-pub const MAX_OVER_ROTATION_DEG: f64 = 10.0;
-pub const MAX_TIME_TO_UPRIGHT_S: f64 = 0.5;
+/// The acceptance of one flip, on the hover-to-hover figures of [`FlipReport`].
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct FlipLimits {
+    pub altitude_loss_m: f64,
+    pub climb_m: f64,
+    pub horizontal_deviation_m: f64,
+    pub over_rotation_deg: f64,
+    pub restabilise_s: f64,
+}
+
+impl Default for FlipLimits {
+    /// Issue 17's limits: loss ≤ 0.3 m, climb ≤ 1.0 m, deviation ≤ 0.15 m, over-rotation ≤ 10°,
+    /// re-stabilised ≤ 0.5 s after 360°.
+    fn default() -> Self {
+        FlipLimits {
+            altitude_loss_m: 0.3,
+            climb_m: 1.0,
+            horizontal_deviation_m: 0.15,
+            over_rotation_deg: 10.0,
+            restabilise_s: 0.5,
+        }
+    }
+}
+
+impl FlipLimits {
+    /// Why `f` is not within the limits (empty: it is): the flip's own failure, then every
+    /// figure over its limit.
+    pub fn violations(&self, f: &FlipReport) -> Vec<String> {
+        let mut out: Vec<String> = f.failure.iter().map(|x| x.describe().to_string()).collect();
+        let mut over = |name: &str, v: f64, limit: f64| {
+            if v.is_nan() || v > limit {
+                out.push(format!("{name} {v:.3} > {limit}"));
+            }
+        };
+        over("altitude loss", f.altitude_loss_m, self.altitude_loss_m);
+        over("climb", f.max_climb_m, self.climb_m);
+        over("deviation", f.max_horizontal_deviation_m, self.horizontal_deviation_m);
+        over("over-rotation", f.over_rotation_deg, self.over_rotation_deg);
+        if f.failure.is_none() {
+            over(
+                "re-stabilise",
+                f.time_to_restabilise_s.unwrap_or(f64::NAN),
+                self.restabilise_s,
+            );
+        }
+        out
+    }
+}
+
+/// What a batch varies and what its flips must stay within, by name (`batch.json`).
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct BatchCondition {
+    pub name: String,
+    /// Half-width of the uniform mass / inertia / kf mismatch (0.1: ±10 %).
+    pub mismatch: f64,
+    /// Peak gust speed, m/s (a 1−cos gust of 2 s at a random time and heading per run).
+    pub gust_m_s: f64,
+    /// Steady wind added to the world's, world ENU, m/s.
+    pub wind_m_s: [f64; 3],
+    /// A URDF flown in place of the world's vehicle (physics and the controller's model), or
+    /// None for the world's own.
+    pub vehicle: Option<std::path::PathBuf>,
+    pub limits: FlipLimits,
+    /// Fraction of flips within the limits that the condition's target asks for (issue 17).
+    pub target_within: Option<f64>,
+}
+
+impl Default for BatchCondition {
+    /// The default batch: ±10 % mismatch, a 2 m/s gust, no extra wind, the world's vehicle.
+    fn default() -> Self {
+        BatchCondition {
+            name: "default".into(),
+            mismatch: 0.1,
+            gust_m_s: 2.0,
+            wind_m_s: [0.0; 3],
+            vehicle: None,
+            limits: FlipLimits::default(),
+            target_within: Some(0.98),
+        }
+    }
+}
+
+/// The standard conditions of issue 17 (for one vehicle): `default` (±10 %, 2 m/s gust, ≥ 98 %),
+/// `gust-4` (4 m/s, ≥ 95 %), `gust-6` (6 m/s, deviation ≤ 0.25 m, ≥ 90 %), `mismatch-20` (±20 %,
+/// 2 m/s gust, ≥ 90 %).
+pub fn standard_conditions() -> Vec<BatchCondition> {
+    let base = BatchCondition::default();
+    vec![
+        base.clone(),
+        BatchCondition {
+            name: "gust-4".into(),
+            gust_m_s: 4.0,
+            target_within: Some(0.95),
+            ..base.clone()
+        },
+        BatchCondition {
+            name: "gust-6".into(),
+            gust_m_s: 6.0,
+            limits: FlipLimits {
+                horizontal_deviation_m: 0.25,
+                ..FlipLimits::default()
+            },
+            target_within: Some(0.90),
+            ..base.clone()
+        },
+        BatchCondition {
+            name: "mismatch-20".into(),
+            mismatch: 0.2,
+            target_within: Some(0.90),
+            ..base
+        },
+    ]
+}
+
+/// The standard condition called `name`.
+pub fn standard_condition(name: &str) -> Option<BatchCondition> {
+    standard_conditions().into_iter().find(|c| c.name == name)
+}
 
 #[derive(Debug, Clone)]
 pub struct BatchOptions {
@@ -31,10 +150,7 @@ pub struct BatchOptions {
     pub seed: u64,
     pub controllers: Vec<ControllerKind>,
     pub estimator: EstimatorKind,
-    /// Half-width of the uniform mass / inertia / kf mismatch (0.1: ±10 %).
-    pub mismatch: f64,
-    /// Peak gust speed, m/s.
-    pub gust_m_s: f64,
+    pub condition: BatchCondition,
     pub jobs: usize,
     /// Write each run's log (`log.csv` columns) here as `<controller>-<variation>.csv`.
     pub log_dir: Option<std::path::PathBuf>,
@@ -59,8 +175,10 @@ pub struct BatchRun {
     pub flip: Option<FlipReport>,
     /// The flip completed (360° and upright again).
     pub completed: bool,
-    /// Completed within every acceptance limit.
+    /// Completed within every limit.
     pub within_acceptance: bool,
+    /// Why not: the flip's failure and every figure over its limit.
+    pub violations: Vec<String>,
     pub error: Option<String>,
 }
 
@@ -96,9 +214,13 @@ pub struct ControllerStats {
     pub completed_rate: f64,
     pub success_rate: f64,
     pub altitude_loss_m: Option<Distribution>,
+    pub max_climb_m: Option<Distribution>,
     pub max_horizontal_deviation_m: Option<Distribution>,
     pub over_rotation_deg: Option<Distribution>,
     pub time_to_upright_s: Option<Distribution>,
+    pub time_to_restabilise_s: Option<Distribution>,
+    /// Hover to hover, s.
+    pub duration_s: Option<Distribution>,
     pub peak_rate_rad_s: Option<Distribution>,
     pub saturated_fraction: Option<Distribution>,
 }
@@ -107,10 +229,8 @@ pub struct ControllerStats {
 pub struct BatchReport {
     pub world: String,
     pub seed: u64,
-    pub mismatch: f64,
-    pub gust_m_s: f64,
-    /// Acceptance used for `success_rate`.
-    pub acceptance: [f64; 4],
+    /// What varied, and the limits `success_rate` counts flips within.
+    pub condition: BatchCondition,
     pub stats: Vec<ControllerStats>,
     pub variations: Vec<Variation>,
     pub runs: Vec<BatchRun>,
@@ -123,7 +243,7 @@ fn controller_name(c: ControllerKind) -> String {
 /// The variations of a batch, from its seed.
 pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
     let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(opts.seed);
-    let m = opts.mismatch;
+    let m = opts.condition.mismatch;
     let scale = |rng: &mut rand_chacha::ChaCha8Rng| {
         if m > 0.0 {
             rng.random_range(1.0 - m..=1.0 + m)
@@ -147,10 +267,34 @@ pub fn variations(world: &WorldModel, opts: &BatchOptions) -> Vec<Variation> {
                 inertia_scale: scale(&mut rng),
                 motor_constant_scale: scale(&mut rng),
                 gust_start_s: rng.random_range((0.2 * t_end)..(0.45 * t_end)),
-                gust_velocity_m_s: [opts.gust_m_s * heading.cos(), opts.gust_m_s * heading.sin(), 0.0],
+                gust_velocity_m_s: [
+                    opts.condition.gust_m_s * heading.cos(),
+                    opts.condition.gust_m_s * heading.sin(),
+                    0.0,
+                ],
             }
         })
         .collect()
+}
+
+/// The world a condition flies in, before the per-run variations: its vehicle in place of the
+/// world's (physics and nominal model, hovering if the world's was), its wind added.
+pub fn condition_world(world: &WorldModel, c: &BatchCondition) -> Result<WorldModel, RunError> {
+    let mut w = world.clone();
+    w.wind_w += Vec3::from(c.wind_m_s);
+    if let Some(path) = &c.vehicle {
+        let model =
+            crate::model::load_vehicle(path).map_err(|e| RunError::Config(format!("{}: {e}", path.display())))?;
+        let gravity = w.gravity_w.norm();
+        for spec in &mut w.vehicles {
+            let hovering = spec.rotor_speeds.iter().any(|s| *s > 0.0);
+            let speed = if hovering { model.hover_speed(gravity) } else { 0.0 };
+            spec.rotor_speeds = vec![speed; model.rotors.len()];
+            spec.model = model.clone();
+            spec.nominal = model.clone();
+        }
+    }
+    Ok(w)
 }
 
 /// The world of one variation: physics mismatched, noise reseeded, a 1−cos gust of 2 s.
@@ -182,16 +326,14 @@ pub fn varied_world(world: &WorldModel, v: &Variation) -> Result<WorldModel, Run
     Ok(w)
 }
 
-fn acceptable(f: &FlipReport) -> bool {
-    f.completed
-        && f.altitude_loss_m <= MAX_ALTITUDE_LOSS_M
-        && f.max_horizontal_deviation_m <= MAX_HORIZONTAL_DEVIATION_M
-        && f.over_rotation_deg <= MAX_OVER_ROTATION_DEG
-        && f.time_to_upright_s <= MAX_TIME_TO_UPRIGHT_S
-}
-
 /// Runs the batch; `progress` is called after each finished run with (done, total).
-pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, usize) + Sync)) -> BatchReport {
+pub fn batch(
+    world: &WorldModel,
+    opts: &BatchOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+) -> Result<BatchReport, RunError> {
+    let source = world.source.display().to_string();
+    let world = &condition_world(world, &opts.condition)?;
     let vars = variations(world, opts);
     let jobs: Vec<(usize, ControllerKind)> = opts
         .controllers
@@ -222,11 +364,16 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
                 let run = match outcome {
                     Ok(summary) => {
                         let flip = summary.flip.into_iter().next();
+                        let violations = match &flip {
+                            Some(f) => opts.condition.limits.violations(f),
+                            None => vec!["no flip".to_string()],
+                        };
                         BatchRun {
                             variation: i,
                             controller: controller_name(controller),
                             completed: flip.as_ref().is_some_and(|f| f.completed),
-                            within_acceptance: flip.as_ref().is_some_and(acceptable),
+                            within_acceptance: violations.is_empty(),
+                            violations,
                             flip,
                             error: None,
                         }
@@ -237,6 +384,7 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
                         flip: None,
                         completed: false,
                         within_acceptance: false,
+                        violations: vec![format!("run failed: {e}")],
                         error: Some(e.to_string()),
                     },
                 };
@@ -263,76 +411,175 @@ pub fn batch(world: &WorldModel, opts: &BatchOptions, progress: &(dyn Fn(usize, 
                 completed_rate: mine.iter().filter(|r| r.completed).count() as f64 / n,
                 success_rate: mine.iter().filter(|r| r.within_acceptance).count() as f64 / n,
                 altitude_loss_m: metric(&|f| f.altitude_loss_m),
+                max_climb_m: metric(&|f| f.max_climb_m),
                 max_horizontal_deviation_m: metric(&|f| f.max_horizontal_deviation_m),
                 over_rotation_deg: metric(&|f| f.over_rotation_deg),
-                time_to_upright_s: metric(&|f| f.time_to_upright_s),
+                time_to_upright_s: metric(&|f| f.time_to_upright_s.unwrap_or(f64::NAN)),
+                time_to_restabilise_s: metric(&|f| f.time_to_restabilise_s.unwrap_or(f64::NAN)),
+                duration_s: metric(&|f| f.duration_s.unwrap_or(f64::NAN)),
                 peak_rate_rad_s: metric(&|f| f.peak_rate_rad_s),
                 saturated_fraction: metric(&|f| f.saturated_fraction),
             }
         })
         .collect();
-    BatchReport {
-        world: world.source.display().to_string(),
+    Ok(BatchReport {
+        world: source,
         seed: opts.seed,
-        mismatch: opts.mismatch,
-        gust_m_s: opts.gust_m_s,
-        acceptance: [
-            MAX_ALTITUDE_LOSS_M,
-            MAX_HORIZONTAL_DEVIATION_M,
-            MAX_OVER_ROTATION_DEG,
-            MAX_TIME_TO_UPRIGHT_S,
-        ],
+        condition: opts.condition.clone(),
         stats,
         variations: vars,
         runs,
+    })
+}
+
+/// What a condition varies, in words.
+pub fn describe(c: &BatchCondition) -> String {
+    let mut s = format!(
+        "±{:.0} % mass/inertia/kf mismatch, {:.1} m/s gust",
+        c.mismatch * 100.0,
+        c.gust_m_s
+    );
+    if c.wind_m_s.iter().any(|w| *w != 0.0) {
+        s += &format!(", wind [{}, {}, {}] m/s", c.wind_m_s[0], c.wind_m_s[1], c.wind_m_s[2]);
     }
+    if let Some(v) = &c.vehicle {
+        s += &format!(", vehicle {}", v.display());
+    }
+    s
 }
 
 /// The report as a table.
 pub fn table(r: &BatchReport) -> String {
     use std::fmt::Write;
     let mut s = String::new();
+    let c = &r.condition;
+    let l = &c.limits;
     let _ = writeln!(
         s,
-        "{} runs per controller, ±{:.0} % mass/inertia/kf mismatch, {:.1} m/s gust, seed {}",
+        "{}: {} runs per controller, {}, seed {}; hover-to-hover limits: loss {} m, climb {} m, deviation {} m, over-rotation {} deg, re-stabilise {} s",
+        c.name,
         r.variations.len(),
-        r.mismatch * 100.0,
-        r.gust_m_s,
-        r.seed
+        describe(c),
+        r.seed,
+        l.altitude_loss_m,
+        l.climb_m,
+        l.horizontal_deviation_m,
+        l.over_rotation_deg,
+        l.restabilise_s
     );
-    let _ = writeln!(
-        s,
-        "{:<10} {:>9} {:>9} | {:>22} | {:>22} | {:>22} | {:>22}",
-        "controller",
-        "completed",
-        "success",
+    let cols = [
         "altitude loss (m)",
-        "horiz. deviation (m)",
+        "climb (m)",
+        "deviation (m)",
         "over-rotation (deg)",
-        "time to upright (s)"
-    );
-    let _ = writeln!(
-        s,
-        "{:<10} {:>9} {:>9} | {:>22} | {:>22} | {:>22} | {:>22}",
-        "", "", "", "median / p95 / max", "median / p95 / max", "median / p95 / max", "median / p95 / max"
-    );
+        "re-stabilise (s)",
+        "hover to hover (s)",
+    ];
+    let _ = write!(s, "{:<10} {:>9} {:>7}", "controller", "completed", "within");
+    for c in cols {
+        let _ = write!(s, " | {c:>20}");
+    }
+    let _ = write!(s, "\n{:<10} {:>9} {:>7}", "", "", "");
+    for _ in cols {
+        let _ = write!(s, " | {:>20}", "median / p95 / max");
+    }
+    s.push('\n');
     for c in &r.stats {
         let d = |x: &Option<Distribution>| {
             x.as_ref()
-                .map(|d| format!("{:.3} / {:.3} / {:.3}", d.median, d.p95, d.max))
+                .map(|d| format!("{:.2} / {:.2} / {:.2}", d.median, d.p95, d.max))
                 .unwrap_or_else(|| "-".into())
         };
-        let _ = writeln!(
+        let _ = write!(
             s,
-            "{:<10} {:>8.0}% {:>8.0}% | {:>22} | {:>22} | {:>22} | {:>22}",
+            "{:<10} {:>8.0}% {:>6.0}%",
             c.controller,
             c.completed_rate * 100.0,
-            c.success_rate * 100.0,
-            d(&c.altitude_loss_m),
-            d(&c.max_horizontal_deviation_m),
-            d(&c.over_rotation_deg),
-            d(&c.time_to_upright_s)
+            c.success_rate * 100.0
         );
+        for x in [
+            &c.altitude_loss_m,
+            &c.max_climb_m,
+            &c.max_horizontal_deviation_m,
+            &c.over_rotation_deg,
+            &c.time_to_restabilise_s,
+            &c.duration_s,
+        ] {
+            let _ = write!(s, " | {:>20}", d(x));
+        }
+        s.push('\n');
+    }
+    s
+}
+
+/// One batch of a suite: the vehicle's name and its report.
+#[derive(Debug, Clone, Serialize)]
+pub struct SuiteBatch {
+    pub vehicle: String,
+    pub report: BatchReport,
+}
+
+/// A suite as one table: per vehicle, condition and controller the fraction within the limits
+/// (against the condition's target) and the figures that decide it.
+pub fn suite_table(batches: &[SuiteBatch]) -> String {
+    use std::fmt::Write;
+    let mut s = String::new();
+    if let Some(b) = batches.first() {
+        let _ = writeln!(
+            s,
+            "{} runs per controller and condition, seed {}; median / p95 (hover to hover)",
+            b.report.variations.len(),
+            b.report.seed
+        );
+    }
+    let _ = writeln!(
+        s,
+        "{:<8} {:<12} {:<8} {:>6} {:>7} {:>5} | {:>13} | {:>11} | {:>13} | {:>11} | {:>13} | {:>14}",
+        "vehicle",
+        "condition",
+        "flip",
+        "within",
+        "target",
+        "met",
+        "loss (m)",
+        "climb (m)",
+        "deviation (m)",
+        "over-rot (°)",
+        "re-stab. (s)",
+        "hover-hover (s)"
+    );
+    for b in batches {
+        let c = &b.report.condition;
+        for st in &b.report.stats {
+            let d = |x: &Option<Distribution>, digits: usize| {
+                x.as_ref()
+                    .map(|d| format!("{:.*} / {:.*}", digits, d.median, digits, d.p95))
+                    .unwrap_or_else(|| "-".into())
+            };
+            let (target, met) = match c.target_within {
+                Some(t) => (
+                    format!("{:.0}%", t * 100.0),
+                    if st.success_rate >= t - 1e-9 { "yes" } else { "no" },
+                ),
+                None => ("-".into(), "-"),
+            };
+            let _ = writeln!(
+                s,
+                "{:<8} {:<12} {:<8} {:>5.0}% {:>7} {:>5} | {:>13} | {:>11} | {:>13} | {:>11} | {:>13} | {:>14}",
+                b.vehicle,
+                c.name,
+                st.controller,
+                st.success_rate * 100.0,
+                target,
+                met,
+                d(&st.altitude_loss_m, 3),
+                d(&st.max_climb_m, 2),
+                d(&st.max_horizontal_deviation_m, 3),
+                d(&st.over_rotation_deg, 1),
+                d(&st.time_to_restabilise_s, 2),
+                d(&st.duration_s, 2)
+            );
+        }
     }
     s
 }
