@@ -51,7 +51,7 @@ fn hover_settles_on_the_closed_form_hover_speed() {
 #[test]
 fn flip_completes_one_rotation() {
     let out = run("flip", &[]);
-    assert!(out.contains("flip: completed true"), "{out}");
+    assert!(out.contains("flip (hover to hover): completed in"), "{out}");
     assert!(out.contains("→") && out.contains("recovery"), "phase timeline: {out}");
 }
 

@@ -44,6 +44,9 @@ pub enum RunError {
     /// The lockstep between processes broke (a peer died, stalled or left).
     #[error(transparent)]
     Lockstep(#[from] LockstepError),
+    /// A vehicle file named by a run option (a batch condition's vehicle) could not be loaded.
+    #[error(transparent)]
+    Vehicle(Box<crate::model::ModelError>),
     /// A world made from another (a batch variation) is not valid.
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
