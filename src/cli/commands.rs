@@ -262,9 +262,23 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
     let (dir, paths, _) = recording_paths(rec, w.name())?;
     let components = rotorsim::run::components::Components::built_in(&w, c.estimator, c.controller)
         .map_err(|e| Failure::BadInput(format!("{}: {e}", world.display())))?;
-    let s = rotorsim::run::run_in_process(w, components, &paths).map_err(|e| Failure::Run(e.to_string()))?;
+    let stop = super::signals::stop_flag();
+    let s = rotorsim::run::run_until_stopped(w, components, &paths, &stop).map_err(|e| match (&e, &dir) {
+        (rotorsim::run::RunError::Interrupted { .. }, Some(d)) => Failure::Run(format!("{e}, in {}", d.path.display())),
+        _ => Failure::Run(e.to_string()),
+    })?;
     print_summary(&s);
-    finish_records(&s, dir.as_ref(), rec, verbosity)
+    finish_records(&s, dir.as_ref(), rec, verbosity)?;
+    fail_without_estimate(&s)
+}
+
+/// A run whose estimator never gave a valid estimate failed, whatever else it did (the same
+/// line from `run`, `sitl` and `world`).
+fn fail_without_estimate(s: &RunSummary) -> Outcome {
+    match s.without_valid_estimate() {
+        Some(e) => Err(Failure::Run(e.to_string())),
+        None => Ok(()),
+    }
 }
 
 /// How `sitl` runs its processes.
@@ -284,6 +298,8 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
     } = a;
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
+    rotorsim::sitl::supervisor::check_limits(world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
+    processes::check_pacing(&w, live.speed(pacing)).map_err(Failure::BadInput)?;
     let (dir, paths, summary) = recording_paths(rec, w.name())?;
     let foxglove = live.foxglove.map(free_port).transpose()?;
     let opts = SitlOptions {
@@ -306,12 +322,17 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
             opts.speed.unwrap_or(1.0)
         );
     }
-    let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match e {
-        SitlError::Spawn(m) => Failure::BadInput(m),
-        other => Failure::Run(other.to_string()),
+    let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match (e, &dir) {
+        (SitlError::Spawn(m), _) => Failure::BadInput(m),
+        (SitlError::Interrupted, Some(d)) => Failure::Run(format!(
+            "interrupted: the processes were stopped; the log and recording so far are in {}",
+            d.path.display()
+        )),
+        (other, _) => Failure::Run(other.to_string()),
     })?;
     print_summary(&s);
-    finish_records(&s, dir.as_ref(), rec, verbosity)
+    finish_records(&s, dir.as_ref(), rec, verbosity)?;
+    fail_without_estimate(&s)
 }
 
 /// `address` with port 0 replaced by a port that is free now: the live view is served by the
@@ -348,6 +369,8 @@ pub struct WorldArgs<'a> {
 
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
+    rotorsim::sitl::supervisor::check_limits(a.world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
+    processes::check_pacing(&w, a.speed).map_err(Failure::BadInput)?;
     let i = instance(a.instance)?;
     let opts = processes::WorldOptions {
         log: a.log,
@@ -360,7 +383,7 @@ pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
     }
-    Ok(())
+    fail_without_estimate(&s)
 }
 
 pub fn estimator(world: &Path, vehicle: Option<&str>, kind: EstimatorKind, inst: Option<&str>) -> Outcome {

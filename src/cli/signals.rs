@@ -1,6 +1,8 @@
-//! The process's one Ctrl-C / SIGTERM handler: it only sets a flag that the long-running
-//! commands (`sitl`, `ardupilot`) poll, so they stop their children, finish their records and
-//! exit with a message instead of dying mid-write.
+//! The process's one Ctrl-C / SIGTERM / SIGHUP handler: it only sets a flag that the
+//! long-running commands (`run`, `sitl`, `ardupilot`, `px4`) poll, so they stop their
+//! children, finish their records and exit with a message instead of dying mid-write. (The
+//! `world`, `estimator` and `controller` processes use `rotorsim::transport::signals`, which
+//! sits over iceoryx2's own handlers.)
 
 use std::sync::atomic::AtomicBool;
 use std::sync::{Arc, OnceLock};

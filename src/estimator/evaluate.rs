@@ -31,8 +31,14 @@ pub struct EstimatorReport {
     pub gyro_bias_rad_s: ErrorStats,
     pub accel_bias_m_s2: ErrorStats,
     /// Mean normalised estimation error squared over the 15 error states (diagonal covariance);
-    /// 15 for a consistent filter.
+    /// 15 for a consistent filter; NaN (`null` in JSON) for an estimator without a covariance.
+    #[serde(deserialize_with = "nan_if_null")]
     pub average_nees: f64,
+}
+
+/// JSON has no NaN: serde_json writes it as `null`, read back here as NaN.
+fn nan_if_null<'de, D: serde::Deserializer<'de>>(d: D) -> Result<f64, D::Error> {
+    Ok(Option::<f64>::deserialize(d)?.unwrap_or(f64::NAN))
 }
 
 #[derive(Debug, Clone, Default)]

@@ -1,5 +1,6 @@
 //! Run records: the per-tick CSV log (ground truth, estimate, commands) and the run summary.
 
+pub mod cycle_times;
 pub mod flip;
 #[cfg(feature = "live")]
 pub mod live;

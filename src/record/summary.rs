@@ -41,6 +41,7 @@ pub struct RunSummary {
     pub flip: Vec<crate::record::flip::FlipReport>,
 }
 
+/// Percentiles of a wall-clock cycle time (from [`super::cycle_times::CycleTimes`]).
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct LockstepStats {
     pub cycles: u64,
@@ -49,23 +50,20 @@ pub struct LockstepStats {
     pub cycle_max_us: f64,
 }
 
-impl LockstepStats {
-    pub fn from_ns(mut cycles_ns: Vec<u64>) -> Option<LockstepStats> {
-        if cycles_ns.is_empty() {
-            return None;
-        }
-        cycles_ns.sort_unstable();
-        let at = |q: f64| cycles_ns[((cycles_ns.len() - 1) as f64 * q).round() as usize] as f64 / 1e3;
-        Some(LockstepStats {
-            cycles: cycles_ns.len() as u64,
-            cycle_p50_us: at(0.5),
-            cycle_p99_us: at(0.99),
-            cycle_max_us: at(1.0),
-        })
-    }
-}
-
 impl RunSummary {
+    /// The first vehicle whose estimator never gave a valid estimate (never aligned): its
+    /// controller flew on nothing, which fails the run however it ended.
+    pub fn without_valid_estimate(&self) -> Option<crate::run::RunError> {
+        self.estimator
+            .iter()
+            .find(|e| e.valid_ticks == 0)
+            .map(|e| crate::run::RunError::NoValidEstimate {
+                vehicle: e.vehicle.clone(),
+                estimator: e.estimator.clone(),
+                ticks: e.ticks,
+            })
+    }
+
     pub fn write(&self, path: &std::path::Path) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(self).expect("summary serialises");
         std::fs::write(path, text + "\n")

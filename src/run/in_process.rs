@@ -1,6 +1,8 @@
 //! `rotorsim run`: world, estimators and controllers in one process, exchanging the same
 //! messages in the same order as the multi-process `sitl` — hence the same results.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+
 use super::components::Components;
 use super::recorder::{RecordPaths, Recorder};
 use super::{RunError, WorldRunner};
@@ -29,9 +31,31 @@ pub fn run_in_process(world: WorldModel, components: Components, paths: &RecordP
 /// for examples and tests that want more than the summary, e.g. contact events or phases).
 pub fn run_observed(
     world: WorldModel,
+    components: Components,
+    paths: &RecordPaths,
+    observe: &mut dyn FnMut(&TickView),
+) -> Result<RunSummary, RunError> {
+    drive(world, components, paths, observe, None)
+}
+
+/// As [`run_in_process`], stopping early once `stop` is set (a Ctrl-C or SIGTERM handler sets
+/// it): the records so far are then completed and the run ends with
+/// [`RunError::Interrupted`].
+pub fn run_until_stopped(
+    world: WorldModel,
+    components: Components,
+    paths: &RecordPaths,
+    stop: &AtomicBool,
+) -> Result<RunSummary, RunError> {
+    drive(world, components, paths, &mut |_| {}, Some(stop))
+}
+
+fn drive(
+    world: WorldModel,
     mut components: Components,
     paths: &RecordPaths,
     observe: &mut dyn FnMut(&TickView),
+    stop: Option<&AtomicBool>,
 ) -> Result<RunSummary, RunError> {
     let n = world.vehicles().len();
     if components.len() != n {
@@ -43,26 +67,38 @@ pub fn run_observed(
     let mut recorder = Recorder::new(&world, paths)?;
     let mut runner = WorldRunner::new(world)?;
     let start = std::time::Instant::now();
-    loop {
-        for v in 0..n {
-            let (estimator, controller) = components.get_mut(v).expect("one pair per vehicle, checked");
-            let frame = runner.frame(v);
-            let est = estimator.update(&frame);
-            let out = controller.update(&est);
-            recorder.record(&runner, v, &frame, &est, &out)?;
-            observe(&TickView {
-                runner: &runner,
-                vehicle: v,
-                frame: &frame,
-                estimate: &est,
-                output: &out,
-            });
-            runner.apply(v, &out.motors)?;
+    let flown = (|| -> Result<(), RunError> {
+        loop {
+            if stop.is_some_and(|s| s.load(Ordering::SeqCst)) {
+                return Err(RunError::Interrupted {
+                    t_s: runner.sim().time_s(),
+                });
+            }
+            for v in 0..n {
+                let (estimator, controller) = components.get_mut(v).expect("one pair per vehicle, checked");
+                let frame = runner.frame(v);
+                let est = estimator.update(&frame);
+                let out = controller.update(&est);
+                recorder.record(&runner, v, &frame, &est, &out)?;
+                observe(&TickView {
+                    runner: &runner,
+                    vehicle: v,
+                    frame: &frame,
+                    estimate: &est,
+                    output: &out,
+                });
+                runner.apply(v, &out.motors)?;
+            }
+            if runner.finished() {
+                return Ok(());
+            }
+            runner.advance()?;
         }
-        if runner.finished() {
-            break;
-        }
-        runner.advance()?;
+    })();
+    if let Err(e) = flown {
+        // What was recorded so far stays readable: the log flushed, the MCAP file finished.
+        let _ = recorder.close();
+        return Err(e);
     }
     recorder.finish(&runner, "run", start.elapsed().as_secs_f64(), None)
 }

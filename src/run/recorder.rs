@@ -142,6 +142,23 @@ impl Recorder {
         Ok(())
     }
 
+    /// Completes the files so far — the log flushed, the MCAP file's summary and footer written
+    /// — for a run that ends early (a signal, a failed peer) as for one that ends.
+    pub fn close(&mut self) -> Result<(), RunError> {
+        if let Some(log) = self.log.as_mut() {
+            log.flush().map_err(|source| RunError::Io {
+                path: log.path().to_path_buf(),
+                source,
+            })?;
+        }
+        #[cfg(feature = "mcap")]
+        if let Some(m) = self.mcap.as_mut() {
+            m.finish()?;
+        }
+        Ok(())
+    }
+
+    /// Closes the records ([`Recorder::close`]) and returns the run's summary.
     pub fn finish(
         mut self,
         runner: &WorldRunner,
@@ -149,12 +166,7 @@ impl Recorder {
         wall_s: f64,
         lockstep: Option<LockstepStats>,
     ) -> Result<RunSummary, RunError> {
-        if let Some(log) = self.log.as_mut() {
-            log.flush().map_err(|source| RunError::Io {
-                path: log.path().to_path_buf(),
-                source,
-            })?;
-        }
+        self.close()?;
         let sim_time = runner.sim().time_s();
         Ok(RunSummary {
             world: self.source,

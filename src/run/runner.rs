@@ -57,6 +57,17 @@ pub enum RunError {
     /// The MCAP recording or the live view failed.
     #[error(transparent)]
     Record(#[from] crate::record::RecordError),
+    /// A one-process run was asked to stop (Ctrl-C, SIGTERM) before its end; its records up to
+    /// then are complete.
+    #[error("interrupted at t = {t_s:.3} s (the log and recording up to then are complete)")]
+    Interrupted { t_s: f64 },
+    /// A vehicle's estimator never gave a valid estimate, so its controller flew blind.
+    #[error("vehicle {vehicle}: the {estimator} estimator gave no valid estimate in {ticks} ticks (never aligned): the vehicle flew open loop")]
+    NoValidEstimate {
+        vehicle: String,
+        estimator: String,
+        ticks: u64,
+    },
 }
 
 /// Why an estimator or controller cannot fly a vehicle.
@@ -93,21 +104,40 @@ pub enum LockstepError {
     },
     #[error("process {process} (pid {pid}) died; no motor command for tick {tick}")]
     PeerDied { process: String, pid: u32, tick: u64 },
-    #[error("no motor command for tick {tick} from the controller of {} within {:.3} s (alive: {})", .vehicles.join(", "), .timeout.as_secs_f64(), .alive.join(", "))]
-    NoCommand {
+    /// A process of the lockstep chain stopped answering (stopped by a signal, hung, or too
+    /// slow): named by the message of its that is missing, which the waiting process can tell
+    /// apart from one upstream of it.
+    #[error("{process} ({}) stopped answering: no {missing} for tick {tick} within {:.3} s", describe_process(*.pid, *.stopped), .timeout.as_secs_f64())]
+    Stalled {
+        /// "the controller of quad", "the estimator of quad", "the world", "observer 2".
+        process: String,
+        /// Its process id, if it is still alive.
+        pid: Option<u32>,
+        /// It is stopped (SIGSTOP, Ctrl-Z) rather than running.
+        stopped: bool,
+        /// The message it did not send ("motor command", "estimate", "clock", "ack").
+        missing: &'static str,
         tick: u64,
-        vehicles: Vec<String>,
         timeout: std::time::Duration,
-        alive: Vec<String>,
     },
-    #[error("interrupted")]
-    Interrupted,
+    /// SIGINT, SIGTERM or SIGHUP asked this process to stop.
+    #[error("interrupted by {}", crate::transport::signals::name(*.signal))]
+    Interrupted { signal: i32 },
     #[error("the world process is gone")]
     WorldGone,
     #[error("no world process in this instance: start `rotorsim world` with the same --instance first")]
     NoWorld,
     #[error("no tick for {} s", .after.as_secs())]
     Silent { after: std::time::Duration },
+}
+
+/// "pid 4711, stopped", "pid 4711" or "not running".
+fn describe_process(pid: Option<u32>, stopped: bool) -> String {
+    match (pid, stopped) {
+        (Some(p), true) => format!("pid {p}, stopped"),
+        (Some(p), false) => format!("pid {p}"),
+        (None, _) => "not running".into(),
+    }
 }
 
 pub struct WorldRunner {

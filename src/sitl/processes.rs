@@ -15,12 +15,14 @@ use std::path::Path;
 use std::time::{Duration, Instant};
 
 use crate::messages::*;
-use crate::record::{LockstepStats, RunSummary};
+use crate::record::cycle_times::CycleTimes;
+use crate::record::RunSummary;
 use crate::run::components::{make_controller, make_estimator, ControllerKind, EstimatorKind};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{LockstepError, RunError, WorldRunner};
 use crate::transport::ipc::Notify;
-use crate::transport::{Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
+use crate::transport::names::WORLD_SCOPE;
+use crate::transport::{signals, Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
 use crate::world::WorldModel;
 
 /// This process's place in an instance: its bus and, on leaving, the clean-up that lets a run of
@@ -54,28 +56,104 @@ impl Drop for Membership {
         if let Some(bus) = self.bus.take() {
             let instance = bus.instance().clone();
             drop(bus);
-            crate::transport::ipc::remove_instance_when_unused(&instance, self.linger);
+            // A signal stops every process of a run at once (Ctrl-C to the group, or a dead
+            // supervisor's children): each waits a moment for the others, so that the last one
+            // out sees that it is the last and removes the instance.
+            let linger = match signals::requested() {
+                Some(_) => self.linger.max(SIGNALLED_LINGER),
+                None => self.linger,
+            };
+            crate::transport::ipc::remove_instance_when_unused(&instance, linger);
         }
     }
 }
+
+/// How long a process stopped by a signal waits for the others of its instance to leave.
+const SIGNALLED_LINGER: Duration = Duration::from_secs(1);
 
 /// How long the world waits after a run for its estimator and controller processes to leave
 /// (they do as soon as they see the last tick) so that it is the one to remove the instance.
 const PEERS_LEAVING_WAIT: Duration = Duration::from_secs(2);
 
-/// Vehicle name used for the world's own services.
-const WORLD_SCOPE: &str = "_world";
 /// How long processes wait for each other to connect, wall s.
-const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
-/// Estimator and controller check that the world is alive this often while waiting.
-const LIVENESS_SLICE: Duration = Duration::from_millis(100);
+pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
+/// Waits are cut into slices this long: between them a process checks that its peers live,
+/// and a timeout counts only the slices it waited, at most this much each, so that the time a
+/// process itself was stopped (Ctrl-Z of the whole group) does not count against the others.
+const SLICE: Duration = Duration::from_millis(100);
 /// A peer waits this long for a world that is not (yet) there before giving up.
 const WORLD_START_GRACE: Duration = Duration::from_secs(5);
-/// They give up after this long without a tick.
+/// Before the first tick, a peer gives up after this long without one (the world waits up to
+/// [`CONNECT_TIMEOUT`] for every peer to join).
 const PEER_SILENCE_LIMIT: Duration = Duration::from_secs(30);
+
+/// Once the run is under way, how long an estimator or controller waits for its next message
+/// before it reports the process upstream of it as stalled: twice the world's command timeout,
+/// so that when a controller stalls the world, which waits for it and knows, reports it first.
+pub fn peer_stall_limit(world: &WorldModel) -> Duration {
+    Duration::from_secs_f64(2.0 * world.sitl().command_timeout_s)
+}
+
+/// Refuses a pacing under which the world would sit longer between two ticks than its peers
+/// wait before they report it as stalled (`--speed` far below 1 on a short command timeout).
+pub fn check_pacing(world: &WorldModel, speed: Option<f64>) -> Result<(), String> {
+    let Some(speed) = speed else { return Ok(()) };
+    let gap_s = world.control_period_ns() as f64 * 1e-9 / speed;
+    let timeout = world.sitl().command_timeout_s;
+    if gap_s > timeout {
+        return Err(format!(
+            "--speed {speed}: one control tick would take {gap_s:.3} s of wall time, longer than sitl.command_timeout = {timeout} s after which the processes report each other as stalled"
+        ));
+    }
+    Ok(())
+}
 
 fn t(e: crate::transport::TransportError) -> RunError {
     RunError::Transport(e)
+}
+
+/// The termination signal this process received, as the error that ends its run.
+fn interrupted() -> RunError {
+    LockstepError::Interrupted {
+        signal: signals::requested().unwrap_or(libc::SIGINT),
+    }
+    .into()
+}
+
+/// Whether process `pid` is stopped (SIGSTOP, Ctrl-Z): state `T` or `t` in /proc/<pid>/stat.
+fn is_stopped(pid: u32) -> bool {
+    std::fs::read_to_string(format!("/proc/{pid}/stat"))
+        .ok()
+        .and_then(|s| {
+            s.rsplit_once(')')
+                .map(|(_, rest)| rest.trim_start().starts_with(['T', 't']))
+        })
+        .unwrap_or(false)
+}
+
+/// `role` of `vehicle` ("estimator", "controller"; `None`: the world) stopped answering: it
+/// sent no `missing` for `tick` within `timeout`.
+fn stalled(
+    bus: &Bus,
+    role: &str,
+    vehicle: Option<&str>,
+    missing: &'static str,
+    tick: u64,
+    timeout: Duration,
+) -> LockstepError {
+    let node = Instance::node_name(role, vehicle);
+    let pid = bus.alive_pid(&node);
+    LockstepError::Stalled {
+        process: match vehicle {
+            Some(v) => format!("the {role} of {v}"),
+            None => format!("the {role}"),
+        },
+        pid,
+        stopped: pid.is_some_and(is_stopped),
+        missing,
+        tick,
+        timeout,
+    }
 }
 
 /// Pins this process to one CPU: the lockstep chain runs one process at a time, and a wake-up
@@ -112,9 +190,14 @@ pub fn current_cpu() -> usize {
     c.max(0) as usize
 }
 
+/// Waits until `ready`, for at most [`CONNECT_TIMEOUT`]; a termination signal ends the wait at
+/// once.
 fn wait_until(what: &str, mut ready: impl FnMut() -> bool) -> Result<(), RunError> {
     let start = Instant::now();
     while !ready() {
+        if signals::requested().is_some() {
+            return Err(interrupted());
+        }
         if start.elapsed() > CONNECT_TIMEOUT {
             return Err(LockstepError::ConnectTimeout {
                 waiting_for: what.to_string(),
@@ -320,67 +403,75 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
     )?;
     let mut runner = WorldRunner::new(world)?;
 
-    for (i, name) in names.iter().enumerate() {
-        wait_until(&format!("the estimator and controller of {name}"), || {
-            motors[i].publishers() >= 1
-                && estimates[i].publishers() >= 1
-                && wake_estimator[i].listeners() >= 1
-                && pubs[i].clock.subscribers() >= 2
-        })?;
+    let connected = (|| {
+        for (i, name) in names.iter().enumerate() {
+            wait_until(&format!("the estimator and controller of {name}"), || {
+                motors[i].publishers() >= 1
+                    && estimates[i].publishers() >= 1
+                    && wake_estimator[i].listeners() >= 1
+                    && pubs[i].clock.subscribers() >= 2
+            })?;
+        }
+        wait_until("every controller's wake-up notifier", || {
+            waiter.notifiers() >= names.len()
+        })
+    })();
+    if let Err(e) = connected {
+        let _ = recorder.close();
+        return Err(e);
     }
-    wait_until("every controller's wake-up notifier", || {
-        waiter.notifiers() >= names.len()
-    })?;
 
     let start = Instant::now();
-    let mut cycles_ns = Vec::with_capacity((runner.end_tick() as usize + 1).min(1 << 20));
-    loop {
-        let tick = runner.tick();
-        let mut frames = Vec::with_capacity(names.len());
-        let cycle_start = Instant::now();
-        for (i, p) in pubs.iter().enumerate() {
-            let f = runner.frame(i);
-            p.send(&f)?;
-            wake_estimator[i].notify().map_err(t)?;
-            frames.push(f);
-        }
-        let commands = collect_commands(&bus, &waiter, &motors, &names, tick, timeout)?;
-        cycles_ns.push(cycle_start.elapsed().as_nanos() as u64);
-        for (i, cmd) in commands.iter().enumerate() {
-            let est = take_tick_within(&estimates[i], tick, |m| m.stamp.tick, timeout)?.ok_or_else(|| {
-                LockstepError::MissingEstimate {
-                    tick,
-                    vehicle: names[i].clone(),
-                    timeout,
+    let mut cycles = CycleTimes::new();
+    let flown = (|| -> Result<(), RunError> {
+        loop {
+            let tick = runner.tick();
+            let mut frames = Vec::with_capacity(names.len());
+            let cycle_start = Instant::now();
+            for (i, p) in pubs.iter().enumerate() {
+                let f = runner.frame(i);
+                p.send(&f)?;
+                wake_estimator[i].notify().map_err(t)?;
+                frames.push(f);
+            }
+            let commands = collect_commands(&bus, &waiter, &motors, &estimates, &names, tick, timeout)?;
+            cycles.record_ns(cycle_start.elapsed().as_nanos() as u64);
+            for (i, cmd) in commands.iter().enumerate() {
+                let est = take_tick_within(&estimates[i], tick, |m| m.stamp.tick, timeout)?.ok_or_else(|| {
+                    LockstepError::MissingEstimate {
+                        tick,
+                        vehicle: names[i].clone(),
+                        timeout,
+                    }
+                })?;
+                let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?;
+                recorder.record(
+                    &runner,
+                    i,
+                    &frames[i],
+                    &est,
+                    &crate::controller::ControlOutput { motors: *cmd, phase },
+                )?;
+                runner.apply(i, cmd)?;
+            }
+            if runner.finished() {
+                return Ok(());
+            }
+            runner.advance()?;
+            if let Some(speed) = opts.speed {
+                let due = Duration::from_secs_f64(runner.sim().time_s() / speed);
+                if let Some(wait) = due.checked_sub(start.elapsed()) {
+                    std::thread::sleep(wait);
                 }
-            })?;
-            let phase = take_tick(&phases[i], tick, |m| m.stamp.tick)?;
-            recorder.record(
-                &runner,
-                i,
-                &frames[i],
-                &est,
-                &crate::controller::ControlOutput { motors: *cmd, phase },
-            )?;
-            runner.apply(i, cmd)?;
-        }
-        if runner.finished() {
-            break;
-        }
-        runner.advance()?;
-        if let Some(speed) = opts.speed {
-            let due = Duration::from_secs_f64(runner.sim().time_s() / speed);
-            if let Some(wait) = due.checked_sub(start.elapsed()) {
-                std::thread::sleep(wait);
             }
         }
+    })();
+    if let Err(e) = flown {
+        // What was recorded so far stays readable: the log flushed, the MCAP file finished.
+        let _ = recorder.close();
+        return Err(e);
     }
-    let summary = recorder.finish(
-        &runner,
-        "sitl",
-        start.elapsed().as_secs_f64(),
-        LockstepStats::from_ns(cycles_ns),
-    )?;
+    let summary = recorder.finish(&runner, "sitl", start.elapsed().as_secs_f64(), cycles.stats())?;
     if let Some(p) = &opts.summary {
         summary.write(p).map_err(|source| RunError::Io {
             path: p.clone(),
@@ -393,18 +484,21 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
     Ok(summary)
 }
 
-/// Waits for every vehicle's command of `tick`; a silent controller is reported by name, dead
-/// (iceoryx2 dead-node detection) or late.
+/// Waits for every vehicle's command of `tick`, for `timeout` of this process's own waiting
+/// (in [`SLICE`]s: a stop of this process does not count). A vehicle that stays silent is
+/// blamed on its estimator when its estimate of the tick is missing too, else on its
+/// controller; a process that died, by name.
 fn collect_commands(
     bus: &Bus,
     waiter: &Waiter,
     motors: &[Sub<ActuatorMotors>],
+    estimates: &[Sub<VehicleStateEstimate>],
     names: &[String],
     tick: u64,
     timeout: Duration,
 ) -> Result<Vec<ActuatorMotors>, RunError> {
     let mut got: Vec<Option<ActuatorMotors>> = vec![None; names.len()];
-    let deadline = Instant::now() + timeout;
+    let mut waited = Duration::ZERO;
     loop {
         for (i, sub) in motors.iter().enumerate() {
             if got[i].is_none() {
@@ -414,62 +508,60 @@ fn collect_commands(
         if got.iter().all(|g| g.is_some()) {
             return Ok(got.into_iter().map(|g| g.expect("checked")).collect());
         }
-        let now = Instant::now();
-        let woke = if now < deadline {
-            waiter.wait(deadline - now).map_err(t)?
-        } else {
-            Woke::TimedOut
-        };
-        match woke {
-            Woke::Notified => continue,
-            Woke::Interrupted => return Err(LockstepError::Interrupted.into()),
-            Woke::TimedOut => {
-                let late: Vec<&String> = names
-                    .iter()
-                    .zip(&got)
-                    .filter(|(_, g)| g.is_none())
-                    .map(|(n, _)| n)
-                    .collect();
-                let dead = bus.dead_nodes();
-                if let Some(d) = dead.first() {
-                    return Err(LockstepError::PeerDied {
-                        process: d.name.clone(),
-                        pid: d.pid,
-                        tick,
-                    }
-                    .into());
-                }
-                return Err(LockstepError::NoCommand {
+        if waited >= timeout {
+            if let Some(d) = bus.dead_nodes().first() {
+                return Err(LockstepError::PeerDied {
+                    process: d.name.clone(),
+                    pid: d.pid,
                     tick,
-                    vehicles: late.into_iter().cloned().collect(),
-                    timeout,
-                    alive: bus.alive_nodes(),
                 }
                 .into());
             }
+            let late = got.iter().position(|g| g.is_none()).expect("one is missing");
+            let name = &names[late];
+            // The estimate is taken after the commands: here it is only looked for.
+            let estimated = take_tick(&estimates[late], tick, |m| m.stamp.tick)?.is_some();
+            return Err(if estimated {
+                stalled(bus, "controller", Some(name), "motor command", tick, timeout)
+            } else {
+                stalled(bus, "estimator", Some(name), "estimate", tick, timeout)
+            }
+            .into());
+        }
+        let slice = (timeout - waited).min(SLICE);
+        let began = Instant::now();
+        let woke = waiter.wait(slice).map_err(t)?;
+        waited += began.elapsed().min(slice);
+        if woke == Woke::Interrupted {
+            return Err(interrupted());
         }
     }
 }
 
-/// Waits for the next message on `sub`, checking that the world lives.
-/// `served`: ticks served so far (before the first, a missing world may never have started).
+/// How a peer waits for its next message: before the first tick for as long as the world may
+/// take to connect everyone ([`PEER_SILENCE_LIMIT`]); after it, a silence of `limit` (counted
+/// in [`SLICE`]s of this process's own waiting) is a stall, reported as `blame` says.
 fn next<T: crate::transport::ipc::Message>(
     bus: &Bus,
     waiter: &Waiter,
     sub: &Sub<T>,
     served: u64,
+    limit: Duration,
+    blame: &dyn Fn() -> LockstepError,
 ) -> Result<T, RunError> {
     let mut silent = Duration::ZERO;
     let mut seen_world = served > 0;
+    let limit = if served == 0 { PEER_SILENCE_LIMIT } else { limit };
     loop {
         if let Some(m) = sub.receive().map_err(t)? {
             return Ok(m);
         }
-        match waiter.wait(LIVENESS_SLICE).map_err(t)? {
-            Woke::Notified => silent = Duration::ZERO,
-            Woke::Interrupted => return Err(LockstepError::Interrupted.into()),
+        let began = Instant::now();
+        match waiter.wait(SLICE).map_err(t)? {
+            Woke::Notified => {}
+            Woke::Interrupted => return Err(interrupted()),
             Woke::TimedOut => {
-                silent += LIVENESS_SLICE;
+                silent += began.elapsed().min(SLICE);
                 let world_alive = bus.alive_nodes().iter().any(|n| n == "world");
                 seen_world |= world_alive;
                 // A peer started together with its world may look before the world is up.
@@ -481,9 +573,13 @@ fn next<T: crate::transport::ipc::Message>(
                     }
                     .into());
                 }
-                if silent > PEER_SILENCE_LIMIT {
-                    return Err(LockstepError::Silent {
-                        after: PEER_SILENCE_LIMIT,
+                if silent >= limit {
+                    return Err(if served == 0 {
+                        LockstepError::Silent {
+                            after: PEER_SILENCE_LIMIT,
+                        }
+                    } else {
+                        blame()
                     }
                     .into());
                 }
@@ -518,9 +614,12 @@ pub fn serve_estimator(
         .publisher::<VehicleStateEstimate>(name, Topic::Estimate)
         .map_err(t)?;
     let wake_controller = bus.notifier(name, Wake::Controller).map_err(t)?;
+    let limit = peer_stall_limit(world);
     let mut ticks = 0;
     loop {
-        let clock = next(&bus, &waiter, &subs.clock, ticks)?;
+        // Only the world sends clocks: a silence is the world's.
+        let world_stalled = || stalled(&bus, "world", None, "clock", ticks, limit);
+        let clock = next(&bus, &waiter, &subs.clock, ticks, limit, &world_stalled)?;
         let frame = subs.frame(clock)?;
         estimate.send(&estimator.update(&frame)).map_err(t)?;
         wake_controller.notify().map_err(t)?;
@@ -562,9 +661,16 @@ pub fn serve_controller(
     // The world's clock of a tick reaches the estimator and this process one after the other:
     // the estimate can be here before the clock is.
     let clock_wait = Duration::from_secs_f64(world.sitl().command_timeout_s);
+    let limit = peer_stall_limit(world);
     let mut ticks = 0;
     loop {
-        let est = next(&bus, &waiter, &estimates, ticks)?;
+        // No estimate: the estimator stalled if the world's clock of the tick is here, else
+        // the world did.
+        let upstream_stalled = || match take_tick(&clock, ticks, |c| c.stamp.tick) {
+            Ok(Some(_)) => stalled(&bus, "estimator", Some(name), "estimate", ticks, limit),
+            _ => stalled(&bus, "world", None, "clock", ticks, limit),
+        };
+        let est = next(&bus, &waiter, &estimates, ticks, limit, &upstream_stalled)?;
         let k = est.stamp.tick;
         let end = take_tick_within(&clock, k, |c| c.stamp.tick, clock_wait)?
             .map(|c| c.flags & clock_flags::END != 0)

@@ -15,7 +15,7 @@ use thiserror::Error;
 use super::processes::current_cpu;
 use crate::record::RunSummary;
 use crate::run::components::{ControllerKind, EstimatorKind};
-use crate::transport::ipc::remove_instance;
+use crate::transport::ipc::{remove_instance, MAX_SITL_VEHICLES};
 use crate::transport::Instance;
 use crate::world::WorldModel;
 
@@ -79,12 +79,36 @@ impl Drop for InstanceGuard {
     }
 }
 
+/// Makes a child die with this process: the kernel sends it SIGTERM when the supervisor dies
+/// (even by SIGKILL), which it handles like any SIGTERM (it stops, finishes its records and
+/// cleans the instance). A supervisor that died before the child could ask for that is seen
+/// as a changed parent, and the child does not start.
+fn die_with_parent(cmd: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    let parent = std::process::id() as libc::pid_t;
+    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid) and no
+    // allocation (the error is a raw OS error).
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != parent {
+                return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+            }
+            Ok(())
+        })
+    };
+}
+
 fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc, SitlError> {
-    let mut child = Command::new(exe)
-        .args(args)
+    let mut cmd = Command::new(exe);
+    cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stderr(Stdio::piped());
+    die_with_parent(&mut cmd);
+    let mut child = cmd
         .spawn()
         .map_err(|e| SitlError::Spawn(format!("cannot start {label} ({}): {e}", exe.display())))?;
     let last_error = Arc::new(std::sync::Mutex::new(String::new()));
@@ -129,12 +153,21 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
     })
 }
 
+/// How long stopped children get to leave before they are killed.
+const STOP_GRACE: Duration = Duration::from_secs(3);
+
 fn terminate(procs: &mut [Proc]) {
     for p in procs.iter_mut().filter(|p| p.done.is_none()) {
-        // SAFETY: kill on a pid we spawned and have not reaped.
-        unsafe { libc::kill(p.child.id() as i32, libc::SIGTERM) };
+        // SAFETY: kill on a pid we spawned and have not reaped. SIGCONT after the SIGTERM (as
+        // a shell's `kill` does for a stopped job): a stopped child wakes to handle it.
+        unsafe {
+            libc::kill(p.child.id() as i32, libc::SIGTERM);
+            libc::kill(p.child.id() as i32, libc::SIGCONT);
+        }
     }
-    let until = Instant::now() + Duration::from_millis(500);
+    // Time for the world to finish its records (log, MCAP footer) and for the last one out
+    // to clean the instance.
+    let until = Instant::now() + STOP_GRACE;
     while Instant::now() < until && procs.iter().any(|p| p.done.is_none()) {
         for p in procs.iter_mut().filter(|p| p.done.is_none()) {
             if let Ok(Some(s)) = p.child.try_wait() {
@@ -149,9 +182,22 @@ fn terminate(procs: &mut [Proc]) {
     }
 }
 
+/// Refuses, before any process starts, a world the instance's services are not sized for.
+pub fn check_limits(path: &Path, world: &WorldModel) -> Result<(), SitlError> {
+    let n = world.vehicles().len();
+    if n > MAX_SITL_VEHICLES {
+        return Err(SitlError::Spawn(format!(
+            "{}: {n} vehicles, but `sitl` runs at most {MAX_SITL_VEHICLES} (the world's wake-up service has one notifier per controller; `run` flies any number)",
+            path.display()
+        )));
+    }
+    Ok(())
+}
+
 /// Runs a world as separate processes; returns the world's summary.
 pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     let world = WorldModel::load(&opts.world).map_err(|e| SitlError::Spawn(e.to_string()))?;
+    check_limits(&opts.world, &world)?;
     let instance = match &opts.instance {
         Some(id) => {
             let i = Instance::new(id).map_err(SitlError::Spawn)?;

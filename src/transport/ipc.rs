@@ -126,9 +126,35 @@ fn invalid_name(what: &'static str, value: &str, reason: impl std::fmt::Debug) -
 pub trait Message: Copy + core::fmt::Debug + ZeroCopySend + 'static {}
 impl<T: Copy + core::fmt::Debug + ZeroCopySend + 'static> Message for T {}
 
-const BUFFER: usize = 16;
-const MAX_PORTS: usize = 8;
-const MAX_NODES: usize = 16;
+/// Samples a subscriber holds before the oldest is overwritten (iceoryx2's safe overflow).
+pub const BUFFER: usize = 16;
+/// Publishers, subscribers, notifiers and listeners of one vehicle's service.
+pub const MAX_PORTS: usize = 8;
+/// Nodes (processes) that may open one vehicle's service.
+pub const MAX_NODES: usize = 16;
+/// Most vehicles a SITL run may have: the world's own services (`_world/...`) are sized for
+/// them (one `wake_world` notifier per controller), and `sitl` refuses more before it starts.
+pub const MAX_SITL_VEHICLES: usize = 64;
+/// Most observers (`sitl --observers`) an instance is sized for: each takes a subscriber on the
+/// topics it reads (of the [`MAX_PORTS`] per service: the estimator and controller take 2) and,
+/// as a lossless observer, a `wake_world` notifier and an `observer_ack` publisher.
+pub const MAX_OBSERVERS: usize = 4;
+/// Ports of a world-scope service (`_world/...`): a notifier or publisher per controller and
+/// per observer.
+const WORLD_PORTS: usize = MAX_SITL_VEHICLES + MAX_OBSERVERS;
+/// Nodes that may open a world-scope service: the world, every controller, every observer, and
+/// room for one more of each kind joining while another leaves.
+const WORLD_NODES: usize = 2 * (1 + MAX_SITL_VEHICLES + MAX_OBSERVERS);
+
+/// Port and node limits of a service of `vehicle`'s scope: every process derives the same ones,
+/// so whichever creates a service, the others can open it.
+fn limits(vehicle: &str) -> (usize, usize) {
+    if vehicle == super::names::WORLD_SCOPE {
+        (WORLD_PORTS, WORLD_NODES)
+    } else {
+        (MAX_PORTS, MAX_NODES)
+    }
+}
 
 /// The iceoryx2 configuration of an instance.
 pub fn config(instance: &Instance) -> Result<Config, TransportError> {
@@ -162,8 +188,12 @@ pub struct DeadNode {
 
 impl Bus {
     /// Joins `instance` as node `name`. iceoryx2 cleans up dead nodes of the instance here.
-    /// `handle_signals`: let SIGINT/SIGTERM end waits instead of the process.
+    /// `handle_signals`: let SIGINT/SIGTERM/SIGHUP end waits instead of the process
+    /// ([`super::signals`]).
     pub fn open(instance: &Instance, name: &str, handle_signals: bool) -> Result<Bus, TransportError> {
+        if handle_signals {
+            super::signals::install();
+        }
         let cfg = config(instance)?;
         let mode = if handle_signals {
             SignalHandlingMode::HandleTerminationRequests
@@ -201,15 +231,16 @@ impl Bus {
         topic: Topic,
     ) -> Result<publish_subscribe::PortFactory<ipc::Service, T, ()>, TransportError> {
         let name = self.service_name(vehicle, topic.name())?;
+        let (ports, nodes) = limits(vehicle);
         self.node
             .service_builder(&name)
             .publish_subscribe::<T>()
             .history_size(0)
             .subscriber_max_buffer_size(BUFFER)
             .subscriber_max_borrowed_samples(2)
-            .max_publishers(MAX_PORTS)
+            .max_publishers(ports)
             .max_subscribers(MAX_PORTS)
-            .max_nodes(MAX_NODES)
+            .max_nodes(nodes)
             .open_or_create()
             .map_err(|source| TransportError::Service {
                 service: self.instance.service(vehicle, topic.name()),
@@ -219,12 +250,13 @@ impl Bus {
 
     fn event(&self, vehicle: &str, wake: Wake) -> Result<event::PortFactory<ipc::Service>, TransportError> {
         let name = self.service_name(vehicle, wake.name())?;
+        let (ports, nodes) = limits(vehicle);
         self.node
             .service_builder(&name)
             .event()
-            .max_notifiers(MAX_PORTS)
+            .max_notifiers(ports)
             .max_listeners(MAX_PORTS)
-            .max_nodes(MAX_NODES)
+            .max_nodes(nodes)
             .open_or_create()
             .map_err(|source| TransportError::Event {
                 service: self.instance.service(vehicle, wake.name()),
@@ -308,7 +340,15 @@ impl Bus {
 
     /// Names of the living nodes of this instance.
     pub fn alive_nodes(&self) -> Vec<String> {
+        alive_nodes_in(&self.cfg).into_iter().map(|n| n.name).collect()
+    }
+
+    /// The process id of the living node `name` of this instance, if there is one.
+    pub fn alive_pid(&self, name: &str) -> Option<u32> {
         alive_nodes_in(&self.cfg)
+            .into_iter()
+            .find(|n| n.name == name)
+            .map(|n| n.pid)
     }
 
     /// Frees what dead nodes of this instance left behind.
@@ -389,7 +429,7 @@ impl Notify {
 pub enum Woke {
     Notified,
     TimedOut,
-    /// SIGINT/SIGTERM arrived (with signal handling on).
+    /// SIGINT/SIGTERM/SIGHUP arrived (with signal handling on: [`super::signals::requested`]).
     Interrupted,
 }
 
@@ -400,7 +440,8 @@ pub struct Waiter {
 }
 
 impl Waiter {
-    /// Blocks until notified, `timeout` passes, or a termination signal arrives.
+    /// Blocks until notified, `timeout` passes, or a termination signal arrives. Any other
+    /// signal (SIGCONT after the process was stopped) only interrupts the wait, which resumes.
     pub fn wait(&self, timeout: Duration) -> Result<Woke, TransportError> {
         // A notification that arrived before we wait is still pending in the listener.
         let mut woke = false;
@@ -435,7 +476,8 @@ impl Waiter {
                 .map_err(TransportError::Wait)?;
             drop(guard);
             match result {
-                WaitSetRunResult::Interrupt | WaitSetRunResult::TerminationRequest => return Ok(Woke::Interrupted),
+                WaitSetRunResult::TerminationRequest => return Ok(Woke::Interrupted),
+                WaitSetRunResult::Interrupt if super::signals::requested().is_some() => return Ok(Woke::Interrupted),
                 _ if woke => return Ok(Woke::Notified),
                 _ if std::time::Instant::now() >= deadline => return Ok(Woke::TimedOut),
                 _ => {}
@@ -491,12 +533,22 @@ pub fn remove_instance_when_unused(instance: &Instance, wait: Duration) {
     }
 }
 
-fn alive_nodes_in(cfg: &Config) -> Vec<String> {
+/// A living node of an instance: its name and process.
+#[derive(Debug, Clone, PartialEq)]
+pub struct AliveNode {
+    pub name: String,
+    pub pid: u32,
+}
+
+fn alive_nodes_in(cfg: &Config) -> Vec<AliveNode> {
     let mut alive = Vec::new();
     let _ = Node::<ipc::Service>::list(cfg, |state| {
         if let NodeState::Alive(v) = &state {
             if let Some(d) = v.details().as_ref() {
-                alive.push(d.name().as_str().to_string());
+                alive.push(AliveNode {
+                    name: d.name().as_str().to_string(),
+                    pid: d.process_id().value() as u32,
+                });
             }
         }
         CallbackProgression::Continue
@@ -506,6 +558,11 @@ fn alive_nodes_in(cfg: &Config) -> Vec<String> {
 
 /// Names of the living nodes of an instance, without joining it (for tests and diagnostics).
 pub fn alive_nodes_of(instance: &Instance) -> Vec<String> {
+    alive_node_pids_of(instance).into_iter().map(|n| n.name).collect()
+}
+
+/// The living nodes of an instance with their process ids, without joining it.
+pub fn alive_node_pids_of(instance: &Instance) -> Vec<AliveNode> {
     config(instance).map(|cfg| alive_nodes_in(&cfg)).unwrap_or_default()
 }
 

@@ -4,6 +4,7 @@
 
 pub mod ipc;
 pub mod names;
+pub mod signals;
 
 pub use ipc::{Bus, Pub, Sub, TransportError, Waiter, Woke};
 pub use names::{Instance, Topic, Wake};

@@ -7,6 +7,10 @@
 /// Environment variable that sets the instance id when `--instance` is not given.
 pub const INSTANCE_ENV: &str = "ROTORSIM_INSTANCE";
 
+/// The scope (in place of a vehicle name) of the world's own services: `wake_world`, which
+/// every controller notifies, and `observer_ack`.
+pub const WORLD_SCOPE: &str = "_world";
+
 /// Topics of one vehicle (pub/sub services).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {

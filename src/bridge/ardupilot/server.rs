@@ -31,6 +31,7 @@ use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
 use crate::math::Vec3;
 use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, VehicleImu};
+use crate::record::cycle_times::CycleTimes;
 use crate::record::{LockstepStats, RunSummary};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
@@ -194,7 +195,7 @@ pub struct Bridge {
     end_tick: Option<u64>,
     opts: BridgeOptions,
     report: BridgeReport,
-    latencies_ns: Vec<u32>,
+    latencies_ns: CycleTimes,
     last_count: Option<u32>,
     last_reply: Option<Vec<u8>>,
     peer: Option<SocketAddr>,
@@ -304,7 +305,7 @@ impl Bridge {
                 ..Default::default()
             },
             opts,
-            latencies_ns: Vec::new(),
+            latencies_ns: CycleTimes::new(),
             last_count: None,
             last_reply: None,
             peer: None,
@@ -524,7 +525,7 @@ impl Bridge {
         self.last_count = Some(p.frame_count);
         self.report.frames += 1;
         self.latencies_ns
-            .push(arrived.elapsed().as_nanos().min(u32::MAX as u128) as u32);
+            .record_ns(arrived.elapsed().as_nanos().min(u64::MAX as u128) as u64);
         Ok(())
     }
 
@@ -593,7 +594,7 @@ impl Bridge {
         };
         let wall = start.elapsed().as_secs_f64();
         self.report.sim_time_s = self.runner.sim().time_s();
-        self.report.latency = LockstepStats::from_ns(self.latencies_ns.iter().map(|&n| n as u64).collect());
+        self.report.latency = self.latencies_ns.stats();
         if let Ok(stop) = &outcome {
             self.say(format!("stopping: {stop}"));
             self.report.stop = stop.clone();

@@ -38,6 +38,7 @@ use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
 use crate::math::Vec3;
 use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, Stamp};
+use crate::record::cycle_times::CycleTimes;
 use crate::record::{LockstepStats, RunSummary};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
@@ -210,14 +211,14 @@ pub struct Bridge {
     state_every: u64,
     opts: BridgeOptions,
     report: BridgeReport,
-    bridge_ns: Vec<u32>,
-    px4_ns: Vec<u32>,
+    bridge_ns: CycleTimes,
+    px4_ns: CycleTimes,
     last_reply_us: Option<u64>,
     intro: Vec<String>,
 }
 
-fn elapsed_ns(since: Instant) -> u32 {
-    since.elapsed().as_nanos().min(u32::MAX as u128) as u32
+fn elapsed_ns(since: Instant) -> u64 {
+    since.elapsed().as_nanos().min(u64::MAX as u128) as u64
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -355,8 +356,8 @@ impl Bridge {
                 ..Default::default()
             },
             opts,
-            bridge_ns: Vec::new(),
-            px4_ns: Vec::new(),
+            bridge_ns: CycleTimes::new(),
+            px4_ns: CycleTimes::new(),
             last_reply_us: None,
             intro,
         };
@@ -709,7 +710,7 @@ impl Bridge {
             let sent = Instant::now();
             if let Some(r) = reply_at.take() {
                 self.bridge_ns
-                    .push(sent.duration_since(r).as_nanos().min(u32::MAX as u128) as u32);
+                    .record_ns(sent.duration_since(r).as_nanos().min(u64::MAX as u128) as u64);
             }
             if !lockstep {
                 self.report.free_run_steps += 1;
@@ -799,7 +800,7 @@ impl Bridge {
             match answered {
                 Ok(()) => {
                     let now = Instant::now();
-                    self.px4_ns.push(elapsed_ns(sent));
+                    self.px4_ns.record_ns(elapsed_ns(sent));
                     reply_at = Some(now);
                 }
                 Err(end) => break end,
@@ -875,8 +876,8 @@ impl Bridge {
         let outcome = self.serve_all();
         let wall = start.elapsed().as_secs_f64();
         self.report.sim_time_s = self.t_s();
-        self.report.latency = LockstepStats::from_ns(self.bridge_ns.iter().map(|&n| n as u64).collect());
-        self.report.px4_latency = LockstepStats::from_ns(self.px4_ns.iter().map(|&n| n as u64).collect());
+        self.report.latency = self.bridge_ns.stats();
+        self.report.px4_latency = self.px4_ns.stats();
         if self.report.lockstep_wall_s > 0.0 {
             self.report.real_time_factor = Some(self.report.lockstep_sim_s / self.report.lockstep_wall_s);
         }
