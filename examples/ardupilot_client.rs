@@ -58,6 +58,7 @@ fn main() {
                         log: Some(dir.join("log.csv")),
                         mcap: Some(dir.join("recording.mcap")),
                         live: None,
+                        ..Default::default()
                     }
                 }
                 None => RecordPaths::default(),

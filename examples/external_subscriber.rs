@@ -34,13 +34,7 @@ fn simulate(instance: &Instance) -> Result<(), String> {
     let est = std::thread::spawn(move || estimator_process(&w1, 0, EstimatorKind::Ekf, &i1).map_err(|e| e.to_string()));
     let ctl =
         std::thread::spawn(move || controller_process(&w2, 0, ControllerKind::Hold, &i2).map_err(|e| e.to_string()));
-    let opts = WorldOptions {
-        log: None,
-        mcap: None,
-        summary: None,
-        speed: None,
-        foxglove: None,
-    };
+    let opts = WorldOptions::default();
     let summary = world_process(world, instance, &opts).map_err(|e| format!("world: {e}"))?;
     est.join().map_err(|_| "estimator thread panicked")??;
     ctl.join().map_err(|_| "controller thread panicked")??;

@@ -59,6 +59,7 @@ fn main() {
                         log: Some(dir.join("log.csv")),
                         mcap: Some(dir.join("recording.mcap")),
                         live: None,
+                        ..Default::default()
                     }
                 }
                 None => RecordPaths::default(),

@@ -7,7 +7,7 @@ use std::process::ExitCode;
 
 use clap::Parser;
 
-use cli::args::{Cli, Command, Components, Live, Pacing, Recording};
+use cli::args::{Cli, Command, Components, Live, Observers, Pacing, Recording};
 use cli::commands::{self, Failure, Verbosity, WorldArgs};
 
 /// Exit codes: 0 success, 1 the run failed, 2 bad input (file, field, argument).
@@ -39,6 +39,7 @@ fn main() -> ExitCode {
         pacing: Pacing::default(),
         live: Live::default(),
         no_pin: false,
+        observers: Observers::default(),
     });
     let result = match command {
         Command::Sitl {
@@ -49,12 +50,14 @@ fn main() -> ExitCode {
             pacing,
             live,
             no_pin,
+            observers,
         } => {
             let a = commands::SitlArgs {
                 instance,
                 pacing: &pacing,
                 live: &live,
                 no_pin,
+                observers: &observers,
             };
             commands::sitl(&world, &components, &recording, a, verbosity)
         }
@@ -69,9 +72,11 @@ fn main() -> ExitCode {
             summary,
             log,
             mcap,
+            log_every,
             pacing,
             live,
             pin_cpu,
+            observers,
         } => {
             let speed = live.speed(&pacing);
             let foxglove = live.foxglove;
@@ -83,6 +88,8 @@ fn main() -> ExitCode {
                 mcap,
                 speed,
                 foxglove,
+                observers: &observers,
+                every_ticks: log_every,
             };
             commands::pin(pin_cpu).and_then(|()| commands::world_process(a, verbosity))
         }

@@ -718,6 +718,7 @@ fn the_bridge_stops_cleanly_when_ardupilot_goes_away_and_the_logs_are_readable()
         log: Some(dir.join("log.csv")),
         mcap: Some(dir.join("recording.mcap")),
         live: None,
+        ..Default::default()
     };
     // The timeout ends this test; that much silence cannot happen between lockstep exchanges.
     let b = start_with(on_ground(0.0), GONE_TIMEOUT_S as f64, paths);
@@ -984,4 +985,98 @@ fn the_cli_serves_arducopter_and_writes_a_run_directory_like_run() {
         serde_json::from_str(&std::fs::read_to_string(run_dir.join("ardupilot.json")).unwrap()).unwrap();
     assert_eq!(report["frames"], 500);
     let _ = std::fs::remove_dir_all(&dir);
+}
+
+// ---------------------------------------------------------------------------------------------
+// What ArduPilot is sent: the true motion.
+
+/// Rotates body FRD `v` into NED by ArduPilot's attitude quaternion (w x y z, body → NED).
+fn frd_to_ned(q: [f64; 4], v: [f64; 3]) -> [f64; 3] {
+    let q = nalgebra::UnitQuaternion::from_quaternion(nalgebra::Quaternion::new(q[0], q[1], q[2], q[3]));
+    let r = q * nalgebra::Vector3::new(v[0], v[1], v[2]);
+    [r.x, r.y, r.z]
+}
+
+/// A vehicle dropped from 2 m with its rotors off lands hard (a spike far past the 16 g an IMU
+/// reads): the specific force sent to ArduPilot, integrated as ArduPilot integrates it, gives
+/// the velocity change of the touchdown in full (rotorsim's sensor IMU, forwarded before, clipped
+/// the spike and lost ~0.33 m/s of it).
+#[test]
+fn a_hard_touchdowns_velocity_change_reaches_the_json_stream_in_full() {
+    let b = start(world("x_quad.urdf", [0.0, 0.0, 2.0], 0.0, ""));
+    let c = Client::new(b.addr);
+    let states: Vec<ApState> = (0..1500).map(|i| c.step(i, &[1000; 4])).collect();
+    b.finish();
+    let dt = 0.001;
+    // The touchdown: the frame of the largest specific force.
+    let norm = |v: &[f64; 3]| (v[0] * v[0] + v[1] * v[1] + v[2] * v[2]).sqrt();
+    let (peak_at, peak) = states
+        .iter()
+        .enumerate()
+        .map(|(i, s)| (i, norm(&s.accel_body)))
+        .fold((0, 0.0), |best, x| if x.1 > best.1 { x } else { best });
+    assert!(
+        peak > 16.0 * G,
+        "a hard touchdown: peak specific force {:.1} g",
+        peak / G
+    );
+    let falling = states[peak_at - 20].velocity[2];
+    assert!(falling > 5.0, "falls at {falling} m/s (NED down) just before");
+    // From 20 frames before to 100 after: Σ (R f + g) dt against the change of the velocity.
+    let (from, to) = (peak_at - 20, peak_at + 100);
+    let mut integrated = [0.0; 3];
+    for s in &states[from + 1..=to] {
+        let a = frd_to_ned(s.quaternion, s.accel_body);
+        for k in 0..3 {
+            integrated[k] += (a[k] + if k == 2 { G } else { 0.0 }) * dt;
+        }
+    }
+    for k in 0..3 {
+        let change = states[to].velocity[k] - states[from].velocity[k];
+        assert!(
+            (integrated[k] - change).abs() < 0.02,
+            "axis {k}: integrated {:.4} m/s, the velocity changed {change:.4} m/s",
+            integrated[k]
+        );
+    }
+    eprintln!(
+        "touchdown at {falling:.2} m/s, peak {:.1} g: velocity change {:.4} m/s, integrated {:.4} m/s",
+        peak / G,
+        states[to].velocity[2] - states[from].velocity[2],
+        integrated[2]
+    );
+}
+
+/// ArduPilot sends its compiled-in frame rate (1200 Hz) until it has loaded SIM_RATE_HZ: the
+/// rate is reported once it has held for a second of frames, so those first packets give no
+/// warning; a rate that stays is reported.
+#[test]
+fn the_frame_rate_is_reported_only_once_it_has_settled() {
+    let session = |rates: &[(u16, u32)]| -> String {
+        let b = start(in_air("x_quad.urdf"));
+        let mut c = Client::new(b.addr);
+        let mut count = 0;
+        for &(rate, frames) in rates {
+            c.rate = rate;
+            for _ in 0..frames {
+                c.step(count, &[1500; 4]);
+                count += 1;
+            }
+        }
+        b.finish().report.messages.join("\n")
+    };
+    let settling = session(&[(1200, 50), (1000, 1100)]);
+    assert!(
+        !settling.contains("1200 Hz"),
+        "no word on the first packets' rate: {settling}"
+    );
+    assert!(
+        settling.contains("frame rate 1000 Hz: 1 physics step of 1 ms per frame"),
+        "{settling}"
+    );
+    let staying = session(&[(1200, 1300)]);
+    assert!(
+        staying.contains("frame rate 1200 Hz") && staying.contains("not a whole fraction of the physics rate"),
+        "{staying}"
+    );
 }

@@ -74,6 +74,14 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ),
     ("huge_duration.toml", &[":2: scenario.duration = 1e9", "at most 86400"]),
     (
+        "tiny_command_timeout.toml",
+        &[":2: sitl.command_timeout = 0.000001", "at least 0.05 s"],
+    ),
+    (
+        "tiny_dt.toml",
+        &[":2: physics.dt = 0.000000001 s", "at least 0.00001 s"],
+    ),
+    (
         "inertia_not_positive_definite.urdf",
         &[
             ":20: <link name=\"base_link\"> inertial/inertia",

@@ -656,6 +656,7 @@ fn a_stalled_px4_fails_the_run_with_its_log_intact() {
         log: Some(dir.join("log.csv")),
         mcap: Some(dir.join("recording.mcap")),
         live: None,
+        ..Default::default()
     };
     let b = start_with(on_ground(0.0), slow_start(1.0), paths);
     let mut p = Px4::connect(b.addr, 1);

@@ -46,6 +46,11 @@ pub struct Recording {
     /// Also write the per-tick CSV log here.
     #[arg(long)]
     pub log: Option<PathBuf>,
+    /// Write log.csv and the MCAP file at this rate, Hz (it must divide the control rate; the
+    /// last tick is always written; the summary still sees every tick). Default: every tick
+    /// (an hour at 250 Hz: ~0.6 GB of log, ~0.9 GB of MCAP).
+    #[arg(long, value_parser = log_rate, allow_negative_numbers = true)]
+    pub log_rate: Option<f64>,
 }
 
 #[derive(Args, Clone, Debug, Default)]
@@ -62,6 +67,19 @@ impl Live {
     pub fn speed(&self, pacing: &Pacing) -> Option<f64> {
         pacing.speed().or(self.foxglove.map(|_| 1.0))
     }
+}
+
+/// Processes of your own watching a SITL run (docs/messages.md, "Observers").
+#[derive(Args, Clone, Debug, Default)]
+pub struct Observers {
+    /// Hold tick 0 until N observers have joined (subscribers of a vehicle's `clock` beyond
+    /// its estimator and controller); they may start before or after the run.
+    #[arg(long, default_value_t = 0, value_parser = observer_count)]
+    pub observers: usize,
+    /// The observers are lossless: each acknowledges every tick on `_world/observer_ack` and
+    /// the world waits for them as for a controller.
+    #[arg(long, requires = "observers")]
+    pub lossless: bool,
 }
 
 #[derive(Args, Clone, Debug, Default)]
@@ -121,6 +139,8 @@ pub enum Command {
         /// Do not pin the processes to one CPU.
         #[arg(long)]
         no_pin: bool,
+        #[command(flatten)]
+        observers: Observers,
     },
     /// World, estimator and controller in one process (same messages and results as `sitl`).
     Run {
@@ -148,6 +168,9 @@ pub enum Command {
         /// Write the MCAP recording here.
         #[arg(long)]
         mcap: Option<PathBuf>,
+        /// Write the log and the MCAP file every N control ticks (and the last one).
+        #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
+        log_every: u64,
         #[command(flatten)]
         pacing: Pacing,
         #[command(flatten)]
@@ -155,6 +178,8 @@ pub enum Command {
         /// Pin this process to CPU N.
         #[arg(long, value_parser = cpu_index)]
         pin_cpu: Option<usize>,
+        #[command(flatten)]
+        observers: Observers,
     },
     /// An estimator process: sensors in, VehicleStateEstimate out (start the world first).
     Estimator {
@@ -318,6 +343,11 @@ fn positive_up_to(s: &str, max: f64, what: &str) -> Result<f64, String> {
     }
 }
 
+/// `--log-rate`: a positive rate, Hz (checked against the world's control rate later).
+fn log_rate(s: &str) -> Result<f64, String> {
+    positive_up_to(s, 1e9, "the log rate (Hz)")
+}
+
 /// `--speed`: a factor of real time.
 fn speed_factor(s: &str) -> Result<f64, String> {
     positive_up_to(s, 1e6, "the factor of real time")
@@ -354,6 +384,17 @@ fn job_count(s: &str) -> Result<usize, String> {
     match s.parse::<usize>() {
         Ok(n) if (1..=1024).contains(&n) => Ok(n),
         _ => Err("the number of parallel runs must be in 1..=1024".into()),
+    }
+}
+
+/// `--observers`: at most what the instance's services are sized for.
+fn observer_count(s: &str) -> Result<usize, String> {
+    let max = rotorsim::transport::ipc::MAX_OBSERVERS;
+    match s.parse::<usize>() {
+        Ok(n) if n <= max => Ok(n),
+        _ => Err(format!(
+            "at most {max} observers (the services' subscriber slots beyond the estimator and controller)"
+        )),
     }
 }
 

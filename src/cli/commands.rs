@@ -15,7 +15,7 @@ use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
 use rotorsim::world::WorldModel;
 
-use super::args::{Components, Live, Pacing, Recording};
+use super::args::{Components, Live, Observers, Pacing, Recording};
 
 /// Why a command failed: bad input (exit 2) or a failed run (exit 1).
 pub enum Failure {
@@ -226,7 +226,7 @@ pub(super) fn recording_paths(
     let paths = RecordPaths {
         log: Some(rec.log.clone().unwrap_or_else(|| dir.log())),
         mcap: Some(dir.mcap()),
-        live: None,
+        ..Default::default()
     };
     let summary = Some(dir.summary());
     Ok((Some(dir), paths, summary))
@@ -259,7 +259,9 @@ pub(super) fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recordi
 pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) -> Outcome {
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
-    let (dir, paths, _) = recording_paths(rec, w.name())?;
+    let every_ticks = log_every(&w, rec)?;
+    let (dir, mut paths, _) = recording_paths(rec, w.name())?;
+    paths.every_ticks = every_ticks;
     let components = rotorsim::run::components::Components::built_in(&w, c.estimator, c.controller)
         .map_err(|e| Failure::BadInput(format!("{}: {e}", world.display())))?;
     let stop = super::signals::stop_flag();
@@ -270,6 +272,24 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
     print_summary(&s);
     finish_records(&s, dir.as_ref(), rec, verbosity)?;
     fail_without_estimate(&s)
+}
+
+/// The control ticks between two records for `--log-rate` (1 without it).
+fn log_every(w: &WorldModel, rec: &Recording) -> Result<u64, Failure> {
+    match rec.log_rate {
+        Some(hz) => rotorsim::run::recorder::every_ticks_for(w, hz).map_err(Failure::BadInput),
+        None => Ok(1),
+    }
+}
+
+/// Refuses `--log-rate` for the bridges, whose records follow the autopilot's frames.
+pub(super) fn no_log_rate(rec: &Recording, command: &str) -> Outcome {
+    match rec.log_rate {
+        Some(_) => Err(Failure::BadInput(format!(
+            "--log-rate applies to `run` and `sitl`, not `{command}`"
+        ))),
+        None => Ok(()),
+    }
 }
 
 /// A run whose estimator never gave a valid estimate failed, whatever else it did (the same
@@ -287,6 +307,7 @@ pub struct SitlArgs<'a> {
     pub pacing: &'a Pacing,
     pub live: &'a Live,
     pub no_pin: bool,
+    pub observers: &'a Observers,
 }
 
 pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosity: Verbosity) -> Outcome {
@@ -295,12 +316,15 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         pacing,
         live,
         no_pin,
+        observers,
     } = a;
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
     rotorsim::sitl::supervisor::check_limits(world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
     processes::check_pacing(&w, live.speed(pacing)).map_err(Failure::BadInput)?;
-    let (dir, paths, summary) = recording_paths(rec, w.name())?;
+    let every_ticks = log_every(&w, rec)?;
+    let (dir, mut paths, summary) = recording_paths(rec, w.name())?;
+    paths.every_ticks = every_ticks;
     let foxglove = live.foxglove.map(free_port).transpose()?;
     let opts = SitlOptions {
         world: world.to_path_buf(),
@@ -315,6 +339,9 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         pin: !no_pin,
         forward_output: verbosity == Verbosity::Verbose,
         stop: Some(super::signals::stop_flag()),
+        observers: observers.observers,
+        lossless: observers.lossless,
+        every_ticks: paths.every_ticks,
     };
     if let (Some(a), true) = (foxglove, verbosity != Verbosity::Quiet) {
         println!(
@@ -365,6 +392,8 @@ pub struct WorldArgs<'a> {
     pub mcap: Option<PathBuf>,
     pub speed: Option<f64>,
     pub foxglove: Option<std::net::SocketAddr>,
+    pub observers: &'a Observers,
+    pub every_ticks: u64,
 }
 
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
@@ -378,6 +407,9 @@ pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
         summary: a.summary,
         speed: a.speed,
         foxglove: a.foxglove,
+        observers: a.observers.observers,
+        lossless: a.observers.lossless,
+        every_ticks: a.every_ticks,
     };
     let s = processes::world_process(w, &i, &opts).map_err(|e| Failure::Run(format!("world: {e}")))?;
     if verbosity != Verbosity::Quiet {
@@ -547,6 +579,7 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
         print!("{text}");
         return Ok(());
     }
+    no_log_rate(rec, "ardupilot")?;
     let stop = super::signals::stop_flag();
     let (dir, mut paths, _) = recording_paths(rec, w.name())?;
     paths.live = a.foxglove;

@@ -6,7 +6,9 @@ use std::path::PathBuf;
 use rotorsim::bridge::px4::{params, Bridge, BridgeError, BridgeOptions, BridgeReport};
 
 use super::args::Recording;
-use super::commands::{finish_records, load_world, print_summary, recording_paths, Failure, Outcome, Verbosity};
+use super::commands::{
+    finish_records, load_world, no_log_rate, print_summary, recording_paths, Failure, Outcome, Verbosity,
+};
 
 pub struct Px4Args {
     pub world: PathBuf,
@@ -86,6 +88,7 @@ pub fn px4(a: Px4Args, rec: &Recording, verbosity: Verbosity) -> Outcome {
         return Ok(());
     }
     let stop = super::signals::stop_flag();
+    no_log_rate(rec, "px4")?;
     let (dir, mut paths, _) = recording_paths(rec, w.name())?;
     paths.live = a.foxglove;
     let opts = BridgeOptions {

@@ -66,9 +66,11 @@ fn table(out: &mut String, name: &str, type_name: &str, topic: &str, size: usize
     let _ = writeln!(out);
 }
 
-/// The message reference as Markdown (the body of `docs/messages.md` after its introduction).
+/// The message reference as Markdown (the body of `docs/messages.md` after its introduction):
+/// the process contract, then every message's layout.
 pub fn layout_markdown() -> String {
-    let mut o = String::new();
+    let mut o = super::contract::contract_markdown();
+    o.push_str("## Layout\n\nEvery field little-endian, `#[repr(C)]`, no padding.\n\n");
     let mut fs = stamp_fields::<Clock>(offset_of!(Clock, stamp));
     fs.extend([
         f!(Clock, physics_dt_ns, "u64", "ns", "physics step"),
@@ -348,7 +350,13 @@ pub fn layout_markdown() -> String {
             "rotor speed commands, motor order"
         ),
         f!(ActuatorMotors, count, "u32", "", "rotors commanded"),
-        f!(ActuatorMotors, flags, "u32", "bits", "1 armed"),
+        f!(
+            ActuatorMotors,
+            flags,
+            "u32",
+            "bits",
+            "1 armed: without it the world commands every rotor to zero"
+        ),
     ]);
     table(
         &mut o,
@@ -357,6 +365,72 @@ pub fn layout_markdown() -> String {
         "actuator_motors",
         size_of::<ActuatorMotors>(),
         "The controller's answer to a tick.",
+        fs,
+    );
+
+    let mut fs = stamp_fields::<FlightPhase>(offset_of!(FlightPhase, stamp));
+    fs.extend([
+        f!(
+            FlightPhase,
+            cumulative_roll_rad,
+            "f64",
+            "rad",
+            "unwrapped roll since the flip began (estimate)"
+        ),
+        f!(
+            FlightPhase,
+            adaptive_gain,
+            "f64",
+            "",
+            "the flip's adaptive gain, 0 outside it"
+        ),
+        f!(
+            FlightPhase,
+            solve_time_us,
+            "f64",
+            "µs",
+            "wall time of the optimiser's solve this tick, 0 if none"
+        ),
+        f!(FlightPhase, target_m, "f64[3]", "m", "position target, world ENU"),
+        f!(
+            FlightPhase,
+            phase,
+            "u32",
+            "",
+            "0 idle, 1 takeoff, 2 hold, 3 waypoint, 4 flip-prepare, 5 flip, 6 recovery, 7 land, 8 disarmed"
+        ),
+        f!(
+            FlightPhase,
+            waypoint,
+            "u32",
+            "",
+            "waypoint index while flying a mission"
+        ),
+        f!(FlightPhase, iterations, "u32", "", "optimiser iterations this tick"),
+        f!(FlightPhase, flags, "u32", "bits", "1: a rotor command hit its limit"),
+    ]);
+    table(
+        &mut o,
+        "FlightPhase",
+        "rotorsim::FlightPhase",
+        "flight_phase",
+        size_of::<FlightPhase>(),
+        "Optional, published by the controller before its command: the log's phase columns. A controller of your own may leave it out.",
+        fs,
+    );
+
+    let mut fs = stamp_fields::<ObserverAck>(offset_of!(ObserverAck, stamp));
+    fs.extend([
+        f!(ObserverAck, pid, "u32", "", "the observer's process id"),
+        f!(ObserverAck, _reserved, "u32", "", "padding, 0"),
+    ]);
+    table(
+        &mut o,
+        "ObserverAck",
+        "rotorsim::ObserverAck",
+        "_world/observer_ack",
+        size_of::<ObserverAck>(),
+        "A lossless observer's acknowledgement of tick `stamp.tick` (`--observers N --lossless`).",
         fs,
     );
     o
@@ -383,5 +457,6 @@ mod tests {
         );
         assert_eq!(size_of::<ActuatorMotors>(), 16 + 64 + 8);
         assert_eq!(size_of::<FlightPhase>(), 16 + 8 * 6 + 16);
+        assert_eq!(size_of::<ObserverAck>(), 16 + 8);
     }
 }

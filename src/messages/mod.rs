@@ -6,6 +6,7 @@
 //! Fields are ordered by size (8-byte fields first, 4-byte fields in pairs) so there is no
 //! hidden padding. Frames: world ENU, body FLU; quaternions w, x, y, z (body → world).
 
+pub mod contract;
 pub mod layout;
 
 use iceoryx2::prelude::ZeroCopySend;
@@ -295,6 +296,19 @@ pub struct FlightPhase {
     pub iterations: u32,
     /// Bit 0: a rotor command hit its limit.
     pub flags: u32,
+}
+
+/// A lossless observer's acknowledgement of a tick (`sitl --observers N --lossless`): it has
+/// read everything of the tick it wants, and the world may publish the next one.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, ZeroCopySend, Serialize)]
+#[type_name("rotorsim::ObserverAck")]
+#[repr(C)]
+pub struct ObserverAck {
+    /// The tick acknowledged.
+    pub stamp: Stamp,
+    /// The observer's process id: the world counts each observer once per tick.
+    pub pid: u32,
+    pub _reserved: u32,
 }
 
 /// Everything the world publishes for one vehicle at one tick (at most one of each sensor).

@@ -41,11 +41,23 @@ pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -
             &v.sensors,
             Some(&v.nominal),
             world.gravity_w(),
-            world.control_period_ns(),
+            imu_period_ns(world, vehicle),
         ))),
         EstimatorKind::DeadReckoning => Box::new(DeadReckoning::new(&v.sensors, world.gravity_w())),
         EstimatorKind::GroundTruth => Box::new(GroundTruth),
     })
+}
+
+/// The period of a vehicle's IMU messages, ns: the EKF checks every IMU interval against it. At
+/// most one IMU message comes per control tick, so it is the control period when the IMU runs
+/// at the control rate and a multiple of it when the control rate is higher (the world file's
+/// compiler has checked that the rates divide the physics rate).
+fn imu_period_ns(world: &WorldModel, vehicle: usize) -> u64 {
+    let rate_hz = world.vehicles()[vehicle].sensors.imu.rate_hz;
+    crate::time::steps_per_period(world.dt_ns(), rate_hz)
+        .map(|steps| steps * world.dt_ns())
+        .unwrap_or(0)
+        .max(world.control_period_ns())
 }
 
 /// A name given for a component kind that does not exist.

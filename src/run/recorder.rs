@@ -24,6 +24,24 @@ pub struct RecordPaths {
     pub mcap: Option<std::path::PathBuf>,
     /// Serve a Foxglove live view here (`record::live`).
     pub live: Option<std::net::SocketAddr>,
+    /// Write the log and the MCAP file every this many control ticks (0 or 1: every tick),
+    /// and always the last one: an hour at 250 Hz is 0.6 GB of log and 0.9 GB of MCAP at
+    /// every tick. The summary still sees every tick.
+    pub every_ticks: u64,
+}
+
+/// [`RecordPaths::every_ticks`] for `--log-rate HZ`: the control ticks between two records,
+/// which must be whole (the rate divides the control rate).
+pub fn every_ticks_for(world: &WorldModel, log_rate_hz: f64) -> Result<u64, String> {
+    let control_hz = 1e9 / world.control_period_ns() as f64;
+    let ratio = control_hz / log_rate_hz;
+    let n = ratio.round();
+    if !(log_rate_hz.is_finite() && log_rate_hz > 0.0) || n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
+        return Err(format!(
+            "--log-rate {log_rate_hz}: must divide the control rate {control_hz} Hz into whole ticks (at most {control_hz})"
+        ));
+    }
+    Ok(n as u64)
 }
 
 pub struct Recorder {
@@ -38,6 +56,7 @@ pub struct Recorder {
     names: Vec<String>,
     source: String,
     scenario: String,
+    every_ticks: u64,
 }
 
 fn estimator_name(source: u32) -> &'static str {
@@ -95,6 +114,7 @@ impl Recorder {
             names,
             source: world.source().display().to_string(),
             scenario: world.name().to_string(),
+            every_ticks: paths.every_ticks,
         })
     }
 
@@ -117,7 +137,8 @@ impl Recorder {
                 .get_or_insert_with(|| Evaluator::new(name, estimator_name(est.source)))
                 .observe(&frame.odometry, est, runner.true_imu_biases(vehicle));
         }
-        if let Some(log) = self.log.as_mut() {
+        let due = frame.clock.stamp.tick.is_multiple_of(self.every_ticks.max(1)) || runner.finished();
+        if let Some(log) = self.log.as_mut().filter(|_| due) {
             log.record(vehicle, frame, est, cmd, &phase)
                 .map_err(|source| RunError::Io {
                     path: log.path().to_path_buf(),
@@ -125,7 +146,7 @@ impl Recorder {
                 })?;
         }
         #[cfg(feature = "mcap")]
-        if let Some(m) = self.mcap.as_mut() {
+        if let Some(m) = self.mcap.as_mut().filter(|_| due) {
             record_mcap(m, runner.sim(), vehicle, frame, est, out, runner.contacts())?;
         }
         #[cfg(feature = "live")]

@@ -4,7 +4,7 @@
 
 use thiserror::Error;
 
-use crate::messages::{clock_flags, ActuatorMotors, SensorFrame};
+use crate::messages::{clock_flags, motor_flags, ActuatorMotors, SensorFrame};
 use crate::sensors::{SensorConfigError, SensorSuite, VehicleTruth};
 use crate::sim::{Sim, SimError, StepOutcome};
 use crate::world::WorldModel;
@@ -118,6 +118,14 @@ pub enum LockstepError {
         /// The message it did not send ("motor command", "estimate", "clock", "ack").
         missing: &'static str,
         tick: u64,
+        timeout: std::time::Duration,
+    },
+    /// Lossless observers did not all acknowledge a tick in time.
+    #[error("tick {tick}: {} of {expected} lossless observer(s) sent no ack within {:.3} s", .expected - .acked, .timeout.as_secs_f64())]
+    ObserversLate {
+        tick: u64,
+        acked: usize,
+        expected: usize,
         timeout: std::time::Duration,
     },
     /// SIGINT, SIGTERM or SIGHUP asked this process to stop.
@@ -234,7 +242,9 @@ impl WorldRunner {
         self.suites[vehicle].imu_biases()
     }
 
-    /// Latches a vehicle's motor command for the current tick.
+    /// Latches a vehicle's motor command for the current tick. A command without the
+    /// [`motor_flags::ARMED`] bit commands every rotor to zero, whatever its speeds say (the
+    /// contract of `ActuatorMotors.flags` in docs/messages.md).
     pub fn apply(&mut self, vehicle: usize, cmd: &ActuatorMotors) -> Result<(), RunError> {
         if cmd.stamp.tick != self.tick {
             let name = self.world().vehicles()[vehicle].name.clone();
@@ -244,7 +254,13 @@ impl WorldRunner {
                 got: cmd.stamp.tick,
             });
         }
-        self.sim.set_motor_commands(vehicle, cmd.commands())?;
+        let commands = cmd.commands();
+        if cmd.flags & motor_flags::ARMED == 0 {
+            let stopped = [0.0; crate::messages::MAX_ROTORS];
+            self.sim.set_motor_commands(vehicle, &stopped[..commands.len()])?;
+        } else {
+            self.sim.set_motor_commands(vehicle, commands)?;
+        }
         Ok(())
     }
 

@@ -73,7 +73,7 @@ const SIGNALLED_LINGER: Duration = Duration::from_secs(1);
 
 /// How long the world waits after a run for its estimator and controller processes to leave
 /// (they do as soon as they see the last tick) so that it is the one to remove the instance.
-const PEERS_LEAVING_WAIT: Duration = Duration::from_secs(2);
+pub const PEERS_LEAVING_WAIT: Duration = Duration::from_secs(2);
 
 /// How long processes wait for each other to connect, wall s.
 pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
@@ -82,10 +82,10 @@ pub const CONNECT_TIMEOUT: Duration = Duration::from_secs(20);
 /// process itself was stopped (Ctrl-Z of the whole group) does not count against the others.
 const SLICE: Duration = Duration::from_millis(100);
 /// A peer waits this long for a world that is not (yet) there before giving up.
-const WORLD_START_GRACE: Duration = Duration::from_secs(5);
+pub const WORLD_START_GRACE: Duration = Duration::from_secs(5);
 /// Before the first tick, a peer gives up after this long without one (the world waits up to
 /// [`CONNECT_TIMEOUT`] for every peer to join).
-const PEER_SILENCE_LIMIT: Duration = Duration::from_secs(30);
+pub const PEER_SILENCE_LIMIT: Duration = Duration::from_secs(30);
 
 /// Once the run is under way, how long an estimator or controller waits for its next message
 /// before it reports the process upstream of it as stalled: twice the world's command timeout,
@@ -364,7 +364,7 @@ impl SensorSubs {
 }
 
 /// Options of the world process.
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Default)]
 pub struct WorldOptions {
     pub log: Option<std::path::PathBuf>,
     pub mcap: Option<std::path::PathBuf>,
@@ -373,6 +373,14 @@ pub struct WorldOptions {
     pub speed: Option<f64>,
     /// Serve a Foxglove live view here.
     pub foxglove: Option<std::net::SocketAddr>,
+    /// Observers to wait for before tick 0: subscribers of the vehicles' `clock` beyond the
+    /// estimator and controller (docs/messages.md, "Observers").
+    pub observers: usize,
+    /// The observers are lossless: each acknowledges every tick (`_world/observer_ack`) and
+    /// the world publishes the next one only then, so none ever loses a sample.
+    pub lossless: bool,
+    /// Write the log and MCAP file every this many control ticks ([`RecordPaths::every_ticks`]).
+    pub every_ticks: u64,
 }
 
 /// `rotorsim world`: runs the world, publishes sensors, takes motor commands, in lockstep.
@@ -393,12 +401,20 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         pubs.push(SensorPubs::new(&bus, &v.name)?);
         wake_estimator.push(bus.notifier(&v.name, Wake::Estimator).map_err(t)?);
     }
+    let acks = match opts.lossless && opts.observers > 0 {
+        true => Some(
+            bus.subscriber::<ObserverAck>(WORLD_SCOPE, Topic::ObserverAck)
+                .map_err(t)?,
+        ),
+        false => None,
+    };
     let mut recorder = Recorder::new(
         &world,
         &RecordPaths {
             log: opts.log.clone(),
             mcap: opts.mcap.clone(),
             live: opts.foxglove,
+            every_ticks: opts.every_ticks,
         },
     )?;
     let mut runner = WorldRunner::new(world)?;
@@ -414,7 +430,23 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
         }
         wait_until("every controller's wake-up notifier", || {
             waiter.notifiers() >= names.len()
-        })
+        })?;
+        if opts.observers > 0 {
+            wait_until(
+                &format!("{} observer(s) subscribing to a clock", opts.observers),
+                || {
+                    let extra: usize = pubs.iter().map(|p| p.clock.subscribers().saturating_sub(2)).sum();
+                    extra >= opts.observers
+                },
+            )?;
+        }
+        if let Some(acks) = &acks {
+            wait_until(
+                &format!("{} lossless observer(s) publishing acks", opts.observers),
+                || acks.publishers() >= opts.observers && waiter.notifiers() >= names.len() + opts.observers,
+            )?;
+        }
+        Ok(())
     })();
     if let Err(e) = connected {
         let _ = recorder.close();
@@ -436,6 +468,9 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
             }
             let commands = collect_commands(&bus, &waiter, &motors, &estimates, &names, tick, timeout)?;
             cycles.record_ns(cycle_start.elapsed().as_nanos() as u64);
+            if let Some(acks) = &acks {
+                collect_acks(&waiter, acks, opts.observers, tick, timeout)?;
+            }
             for (i, cmd) in commands.iter().enumerate() {
                 let est = take_tick_within(&estimates[i], tick, |m| m.stamp.tick, timeout)?.ok_or_else(|| {
                     LockstepError::MissingEstimate {
@@ -525,6 +560,45 @@ fn collect_commands(
                 stalled(bus, "controller", Some(name), "motor command", tick, timeout)
             } else {
                 stalled(bus, "estimator", Some(name), "estimate", tick, timeout)
+            }
+            .into());
+        }
+        let slice = (timeout - waited).min(SLICE);
+        let began = Instant::now();
+        let woke = waiter.wait(slice).map_err(t)?;
+        waited += began.elapsed().min(slice);
+        if woke == Woke::Interrupted {
+            return Err(interrupted());
+        }
+    }
+}
+
+/// Waits until `expected` lossless observers (told apart by pid) have acknowledged `tick`,
+/// for `timeout` of this process's own waiting, as [`collect_commands`] does.
+fn collect_acks(
+    waiter: &Waiter,
+    acks: &Sub<ObserverAck>,
+    expected: usize,
+    tick: u64,
+    timeout: Duration,
+) -> Result<(), RunError> {
+    let mut pids: Vec<u32> = Vec::with_capacity(expected);
+    let mut waited = Duration::ZERO;
+    loop {
+        while let Some(a) = acks.receive().map_err(t)? {
+            if a.stamp.tick == tick && !pids.contains(&a.pid) {
+                pids.push(a.pid);
+            }
+        }
+        if pids.len() >= expected {
+            return Ok(());
+        }
+        if waited >= timeout {
+            return Err(LockstepError::ObserversLate {
+                tick,
+                acked: pids.len(),
+                expected,
+                timeout,
             }
             .into());
         }

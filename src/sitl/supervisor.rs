@@ -50,6 +50,18 @@ pub struct SitlOptions {
     /// Set from outside (a signal handler, a test) to stop the run: the children are stopped
     /// and the run ends with [`SitlError::Interrupted`].
     pub stop: Option<Arc<AtomicBool>>,
+    /// Observers the world waits for before tick 0 (processes of your own; they may join the
+    /// instance before the run starts).
+    pub observers: usize,
+    /// The observers acknowledge every tick and the world waits for them.
+    pub lossless: bool,
+    /// Record every this many control ticks (`--log-rate`; 0 or 1: every tick).
+    pub every_ticks: u64,
+}
+
+/// Whether a node of an instance is one of the processes `sitl` starts.
+fn is_sitl_process(node: &str) -> bool {
+    node == "world" || node.starts_with("estimator-") || node.starts_with("controller-")
 }
 
 /// A child process and what it is.
@@ -70,14 +82,26 @@ fn describe(status: &ExitStatus) -> String {
     }
 }
 
-/// Removes the instance's shared memory when dropped, even on panics.
+/// Removes the instance's shared memory when dropped, even on panics, once no process of it is
+/// alive: observers of the run may still be reading its last tick, and they leave their own
+/// services clean.
 struct InstanceGuard(Instance);
 
 impl Drop for InstanceGuard {
     fn drop(&mut self) {
-        remove_instance(&self.0);
+        let until = Instant::now() + OBSERVERS_LEAVING_WAIT;
+        while !crate::transport::ipc::alive_nodes_of(&self.0).is_empty() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if crate::transport::ipc::alive_nodes_of(&self.0).is_empty() {
+            remove_instance(&self.0);
+        }
     }
 }
+
+/// How long the supervisor waits after a run for observers to leave before it leaves their
+/// files to them.
+const OBSERVERS_LEAVING_WAIT: Duration = Duration::from_secs(2);
 
 /// Makes a child die with this process: the kernel sends it SIGTERM when the supervisor dies
 /// (even by SIGKILL), which it handles like any SIGTERM (it stops, finishes its records and
@@ -204,13 +228,21 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
             // A run of this instance still going is not ours to clobber; one killed earlier
             // left only files, which are freed.
             let alive = crate::transport::ipc::alive_nodes_of(&i);
-            if !alive.is_empty() {
+            // Observers may be there first, waiting for the run; anything else is another run.
+            let others: Vec<&String> = alive
+                .iter()
+                .filter(|n| opts.observers == 0 || is_sitl_process(n))
+                .collect();
+            if !others.is_empty() {
+                let names: Vec<&str> = others.iter().map(|n| n.as_str()).collect();
                 return Err(SitlError::Spawn(format!(
                     "--instance {id}: in use by running processes ({}); pick another id",
-                    alive.join(", ")
+                    names.join(", ")
                 )));
             }
-            remove_instance(&i);
+            if alive.is_empty() {
+                remove_instance(&i);
+            }
             i
         }
         None => Instance::unique(),
@@ -245,6 +277,15 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     }
     if let Some(a) = opts.foxglove {
         world_args.extend(["--foxglove".to_string(), a.to_string()]);
+    }
+    if opts.every_ticks > 1 {
+        world_args.extend(["--log-every".to_string(), opts.every_ticks.to_string()]);
+    }
+    if opts.observers > 0 {
+        world_args.extend(["--observers".to_string(), opts.observers.to_string()]);
+        if opts.lossless {
+            world_args.push("--lossless".to_string());
+        }
     }
     let mut procs = Vec::new();
     let interrupted = opts.stop.clone().unwrap_or_default();

@@ -141,10 +141,10 @@ pub const MAX_SITL_VEHICLES: usize = 64;
 pub const MAX_OBSERVERS: usize = 4;
 /// Ports of a world-scope service (`_world/...`): a notifier or publisher per controller and
 /// per observer.
-const WORLD_PORTS: usize = MAX_SITL_VEHICLES + MAX_OBSERVERS;
+pub const WORLD_PORTS: usize = MAX_SITL_VEHICLES + MAX_OBSERVERS;
 /// Nodes that may open a world-scope service: the world, every controller, every observer, and
 /// room for one more of each kind joining while another leaves.
-const WORLD_NODES: usize = 2 * (1 + MAX_SITL_VEHICLES + MAX_OBSERVERS);
+pub const WORLD_NODES: usize = 2 * (1 + MAX_SITL_VEHICLES + MAX_OBSERVERS);
 
 /// Port and node limits of a service of `vehicle`'s scope: every process derives the same ones,
 /// so whichever creates a service, the others can open it.

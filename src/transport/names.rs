@@ -25,6 +25,8 @@ pub enum Topic {
     Estimate,
     Motors,
     Phase,
+    /// Lossless observers' acknowledgements (world scope: `_world/observer_ack`).
+    ObserverAck,
 }
 
 impl Topic {
@@ -41,6 +43,7 @@ impl Topic {
             Topic::Estimate => "vehicle_state_estimate",
             Topic::Motors => "actuator_motors",
             Topic::Phase => "flight_phase",
+            Topic::ObserverAck => "observer_ack",
         }
     }
 }

@@ -4,7 +4,7 @@
 
 use std::path::PathBuf;
 
-use super::compile::{MAX_COMMAND_TIMEOUT_S, MAX_DURATION_S};
+use super::compile::{check_command_timeout, check_dt, MAX_DURATION_S};
 use super::*;
 use crate::math::{all_finite, STANDARD_GRAVITY};
 use crate::time::{step_at_or_after, step_ns, steps_per_period};
@@ -209,12 +209,11 @@ pub(super) fn validate(w: &WorldModel) -> Result<(), WorldError> {
     if w.duration_ticks == 0 {
         return err("scenario.duration".into(), "must be at least one physics step".into());
     }
-    let timeout = w.sitl.command_timeout_s;
-    if !(timeout.is_finite() && timeout > 0.0 && timeout <= MAX_COMMAND_TIMEOUT_S) {
-        return err(
-            "sitl.command_timeout".into(),
-            format!("= {timeout}: must be positive and at most {MAX_COMMAND_TIMEOUT_S}"),
-        );
+    if let Err(e) = check_command_timeout(w.sitl.command_timeout_s) {
+        return err("sitl.command_timeout".into(), e);
+    }
+    if let Err(e) = check_dt(w.dt_ns) {
+        return err("physics.dt".into(), e);
     }
     if w.sitl.control_steps == 0 {
         return err("sitl.control_rate".into(), "must be at least one physics step".into());

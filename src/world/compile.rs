@@ -56,6 +56,39 @@ pub(super) fn compile(text: &str, path: &Path) -> Result<WorldModel, WorldError>
 pub(super) const MAX_DURATION_S: f64 = 86_400.0;
 /// Longest a SITL process waits for a peer's message, s.
 pub(super) const MAX_COMMAND_TIMEOUT_S: f64 = 3_600.0;
+/// Shortest command timeout, s: a process's wake-up on a loaded machine takes milliseconds, and
+/// a shorter timeout reports healthy peers as stalled at the first tick.
+pub(super) const MIN_COMMAND_TIMEOUT_S: f64 = 0.05;
+/// Shortest physics step, ns (10 µs): the rotor, motor-lag and contact models gain nothing
+/// below it, and a simulated second already takes 10⁵ steps (a 1 ns step ran for hours).
+pub(super) const MIN_DT_NS: u64 = 10_000;
+
+/// Why a physics step is too short, if it is.
+pub(super) fn check_dt(dt_ns: u64) -> Result<(), String> {
+    if dt_ns < MIN_DT_NS {
+        return Err(format!(
+            "= {} s: must be at least {} s (finer steps add nothing to the models, and a simulated second would take over 10^5 steps)",
+            dt_ns as f64 * 1e-9,
+            MIN_DT_NS as f64 * 1e-9
+        ));
+    }
+    Ok(())
+}
+
+/// Why a command timeout is out of range, if it is.
+pub(super) fn check_command_timeout(timeout_s: f64) -> Result<(), String> {
+    if !(timeout_s.is_finite() && (MIN_COMMAND_TIMEOUT_S..=MAX_COMMAND_TIMEOUT_S).contains(&timeout_s)) {
+        let shown = if timeout_s.abs() >= 1e6 {
+            format!("{timeout_s:e}")
+        } else {
+            timeout_s.to_string()
+        };
+        return Err(format!(
+            "= {shown}: must be at least {MIN_COMMAND_TIMEOUT_S} s (a process's wake-up on a loaded machine takes milliseconds: less reports healthy peers as stalled) and at most {MAX_COMMAND_TIMEOUT_S} s"
+        ));
+    }
+    Ok(())
+}
 
 struct Compiler<'a> {
     text: &'a str,
@@ -122,14 +155,13 @@ impl<'a> Compiler<'a> {
     fn compile(&self, path: &Path, w: &WorldFile) -> Result<WorldModel, WorldError> {
         use Seg::*;
         let dt_ns = step_ns(w.physics.dt).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e.to_string()))?;
+        check_dt(dt_ns).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e))?;
         self.gravity(&[Key("physics"), Key("gravity")], &w.physics.gravity)?;
         let control_steps = crate::time::steps_per_period(dt_ns, w.sitl.control_rate)
             .map_err(|e| self.invalid(&[Key("sitl"), Key("control_rate")], e.to_string()))?;
-        let command_timeout_s = self.positive_up_to(
-            &[Key("sitl"), Key("command_timeout")],
-            w.sitl.command_timeout,
-            MAX_COMMAND_TIMEOUT_S,
-        )?;
+        let command_timeout_s = w.sitl.command_timeout;
+        check_command_timeout(command_timeout_s)
+            .map_err(|e| self.invalid(&[Key("sitl"), Key("command_timeout")], e))?;
         let duration = w.scenario.duration.unwrap_or(10.0);
         self.positive_up_to(&[Key("scenario"), Key("duration")], duration, MAX_DURATION_S)?;
 

@@ -133,7 +133,8 @@ pub fn steps_per_frame(dt_ns: u64, frame_rate_hz: u16) -> u64 {
     (k as u64).max(1)
 }
 
-/// IMU integrals summed over one ArduPilot frame.
+/// The true motion integrated over one ArduPilot frame, as an ideal IMU at the centre of mass
+/// would measure it: body rates and specific force, body FLU.
 #[derive(Debug, Clone, Copy, Default)]
 struct ImuSum {
     delta_angle: Vec3,
@@ -192,6 +193,8 @@ pub struct Bridge {
     last_range_m: Option<f64>,
     commands: Vec<f64>,
     steps_per_frame: u64,
+    /// Frames served since `steps_per_frame` last changed.
+    frames_at_rate: u64,
     end_tick: Option<u64>,
     opts: BridgeOptions,
     report: BridgeReport,
@@ -298,6 +301,7 @@ impl Bridge {
             last_range_m: None,
             commands,
             steps_per_frame: 0,
+            frames_at_rate: 0,
             end_tick,
             report: BridgeReport {
                 vehicle: name,
@@ -341,11 +345,6 @@ impl Bridge {
         for v in 0..self.pending.len() {
             let f = self.runner.frame(v);
             if v == self.vehicle {
-                if let Some(imu) = &f.imu {
-                    self.frame_imu.delta_angle += Vec3::from(imu.delta_angle_rad);
-                    self.frame_imu.delta_velocity += Vec3::from(imu.delta_velocity_m_s);
-                    self.frame_imu.dt_ns += imu.integral_dt_ns;
-                }
                 if let Some(r) = &f.range {
                     // ArduPilot's SITL rangefinder reads a negative distance as "no data".
                     self.last_range_m = Some(if r.signal_quality > 0 { r.distance_m } else { -1.0 });
@@ -408,9 +407,27 @@ impl Bridge {
             self.runner.apply(self.vehicle, &cmd)?;
             self.runner.advance()?;
             self.observe_tick()?;
+            self.integrate_truth();
         }
         self.report.physics_steps += steps;
         Ok(self.reply())
+    }
+
+    /// Adds the physics step just taken to the frame's true motion. ArduPilot SITL models its
+    /// own IMU (noise, bias, range) on what it is sent, so it gets the truth, not rotorsim's
+    /// sensor IMU: that one's 16 g range clipped a touchdown's ~50 g, 1 ms spike (~0.33 m/s
+    /// of velocity change never reached ArduPilot, whose EKF then sat 0.1–0.25 m below the
+    /// ground after every landing), and its bias and noise came on top of ArduPilot's own.
+    /// The world's acceleration is the mean over the step, so the frame's sum is its exact
+    /// velocity change.
+    fn integrate_truth(&mut self) {
+        let o = &self.latest.odometry;
+        let dt_ns = self.runner.world().dt_ns();
+        let dt = dt_ns as f64 * 1e-9;
+        let specific_force_w = Vec3::from(o.acceleration_m_s2) - self.gravity_w;
+        self.frame_imu.delta_velocity += o.q_wb().inverse_transform_vector(&specific_force_w) * dt;
+        self.frame_imu.delta_angle += Vec3::from(o.angular_velocity_rad_s) * dt;
+        self.frame_imu.dt_ns += dt_ns;
     }
 
     /// The reply for the world's current state, in ArduPilot's frames.
@@ -420,7 +437,7 @@ impl Bridge {
             let t = self.frame_imu.dt_ns as f64 * 1e-9;
             (self.frame_imu.delta_angle / t, self.frame_imu.delta_velocity / t)
         } else {
-            // No IMU sample (cannot happen with the IMU published every step): ground truth.
+            // Before the first frame: the state now.
             let q = o.q_wb();
             let f_w = Vec3::from(o.acceleration_m_s2) - self.gravity_w;
             (Vec3::from(o.angular_velocity_rad_s), q.inverse_transform_vector(&f_w))
@@ -462,6 +479,13 @@ impl Bridge {
         let dt_ns = self.runner.world().dt_ns();
         let k = steps_per_frame(dt_ns, p.frame_rate_hz);
         if k != self.steps_per_frame {
+            self.steps_per_frame = k;
+            self.frames_at_rate = 0;
+        }
+        self.frames_at_rate += 1;
+        // ArduPilot sends its compiled-in rate until it has loaded SIM_RATE_HZ: the rate is
+        // reported once it has held for a second of frames, not for those first packets.
+        if self.frames_at_rate == (p.frame_rate_hz as u64).max(1) {
             let physics_hz = 1e9 / dt_ns as f64;
             let mut msg = format!(
                 "frame rate {} Hz: {k} physics step{} of {} ms per frame",
@@ -477,7 +501,6 @@ impl Bridge {
                 ));
             }
             self.say(msg);
-            self.steps_per_frame = k;
         }
         self.report.frame_rate_hz = Some(p.frame_rate_hz);
         if let Some(last) = self.last_count {

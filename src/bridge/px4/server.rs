@@ -446,7 +446,9 @@ impl Bridge {
             tick,
             time_ns: tick * self.steps_per_tick * self.runner.world().dt_ns(),
         };
-        let cmd = ActuatorMotors::new(stamp, &self.commands, self.armed);
+        // PX4's outputs already say what its rotors do when it is disarmed (HIL_ACTUATOR_CONTROLS
+        // of 0): they are applied as sent, not stopped again by the world's armed rule.
+        let cmd = ActuatorMotors::new(stamp, &self.commands, true);
         self.runner.apply(self.vehicle, &cmd)?;
         self.runner.advance()?;
         let frames: Vec<SensorFrame> = (0..self.runner.world().vehicles().len())
