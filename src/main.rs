@@ -73,6 +73,7 @@ fn main() -> ExitCode {
             log,
             mcap,
             log_every,
+            supervised,
             pacing,
             live,
             pin_cpu,
@@ -90,6 +91,7 @@ fn main() -> ExitCode {
                 foxglove,
                 observers: &observers,
                 every_ticks: log_every,
+                supervised,
             };
             commands::pin(pin_cpu).and_then(|()| commands::world_process(a, verbosity))
         }

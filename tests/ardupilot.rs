@@ -1067,7 +1067,7 @@ fn the_frame_rate_is_reported_only_once_it_has_settled() {
     };
     let settling = session(&[(1200, 50), (1000, 1100)]);
     assert!(
-        !settling.contains("1200 Hz"),
+        !settling.contains("frame rate 1200 Hz:") && !settling.contains("not a whole fraction"),
         "no word on the first packets' rate: {settling}"
     );
     assert!(

@@ -74,14 +74,6 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ),
     ("huge_duration.toml", &[":2: scenario.duration = 1e9", "at most 86400"]),
     (
-        "tiny_command_timeout.toml",
-        &[":2: sitl.command_timeout = 0.000001", "at least 0.05 s"],
-    ),
-    (
-        "tiny_dt.toml",
-        &[":2: physics.dt = 0.000000001 s", "at least 0.00001 s"],
-    ),
-    (
         "inertia_not_positive_definite.urdf",
         &[
             ":20: <link name=\"base_link\"> inertial/inertia",
@@ -215,6 +207,14 @@ const EXPECTED: &[(&str, &[&str])] = &[
         ],
     ),
     ("syntax_error.toml", &[":3:"]),
+    (
+        "tiny_command_timeout.toml",
+        &[":2: sitl.command_timeout = 0.000001", "at least 0.05 s"],
+    ),
+    (
+        "tiny_dt.toml",
+        &[":2: physics.dt = 0.000000001 s", "at least 0.00001 s"],
+    ),
     ("unknown_field.toml", &[":2:1: physics.dtt: unknown field `dtt`"]),
     ("unknown_override.toml", &[":12:", "unknown field `masss`"]),
     ("unknown_shape.toml", &[":13:", "unknown variant `cone`"]),

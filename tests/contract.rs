@@ -71,3 +71,104 @@ fn a_disarmed_command_stops_the_rotors_whatever_speeds_it_asks_for() {
         "the rotors spun down: {speeds_disarmed:?}"
     );
 }
+
+#[path = "common/procs.rs"]
+mod procs;
+
+/// A lossless observer in Rust, started before `sitl --observers 1 --lossless` with the same
+/// instance: it reads every tick's odometry and command and acknowledges each; it sees every
+/// tick from 0 to the end, exactly as the run logged them (none lost, none late).
+#[test]
+fn a_lossless_observer_that_joins_before_sitl_sees_every_tick_as_logged() {
+    use rotorsim::messages::{clock_flags, ObserverAck};
+    use rotorsim::transport::names::{Topic, Wake, WORLD_SCOPE};
+    use rotorsim::transport::{Bus, Woke};
+    use std::time::Duration;
+
+    let inst = procs::TestInstance::new("lobs");
+    let dir = procs::TempDir::new("lobs");
+    let world = procs::patient_world("worlds/hover.toml", &dir);
+    let log = dir.join("log.csv");
+    let id = inst.0.clone();
+    let observer = std::thread::spawn(move || -> Vec<(u64, f64, f64)> {
+        let bus = Bus::open(&id, "observer-0", false).unwrap();
+        let odometry = bus.subscriber::<VehicleOdometry>("quad", Topic::Odometry).unwrap();
+        let motors = bus.subscriber::<ActuatorMotors>("quad", Topic::Motors).unwrap();
+        let woken = bus.waiter(WORLD_SCOPE, Wake::World).unwrap();
+        let clock = bus.subscriber::<Clock>("quad", Topic::Clock).unwrap();
+        let ack = bus.publisher::<ObserverAck>(WORLD_SCOPE, Topic::ObserverAck).unwrap();
+        let wake_world = bus.notifier(WORLD_SCOPE, Wake::World).unwrap();
+        let mut seen = Vec::new();
+        let (mut odos, mut cmds) = (std::collections::BTreeMap::new(), std::collections::BTreeMap::new());
+        let mut end = None;
+        while end.is_none_or(|e| seen.len() as u64 <= e) {
+            let next = seen.len() as u64;
+            if !(odos.contains_key(&next) || cmds.contains_key(&next)) {
+                assert_ne!(
+                    woken.wait(Duration::from_secs(60)).unwrap(),
+                    Woke::TimedOut,
+                    "the run went quiet"
+                );
+            }
+            while let Some(c) = clock.receive().unwrap() {
+                if c.flags & clock_flags::END != 0 {
+                    end = Some(c.stamp.tick);
+                }
+            }
+            while let Some(o) = odometry.receive().unwrap() {
+                odos.insert(o.stamp.tick, o);
+            }
+            while let Some(m) = motors.receive().unwrap() {
+                cmds.insert(m.stamp.tick, m);
+            }
+            // A tick is complete with its odometry and its command: a publisher delivers to its
+            // subscribers one after another, so the command (which came later) can arrive first.
+            if let (Some(o), Some(m)) = (odos.get(&next), cmds.get(&next)) {
+                seen.push((next, o.position_m[2], m.control_rad_s[0]));
+                ack.send(&ObserverAck {
+                    stamp: m.stamp,
+                    pid: std::process::id(),
+                    _reserved: 0,
+                })
+                .unwrap();
+                wake_world.notify().unwrap();
+                odos.remove(&next);
+                cmds.remove(&next);
+            } else {
+                // Part of the tick is still on its way: look again shortly.
+                std::thread::yield_now();
+            }
+        }
+        seen
+    });
+    procs::wait_for_node(&inst, "observer-0", Duration::from_secs(30));
+    let out = procs::output_within(
+        std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim")).args([
+            "sitl",
+            world.to_str().unwrap(),
+            "--instance",
+            inst.id(),
+            "--observers",
+            "1",
+            "--lossless",
+            "--no-record",
+            "--quiet",
+            "--log",
+            log.to_str().unwrap(),
+        ]),
+        Duration::from_secs(300),
+    );
+    assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+    let seen = observer.join().unwrap();
+    let text = std::fs::read_to_string(&log).unwrap();
+    let logged: Vec<(u64, f64, f64)> = text
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[5].parse().unwrap(), f[27].parse().unwrap())
+        })
+        .collect();
+    assert_eq!(logged.len(), 2501);
+    assert_eq!(seen, logged, "every tick seen, in order, as logged (tick, pz, cmd1)");
+}

@@ -168,14 +168,14 @@ fn a_control_rate_above_the_imu_rate_flies_on_a_valid_estimate() {
     }
 }
 
-/// A vehicle spinning about its vertical axis at 300 rad/s with a gyro that reads it: every
-/// IMU interval is implausible to the EKF, which never aligns.
+/// A world whose magnetometer reads a 28 Gauss field (the Earth's is about 0.5): the EKF refuses
+/// every reading as implausible, so it never aligns and never gives a valid estimate.
 fn never_aligned(dir: &TempDir) -> PathBuf {
     let text = format!(
-        "[scenario]\nname = \"spin\"\nduration = 1.0\n\n[sitl]\ncommand_timeout = 60.0\n\n[[vehicles]]\nname = \"quad\"\nmodel = \"{}\"\nposition = [0.0, 0.0, 50.0]\nangular_velocity = [0.0, 0.0, 300.0]\nhover = true\n\n[vehicles.sensors.imu]\ngyro_range = 1000.0\n",
+        "[scenario]\nname = \"nomag\"\nduration = 1.0\n\n[sitl]\ncommand_timeout = 60.0\n\n[[vehicles]]\nname = \"quad\"\nmodel = \"{}\"\nposition = [0.0, 0.0, 5.0]\nhover = true\n\n[vehicles.sensors.mag]\nfield = [0.0, 20.0, -20.0]\n",
         repo_path("models/x_quad.urdf").display()
     );
-    let path = dir.join("spin.toml");
+    let path = dir.join("nomag.toml");
     std::fs::write(&path, text).unwrap();
     path
 }

@@ -100,3 +100,67 @@ fn every_subcommand_has_help() {
         );
     }
 }
+
+/// `--log-rate 10` on a 250 Hz world: log.csv and the MCAP file hold every 25th tick and the
+/// last one (25 times smaller), the summary is the full run's (it sees every tick).
+#[test]
+fn log_rate_thins_the_log_and_the_recording_but_not_the_summary() {
+    let dir = TempDir::new("lograte");
+    let run = |tag: &str, extra: &[&str]| -> (std::path::PathBuf, serde_json::Value) {
+        let run_dir = dir.join(tag);
+        let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+            .args([
+                "run",
+                repo_path("worlds/hover.toml").to_str().unwrap(),
+                "--no-plots",
+                "--quiet",
+            ])
+            .args(["--run-dir", run_dir.to_str().unwrap()])
+            .args(extra)
+            .output()
+            .unwrap();
+        assert!(out.status.success(), "{}", String::from_utf8_lossy(&out.stderr));
+        let mut s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(run_dir.join("summary.json")).unwrap()).unwrap();
+        for wall in ["wall_time_s", "real_time_factor"] {
+            s.as_object_mut().unwrap().remove(wall);
+        }
+        (run_dir, s)
+    };
+    let (full, full_summary) = run("full", &[]);
+    let (thin, thin_summary) = run("thin", &["--log-rate", "10"]);
+    assert_eq!(full_summary, thin_summary, "the summary sees every tick either way");
+    let ticks = |d: &std::path::Path| -> Vec<u64> {
+        std::fs::read_to_string(d.join("log.csv"))
+            .unwrap()
+            .lines()
+            .skip(1)
+            .map(|l| l.split(',').next().unwrap().parse().unwrap())
+            .collect()
+    };
+    assert_eq!(ticks(&full).len(), 2501);
+    let expected: Vec<u64> = (0..=2500).step_by(25).collect();
+    assert_eq!(ticks(&thin), expected, "every 25th tick, the last included");
+    let clocks = read_messages(&thin.join("recording.mcap"))
+        .unwrap()
+        .iter()
+        .filter(|(t, _, _)| t == "/quad/clock")
+        .count();
+    assert_eq!(clocks, expected.len());
+    let bad = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+        .args([
+            "run",
+            repo_path("worlds/hover.toml").to_str().unwrap(),
+            "--no-record",
+            "--log-rate",
+            "7",
+        ])
+        .output()
+        .unwrap();
+    assert_eq!(bad.status.code(), Some(2));
+    assert!(
+        String::from_utf8_lossy(&bad.stderr).contains("--log-rate 7: must divide the control rate 250 Hz"),
+        "{}",
+        String::from_utf8_lossy(&bad.stderr)
+    );
+}

@@ -50,7 +50,10 @@ def main():
         out = csv.writer(f)
         out.writerow(["tick", "t", "px", "py", "pz", "est_pz", "cmd0", "cmd1", "cmd2", "cmd3", "armed"])
         while end is None or next_tick <= end:
-            rp.wait(woken, 0.05)
+            # Part of a tick already in: the rest is on its way (a publisher delivers to its
+            # subscribers one after another), look again soon.
+            pending = any(next_tick in d for d in (clocks, odos, ests, cmds))
+            rp.wait(woken, 0.001 if pending else 0.05)
             for m in rp.receive_all(clock, rp.Clock):
                 clocks[m.stamp.tick] = m
                 if m.flags & rp.CLOCK_END:
@@ -61,12 +64,9 @@ def main():
                 ests[m.stamp.tick] = m
             for m in rp.receive_all(motors, rp.ActuatorMotors):
                 cmds[m.stamp.tick] = m
-            # A tick is complete once its command is in (the controller answers last).
-            while next_tick in cmds:
+            # A tick is complete once its clock, odometry, estimate and command are all in.
+            while all(next_tick in d for d in (clocks, odos, ests, cmds)):
                 k = next_tick
-                if k not in clocks or k not in odos or k not in ests:
-                    print("observer: tick %d incomplete" % k, file=sys.stderr)
-                    return 1
                 o, e, c = odos.pop(k), ests.pop(k), cmds.pop(k)
                 clocks.pop(k)
                 out.writerow(

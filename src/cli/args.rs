@@ -171,6 +171,10 @@ pub enum Command {
         /// Write the log and the MCAP file every N control ticks (and the last one).
         #[arg(long, default_value_t = 1, value_parser = clap::value_parser!(u64).range(1..))]
         log_every: u64,
+        /// Started by `sitl`, which judges the run from the summary itself (so that `sitl`
+        /// fails a run with the same line as `run`).
+        #[arg(long, hide = true)]
+        supervised: bool,
         #[command(flatten)]
         pacing: Pacing,
         #[command(flatten)]

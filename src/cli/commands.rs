@@ -394,6 +394,8 @@ pub struct WorldArgs<'a> {
     pub foxglove: Option<std::net::SocketAddr>,
     pub observers: &'a Observers,
     pub every_ticks: u64,
+    /// Started by `sitl`, which judges the run itself.
+    pub supervised: bool,
 }
 
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
@@ -415,7 +417,10 @@ pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
     }
-    fail_without_estimate(&s)
+    match a.supervised {
+        true => Ok(()),
+        false => fail_without_estimate(&s),
+    }
 }
 
 pub fn estimator(world: &Path, vehicle: Option<&str>, kind: EstimatorKind, inst: Option<&str>) -> Outcome {

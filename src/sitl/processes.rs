@@ -120,6 +120,13 @@ fn interrupted() -> RunError {
     .into()
 }
 
+/// Whether process `pid` exists.
+fn process_alive(pid: u32) -> bool {
+    // SAFETY: signal 0 only checks that the process exists and may be signalled.
+    let r = unsafe { libc::kill(pid as libc::pid_t, 0) };
+    r == 0 || std::io::Error::last_os_error().raw_os_error() == Some(libc::EPERM)
+}
+
 /// Whether process `pid` is stopped (SIGSTOP, Ctrl-Z): state `T` or `t` in /proc/<pid>/stat.
 fn is_stopped(pid: u32) -> bool {
     std::fs::read_to_string(format!("/proc/{pid}/stat"))
@@ -622,9 +629,10 @@ fn next<T: crate::transport::ipc::Message>(
     served: u64,
     limit: Duration,
     blame: &dyn Fn() -> LockstepError,
+    world_pid: &mut Option<u32>,
 ) -> Result<T, RunError> {
     let mut silent = Duration::ZERO;
-    let mut seen_world = served > 0;
+    let mut seen_world = served > 0 || world_pid.is_some();
     let limit = if served == 0 { PEER_SILENCE_LIMIT } else { limit };
     loop {
         if let Some(m) = sub.receive().map_err(t)? {
@@ -636,7 +644,16 @@ fn next<T: crate::transport::ipc::Message>(
             Woke::Interrupted => return Err(interrupted()),
             Woke::TimedOut => {
                 silent += began.elapsed().min(SLICE);
-                let world_alive = bus.alive_nodes().iter().any(|n| n == "world");
+                // Listing the instance's nodes reads a file per node: with 64 vehicles' peers
+                // doing it ten times a second, the listing starved the world of its start-up.
+                // Once the world is found, its process is watched instead.
+                let world_alive = match *world_pid {
+                    Some(pid) => process_alive(pid),
+                    None => {
+                        *world_pid = bus.alive_pid("world");
+                        world_pid.is_some()
+                    }
+                };
                 seen_world |= world_alive;
                 // A peer started together with its world may look before the world is up.
                 if !world_alive && (seen_world || silent >= WORLD_START_GRACE) {
@@ -689,11 +706,12 @@ pub fn serve_estimator(
         .map_err(t)?;
     let wake_controller = bus.notifier(name, Wake::Controller).map_err(t)?;
     let limit = peer_stall_limit(world);
+    let mut world_pid = None;
     let mut ticks = 0;
     loop {
         // Only the world sends clocks: a silence is the world's.
         let world_stalled = || stalled(&bus, "world", None, "clock", ticks, limit);
-        let clock = next(&bus, &waiter, &subs.clock, ticks, limit, &world_stalled)?;
+        let clock = next(&bus, &waiter, &subs.clock, ticks, limit, &world_stalled, &mut world_pid)?;
         let frame = subs.frame(clock)?;
         estimate.send(&estimator.update(&frame)).map_err(t)?;
         wake_controller.notify().map_err(t)?;
@@ -736,6 +754,7 @@ pub fn serve_controller(
     // the estimate can be here before the clock is.
     let clock_wait = Duration::from_secs_f64(world.sitl().command_timeout_s);
     let limit = peer_stall_limit(world);
+    let mut world_pid = None;
     let mut ticks = 0;
     loop {
         // No estimate: the estimator stalled if the world's clock of the tick is here, else
@@ -744,7 +763,15 @@ pub fn serve_controller(
             Ok(Some(_)) => stalled(&bus, "estimator", Some(name), "estimate", ticks, limit),
             _ => stalled(&bus, "world", None, "clock", ticks, limit),
         };
-        let est = next(&bus, &waiter, &estimates, ticks, limit, &upstream_stalled)?;
+        let est = next(
+            &bus,
+            &waiter,
+            &estimates,
+            ticks,
+            limit,
+            &upstream_stalled,
+            &mut world_pid,
+        )?;
         let k = est.stamp.tick;
         let end = take_tick_within(&clock, k, |c| c.stamp.tick, clock_wait)?
             .map(|c| c.flags & clock_flags::END != 0)

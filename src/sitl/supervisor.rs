@@ -265,6 +265,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
         "--summary".to_string(),
         summary_path.display().to_string(),
         "--quiet".to_string(),
+        "--supervised".to_string(),
     ]);
     if let Some(l) = &opts.log {
         world_args.extend(["--log".to_string(), l.display().to_string()]);
@@ -290,6 +291,10 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     let mut procs = Vec::new();
     let interrupted = opts.stop.clone().unwrap_or_default();
     let started = (|| -> Result<(), SitlError> {
+        // The world first: it creates the services, and a peer that finds it at once never
+        // has to look for it again (with 64 vehicles, 128 peers listing the instance's nodes
+        // while they waited starved the machine).
+        procs.push(spawn(&exe, "world", &world_args, opts.forward_output)?);
         for v in world.vehicles() {
             let mut e = vec![
                 "estimator".into(),
@@ -312,7 +317,6 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
             c.extend(common.clone());
             procs.push(spawn(&exe, &format!("controller:{}", v.name), &c, opts.forward_output)?);
         }
-        procs.push(spawn(&exe, "world", &world_args, opts.forward_output)?);
         Ok(())
     })();
     if let Err(e) = started {

@@ -132,3 +132,15 @@ pub fn wait_for_world_node(inst: &TestInstance, limit: std::time::Duration) {
         std::thread::sleep(std::time::Duration::from_millis(10));
     }
 }
+
+/// Waits until a node named `name` of the instance is alive, failing after `limit`.
+pub fn wait_for_node(inst: &TestInstance, name: &str, limit: std::time::Duration) {
+    let start = std::time::Instant::now();
+    while !rotorsim::transport::ipc::alive_nodes_of(&inst.0)
+        .iter()
+        .any(|n| n == name)
+    {
+        assert!(start.elapsed() < limit, "{name} did not join within {limit:?}");
+        std::thread::sleep(std::time::Duration::from_millis(10));
+    }
+}
