@@ -10,12 +10,12 @@ use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::run::recorder::RecordPaths;
 use rotorsim::sim::{Sim, StepOutcome};
 use rotorsim::sitl::processes;
-use rotorsim::sitl::supervisor::SitlOptions;
+use rotorsim::sitl::supervisor::{SitlError, SitlOptions};
 use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
 use rotorsim::world::WorldModel;
 
-use super::args::{Components, Live, Pacing, Recording};
+use super::args::{Components, Live, Observers, Pacing, Recording};
 
 /// Why a command failed: bad input (exit 2) or a failed run (exit 1).
 pub enum Failure {
@@ -226,7 +226,7 @@ pub(super) fn recording_paths(
     let paths = RecordPaths {
         log: Some(rec.log.clone().unwrap_or_else(|| dir.log())),
         mcap: Some(dir.mcap()),
-        live: None,
+        ..Default::default()
     };
     let summary = Some(dir.summary());
     Ok((Some(dir), paths, summary))
@@ -259,12 +259,46 @@ pub(super) fn finish_records(s: &RunSummary, dir: Option<&RunDir>, rec: &Recordi
 pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) -> Outcome {
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
-    let (dir, paths, _) = recording_paths(rec, w.name())?;
+    let every_ticks = log_every(&w, rec)?;
+    let (dir, mut paths, _) = recording_paths(rec, w.name())?;
+    paths.every_ticks = every_ticks;
     let components = rotorsim::run::components::Components::built_in(&w, c.estimator, c.controller)
         .map_err(|e| Failure::BadInput(format!("{}: {e}", world.display())))?;
-    let s = rotorsim::run::run_in_process(w, components, &paths).map_err(|e| Failure::Run(e.to_string()))?;
+    let stop = super::signals::stop_flag();
+    let s = rotorsim::run::run_until_stopped(w, components, &paths, &stop).map_err(|e| match (&e, &dir) {
+        (rotorsim::run::RunError::Interrupted { .. }, Some(d)) => Failure::Run(format!("{e}, in {}", d.path.display())),
+        _ => Failure::Run(e.to_string()),
+    })?;
     print_summary(&s);
-    finish_records(&s, dir.as_ref(), rec, verbosity)
+    finish_records(&s, dir.as_ref(), rec, verbosity)?;
+    fail_without_estimate(&s)
+}
+
+/// The control ticks between two records for `--log-rate` (1 without it).
+fn log_every(w: &WorldModel, rec: &Recording) -> Result<u64, Failure> {
+    match rec.log_rate {
+        Some(hz) => rotorsim::run::recorder::every_ticks_for(w, hz).map_err(Failure::BadInput),
+        None => Ok(1),
+    }
+}
+
+/// Refuses `--log-rate` for the bridges, whose records follow the autopilot's frames.
+pub(super) fn no_log_rate(rec: &Recording, command: &str) -> Outcome {
+    match rec.log_rate {
+        Some(_) => Err(Failure::BadInput(format!(
+            "--log-rate applies to `run` and `sitl`, not `{command}`"
+        ))),
+        None => Ok(()),
+    }
+}
+
+/// A run whose estimator never gave a valid estimate failed, whatever else it did (the same
+/// line from `run`, `sitl` and `world`).
+fn fail_without_estimate(s: &RunSummary) -> Outcome {
+    match s.without_valid_estimate() {
+        Some(e) => Err(Failure::Run(e.to_string())),
+        None => Ok(()),
+    }
 }
 
 /// How `sitl` runs its processes.
@@ -273,6 +307,7 @@ pub struct SitlArgs<'a> {
     pub pacing: &'a Pacing,
     pub live: &'a Live,
     pub no_pin: bool,
+    pub observers: &'a Observers,
 }
 
 pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosity: Verbosity) -> Outcome {
@@ -281,10 +316,15 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         pacing,
         live,
         no_pin,
+        observers,
     } = a;
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
-    let (dir, paths, summary) = recording_paths(rec, w.name())?;
+    rotorsim::sitl::supervisor::check_limits(world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
+    processes::check_pacing(&w, live.speed(pacing)).map_err(Failure::BadInput)?;
+    let every_ticks = log_every(&w, rec)?;
+    let (dir, mut paths, summary) = recording_paths(rec, w.name())?;
+    paths.every_ticks = every_ticks;
     let foxglove = live.foxglove.map(free_port).transpose()?;
     let opts = SitlOptions {
         world: world.to_path_buf(),
@@ -299,6 +339,9 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
         pin: !no_pin,
         forward_output: verbosity == Verbosity::Verbose,
         stop: Some(super::signals::stop_flag()),
+        observers: observers.observers,
+        lossless: observers.lossless,
+        every_ticks: paths.every_ticks,
     };
     if let (Some(a), true) = (foxglove, verbosity != Verbosity::Quiet) {
         println!(
@@ -306,12 +349,17 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
             opts.speed.unwrap_or(1.0)
         );
     }
-    let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match e {
-        e if e.is_bad_input() => Failure::BadInput(e.to_string()),
-        other => Failure::Run(other.to_string()),
+    let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match (e, &dir) {
+        (e, _) if e.is_bad_input() => Failure::BadInput(e.to_string()),
+        (SitlError::Interrupted, Some(d)) => Failure::Run(format!(
+            "interrupted: the processes were stopped; the log and recording so far are in {}",
+            d.path.display()
+        )),
+        (other, _) => Failure::Run(other.to_string()),
     })?;
     print_summary(&s);
-    finish_records(&s, dir.as_ref(), rec, verbosity)
+    finish_records(&s, dir.as_ref(), rec, verbosity)?;
+    fail_without_estimate(&s)
 }
 
 /// `address` with port 0 replaced by a port that is free now: the live view is served by the
@@ -344,10 +392,16 @@ pub struct WorldArgs<'a> {
     pub mcap: Option<PathBuf>,
     pub speed: Option<f64>,
     pub foxglove: Option<std::net::SocketAddr>,
+    pub observers: &'a Observers,
+    pub every_ticks: u64,
+    /// Started by `sitl`, which judges the run itself.
+    pub supervised: bool,
 }
 
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
+    rotorsim::sitl::supervisor::check_limits(a.world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
+    processes::check_pacing(&w, a.speed).map_err(Failure::BadInput)?;
     let i = instance(a.instance)?;
     let opts = processes::WorldOptions {
         log: a.log,
@@ -355,12 +409,18 @@ pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
         summary: a.summary,
         speed: a.speed,
         foxglove: a.foxglove,
+        observers: a.observers.observers,
+        lossless: a.observers.lossless,
+        every_ticks: a.every_ticks,
     };
     let s = processes::world_process(w, &i, &opts).map_err(|e| Failure::Run(format!("world: {e}")))?;
     if verbosity != Verbosity::Quiet {
         print_summary(&s);
     }
-    Ok(())
+    match a.supervised {
+        true => Ok(()),
+        false => fail_without_estimate(&s),
+    }
 }
 
 pub fn estimator(world: &Path, vehicle: Option<&str>, kind: EstimatorKind, inst: Option<&str>) -> Outcome {
@@ -637,6 +697,7 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
         print!("{text}");
         return Ok(());
     }
+    no_log_rate(rec, "ardupilot")?;
     let stop = super::signals::stop_flag();
     let (dir, mut paths, _) = recording_paths(rec, w.name())?;
     paths.live = a.foxglove;

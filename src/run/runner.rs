@@ -4,7 +4,7 @@
 
 use thiserror::Error;
 
-use crate::messages::{clock_flags, ActuatorMotors, SensorFrame};
+use crate::messages::{clock_flags, motor_flags, ActuatorMotors, SensorFrame};
 use crate::sensors::{SensorConfigError, SensorSuite, VehicleTruth};
 use crate::sim::{Sim, SimError, StepOutcome};
 use crate::world::WorldModel;
@@ -60,6 +60,17 @@ pub enum RunError {
     /// The MCAP recording or the live view failed.
     #[error(transparent)]
     Record(#[from] crate::record::RecordError),
+    /// A one-process run was asked to stop (Ctrl-C, SIGTERM) before its end; its records up to
+    /// then are complete.
+    #[error("interrupted at t = {t_s:.3} s (the log and recording up to then are complete)")]
+    Interrupted { t_s: f64 },
+    /// A vehicle's estimator never gave a valid estimate, so its controller flew blind.
+    #[error("vehicle {vehicle}: the {estimator} estimator gave no valid estimate in {ticks} ticks (never aligned): the vehicle flew open loop")]
+    NoValidEstimate {
+        vehicle: String,
+        estimator: String,
+        ticks: u64,
+    },
 }
 
 /// Why an estimator or controller cannot fly a vehicle.
@@ -96,21 +107,48 @@ pub enum LockstepError {
     },
     #[error("process {process} (pid {pid}) died; no motor command for tick {tick}")]
     PeerDied { process: String, pid: u32, tick: u64 },
-    #[error("no motor command for tick {tick} from the controller of {} within {:.3} s (alive: {})", .vehicles.join(", "), .timeout.as_secs_f64(), .alive.join(", "))]
-    NoCommand {
+    /// A process of the lockstep chain stopped answering (stopped by a signal, hung, or too
+    /// slow): named by the message of its that is missing, which the waiting process can tell
+    /// apart from one upstream of it.
+    #[error("{process} ({}) stopped answering: no {missing} for tick {tick} within {:.3} s", describe_process(*.pid, *.stopped), .timeout.as_secs_f64())]
+    Stalled {
+        /// "the controller of quad", "the estimator of quad", "the world", "observer 2".
+        process: String,
+        /// Its process id, if it is still alive.
+        pid: Option<u32>,
+        /// It is stopped (SIGSTOP, Ctrl-Z) rather than running.
+        stopped: bool,
+        /// The message it did not send ("motor command", "estimate", "clock", "ack").
+        missing: &'static str,
         tick: u64,
-        vehicles: Vec<String>,
         timeout: std::time::Duration,
-        alive: Vec<String>,
     },
-    #[error("interrupted")]
-    Interrupted,
+    /// Lossless observers did not all acknowledge a tick in time.
+    #[error("tick {tick}: {} of {expected} lossless observer(s) sent no ack within {:.3} s", .expected - .acked, .timeout.as_secs_f64())]
+    ObserversLate {
+        tick: u64,
+        acked: usize,
+        expected: usize,
+        timeout: std::time::Duration,
+    },
+    /// SIGINT, SIGTERM or SIGHUP asked this process to stop.
+    #[error("interrupted by {}", crate::transport::signals::name(*.signal))]
+    Interrupted { signal: i32 },
     #[error("the world process is gone")]
     WorldGone,
     #[error("no world process in this instance: start `rotorsim world` with the same --instance first")]
     NoWorld,
     #[error("no tick for {} s", .after.as_secs())]
     Silent { after: std::time::Duration },
+}
+
+/// "pid 4711, stopped", "pid 4711" or "not running".
+fn describe_process(pid: Option<u32>, stopped: bool) -> String {
+    match (pid, stopped) {
+        (Some(p), true) => format!("pid {p}, stopped"),
+        (Some(p), false) => format!("pid {p}"),
+        (None, _) => "not running".into(),
+    }
 }
 
 pub struct WorldRunner {
@@ -207,7 +245,9 @@ impl WorldRunner {
         self.suites[vehicle].imu_biases()
     }
 
-    /// Latches a vehicle's motor command for the current tick.
+    /// Latches a vehicle's motor command for the current tick. A command without the
+    /// [`motor_flags::ARMED`] bit commands every rotor to zero, whatever its speeds say (the
+    /// contract of `ActuatorMotors.flags` in docs/messages.md).
     pub fn apply(&mut self, vehicle: usize, cmd: &ActuatorMotors) -> Result<(), RunError> {
         if cmd.stamp.tick != self.tick {
             let name = self.world().vehicles()[vehicle].name.clone();
@@ -217,7 +257,13 @@ impl WorldRunner {
                 got: cmd.stamp.tick,
             });
         }
-        self.sim.set_motor_commands(vehicle, cmd.commands())?;
+        let commands = cmd.commands();
+        if cmd.flags & motor_flags::ARMED == 0 {
+            let stopped = [0.0; crate::messages::MAX_ROTORS];
+            self.sim.set_motor_commands(vehicle, &stopped[..commands.len()])?;
+        } else {
+            self.sim.set_motor_commands(vehicle, commands)?;
+        }
         Ok(())
     }
 

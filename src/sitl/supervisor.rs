@@ -15,7 +15,7 @@ use thiserror::Error;
 use super::processes::current_cpu;
 use crate::record::RunSummary;
 use crate::run::components::{ControllerKind, EstimatorKind};
-use crate::transport::ipc::remove_instance;
+use crate::transport::ipc::{remove_instance, MAX_SITL_VEHICLES};
 use crate::transport::Instance;
 use crate::world::WorldModel;
 
@@ -29,6 +29,9 @@ pub enum SitlError {
     Instance(#[from] crate::transport::names::InstanceIdError),
     #[error("--instance {id}: in use by running processes ({}); pick another id", .alive.join(", "))]
     InstanceInUse { id: String, alive: Vec<String> },
+    /// More vehicles than the SITL services are sized for.
+    #[error("{}: {vehicles} vehicles, but `sitl` runs at most {max} (the world's wake-up service has one notifier per controller; `run` flies any number)", .path.display())]
+    TooManyVehicles { path: PathBuf, vehicles: usize, max: usize },
     /// A process could not be started.
     #[error("cannot start {process} ({}): {source}", .exe.display())]
     Spawn {
@@ -57,7 +60,9 @@ impl SitlError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            SitlError::World(_) | SitlError::Instance(_) | SitlError::InstanceInUse { .. } | SitlError::Spawn { .. }
+            SitlError::World(_) | SitlError::Instance(_) | SitlError::InstanceInUse { .. }
+                | SitlError::TooManyVehicles { .. }
+                | SitlError::Spawn { .. }
         )
     }
 }
@@ -81,6 +86,18 @@ pub struct SitlOptions {
     /// Set from outside (a signal handler, a test) to stop the run: the children are stopped
     /// and the run ends with [`SitlError::Interrupted`].
     pub stop: Option<Arc<AtomicBool>>,
+    /// Observers the world waits for before tick 0 (processes of your own; they may join the
+    /// instance before the run starts).
+    pub observers: usize,
+    /// The observers acknowledge every tick and the world waits for them.
+    pub lossless: bool,
+    /// Record every this many control ticks (`--log-rate`; 0 or 1: every tick).
+    pub every_ticks: u64,
+}
+
+/// Whether a node of an instance is one of the processes `sitl` starts.
+fn is_sitl_process(node: &str) -> bool {
+    node == "world" || node.starts_with("estimator-") || node.starts_with("controller-")
 }
 
 /// A child process and what it is.
@@ -101,21 +118,57 @@ fn describe(status: &ExitStatus) -> String {
     }
 }
 
-/// Removes the instance's shared memory when dropped, even on panics.
+/// Removes the instance's shared memory when dropped, even on panics, once no process of it is
+/// alive: observers of the run may still be reading its last tick, and they leave their own
+/// services clean.
 struct InstanceGuard(Instance);
 
 impl Drop for InstanceGuard {
     fn drop(&mut self) {
-        remove_instance(&self.0);
+        let until = Instant::now() + OBSERVERS_LEAVING_WAIT;
+        while !crate::transport::ipc::alive_nodes_of(&self.0).is_empty() && Instant::now() < until {
+            std::thread::sleep(Duration::from_millis(5));
+        }
+        if crate::transport::ipc::alive_nodes_of(&self.0).is_empty() {
+            remove_instance(&self.0);
+        }
     }
 }
 
+/// How long the supervisor waits after a run for observers to leave before it leaves their
+/// files to them.
+const OBSERVERS_LEAVING_WAIT: Duration = Duration::from_secs(2);
+
+/// Makes a child die with this process: the kernel sends it SIGTERM when the supervisor dies
+/// (even by SIGKILL), which it handles like any SIGTERM (it stops, finishes its records and
+/// cleans the instance). A supervisor that died before the child could ask for that is seen
+/// as a changed parent, and the child does not start.
+fn die_with_parent(cmd: &mut Command) {
+    use std::os::unix::process::CommandExt;
+    let parent = std::process::id() as libc::pid_t;
+    // SAFETY: between fork and exec only async-signal-safe calls (prctl, getppid) and no
+    // allocation (the error is a raw OS error).
+    unsafe {
+        cmd.pre_exec(move || {
+            if libc::prctl(libc::PR_SET_PDEATHSIG, libc::SIGTERM) != 0 {
+                return Err(std::io::Error::last_os_error());
+            }
+            if libc::getppid() != parent {
+                return Err(std::io::Error::from_raw_os_error(libc::ESRCH));
+            }
+            Ok(())
+        })
+    };
+}
+
 fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc, SitlError> {
-    let mut child = Command::new(exe)
-        .args(args)
+    let mut cmd = Command::new(exe);
+    cmd.args(args)
         .stdin(Stdio::null())
         .stdout(Stdio::piped())
-        .stderr(Stdio::piped())
+        .stderr(Stdio::piped());
+    die_with_parent(&mut cmd);
+    let mut child = cmd
         .spawn()
         .map_err(|source| SitlError::Spawn {
             process: label.to_string(),
@@ -164,12 +217,21 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
     })
 }
 
+/// How long stopped children get to leave before they are killed.
+const STOP_GRACE: Duration = Duration::from_secs(3);
+
 fn terminate(procs: &mut [Proc]) {
     for p in procs.iter_mut().filter(|p| p.done.is_none()) {
-        // SAFETY: kill on a pid we spawned and have not reaped.
-        unsafe { libc::kill(p.child.id() as i32, libc::SIGTERM) };
+        // SAFETY: kill on a pid we spawned and have not reaped. SIGCONT after the SIGTERM (as
+        // a shell's `kill` does for a stopped job): a stopped child wakes to handle it.
+        unsafe {
+            libc::kill(p.child.id() as i32, libc::SIGTERM);
+            libc::kill(p.child.id() as i32, libc::SIGCONT);
+        }
     }
-    let until = Instant::now() + Duration::from_millis(500);
+    // Time for the world to finish its records (log, MCAP footer) and for the last one out
+    // to clean the instance.
+    let until = Instant::now() + STOP_GRACE;
     while Instant::now() < until && procs.iter().any(|p| p.done.is_none()) {
         for p in procs.iter_mut().filter(|p| p.done.is_none()) {
             if let Ok(Some(s)) = p.child.try_wait() {
@@ -184,19 +246,43 @@ fn terminate(procs: &mut [Proc]) {
     }
 }
 
+/// Refuses, before any process starts, a world the instance's services are not sized for.
+pub fn check_limits(path: &Path, world: &WorldModel) -> Result<(), SitlError> {
+    let n = world.vehicles().len();
+    if n > MAX_SITL_VEHICLES {
+        return Err(SitlError::TooManyVehicles {
+            path: path.to_path_buf(),
+            vehicles: n,
+            max: MAX_SITL_VEHICLES,
+        });
+    }
+    Ok(())
+}
+
 /// Runs a world as separate processes; returns the world's summary.
 pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     let world = WorldModel::load(&opts.world)?;
+    check_limits(&opts.world, &world)?;
     let instance = match &opts.instance {
         Some(id) => {
             let i = Instance::new(id)?;
             // A run of this instance still going is not ours to clobber; one killed earlier
             // left only files, which are freed.
             let alive = crate::transport::ipc::alive_nodes_of(&i);
-            if !alive.is_empty() {
-                return Err(SitlError::InstanceInUse { id: id.clone(), alive });
+            // Observers may be there first, waiting for the run; anything else is another run.
+            let others: Vec<&String> = alive
+                .iter()
+                .filter(|n| opts.observers == 0 || is_sitl_process(n))
+                .collect();
+            if !others.is_empty() {
+                return Err(SitlError::InstanceInUse {
+                    id: id.clone(),
+                    alive: others.into_iter().cloned().collect(),
+                });
             }
-            remove_instance(&i);
+            if alive.is_empty() {
+                remove_instance(&i);
+            }
             i
         }
         None => Instance::unique(),
@@ -218,6 +304,7 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
         "--summary".to_string(),
         summary_path.display().to_string(),
         "--quiet".to_string(),
+        "--supervised".to_string(),
     ]);
     if let Some(l) = &opts.log {
         world_args.extend(["--log".to_string(), l.display().to_string()]);
@@ -231,9 +318,22 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     if let Some(a) = opts.foxglove {
         world_args.extend(["--foxglove".to_string(), a.to_string()]);
     }
+    if opts.every_ticks > 1 {
+        world_args.extend(["--log-every".to_string(), opts.every_ticks.to_string()]);
+    }
+    if opts.observers > 0 {
+        world_args.extend(["--observers".to_string(), opts.observers.to_string()]);
+        if opts.lossless {
+            world_args.push("--lossless".to_string());
+        }
+    }
     let mut procs = Vec::new();
     let interrupted = opts.stop.clone().unwrap_or_default();
     let started = (|| -> Result<(), SitlError> {
+        // The world first: it creates the services, and a peer that finds it at once never
+        // has to look for it again (with 64 vehicles, 128 peers listing the instance's nodes
+        // while they waited starved the machine).
+        procs.push(spawn(&exe, "world", &world_args, opts.forward_output)?);
         for v in world.vehicles() {
             let mut e = vec![
                 "estimator".into(),
@@ -256,7 +356,6 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
             c.extend(common.clone());
             procs.push(spawn(&exe, &format!("controller:{}", v.name), &c, opts.forward_output)?);
         }
-        procs.push(spawn(&exe, "world", &world_args, opts.forward_output)?);
         Ok(())
     })();
     if let Err(e) = started {

@@ -38,6 +38,7 @@ use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
 use crate::math::Vec3;
 use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, Stamp};
+use crate::record::cycle_times::CycleTimes;
 use crate::record::{LockstepStats, RunSummary};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
@@ -210,14 +211,14 @@ pub struct Bridge {
     state_every: u64,
     opts: BridgeOptions,
     report: BridgeReport,
-    bridge_ns: Vec<u32>,
-    px4_ns: Vec<u32>,
+    bridge_ns: CycleTimes,
+    px4_ns: CycleTimes,
     last_reply_us: Option<u64>,
     intro: Vec<String>,
 }
 
-fn elapsed_ns(since: Instant) -> u32 {
-    since.elapsed().as_nanos().min(u32::MAX as u128) as u32
+fn elapsed_ns(since: Instant) -> u64 {
+    since.elapsed().as_nanos().min(u64::MAX as u128) as u64
 }
 
 fn hex(bytes: &[u8]) -> String {
@@ -355,8 +356,8 @@ impl Bridge {
                 ..Default::default()
             },
             opts,
-            bridge_ns: Vec::new(),
-            px4_ns: Vec::new(),
+            bridge_ns: CycleTimes::new(),
+            px4_ns: CycleTimes::new(),
             last_reply_us: None,
             intro,
         };
@@ -445,7 +446,9 @@ impl Bridge {
             tick,
             time_ns: tick * self.steps_per_tick * self.runner.world().dt_ns(),
         };
-        let cmd = ActuatorMotors::new(stamp, &self.commands, self.armed);
+        // PX4's outputs already say what its rotors do when it is disarmed (HIL_ACTUATOR_CONTROLS
+        // of 0): they are applied as sent, not stopped again by the world's armed rule.
+        let cmd = ActuatorMotors::new(stamp, &self.commands, true);
         self.runner.apply(self.vehicle, &cmd)?;
         self.runner.advance()?;
         let frames: Vec<SensorFrame> = (0..self.runner.world().vehicles().len())
@@ -709,7 +712,7 @@ impl Bridge {
             let sent = Instant::now();
             if let Some(r) = reply_at.take() {
                 self.bridge_ns
-                    .push(sent.duration_since(r).as_nanos().min(u32::MAX as u128) as u32);
+                    .record_ns(sent.duration_since(r).as_nanos().min(u64::MAX as u128) as u64);
             }
             if !lockstep {
                 self.report.free_run_steps += 1;
@@ -799,7 +802,7 @@ impl Bridge {
             match answered {
                 Ok(()) => {
                     let now = Instant::now();
-                    self.px4_ns.push(elapsed_ns(sent));
+                    self.px4_ns.record_ns(elapsed_ns(sent));
                     reply_at = Some(now);
                 }
                 Err(end) => break end,
@@ -875,8 +878,8 @@ impl Bridge {
         let outcome = self.serve_all();
         let wall = start.elapsed().as_secs_f64();
         self.report.sim_time_s = self.t_s();
-        self.report.latency = LockstepStats::from_ns(self.bridge_ns.iter().map(|&n| n as u64).collect());
-        self.report.px4_latency = LockstepStats::from_ns(self.px4_ns.iter().map(|&n| n as u64).collect());
+        self.report.latency = self.bridge_ns.stats();
+        self.report.px4_latency = self.px4_ns.stats();
         if self.report.lockstep_wall_s > 0.0 {
             self.report.real_time_factor = Some(self.report.lockstep_sim_s / self.report.lockstep_wall_s);
         }
