@@ -133,6 +133,10 @@ pub struct Sim {
     scratch: PhysicsScratch,
     contacts: Vec<ContactSample>,
     scratch_vehicles: Vec<StepScratch>,
+    /// Steps in which no vehicle can reach anything skip rapier (see [`Sim::set_fast_path`]).
+    fast_path: bool,
+    /// Steps taken on the fast path since the simulation was built (a statistic, not state).
+    fast_steps: u64,
 }
 
 /// One vehicle of a [`Sim`], read through [`Sim::vehicle`]: the index was checked once.
@@ -294,6 +298,8 @@ impl Sim {
             scratch: PhysicsScratch::default(),
             contacts: Vec::new(),
             scratch_vehicles: Vec::new(),
+            fast_path: true,
+            fast_steps: 0,
         })
     }
 
@@ -424,6 +430,25 @@ impl Sim {
         vs.v_com_w = s.velocity_w + omega_w.cross(&(s.q_wb * com_b));
         vs.omega_b = s.omega_b;
         Ok(())
+    }
+
+    /// Turns the free-flight fast path on (the default) or off. With it, a step in which no
+    /// vehicle can reach any collider skips rapier's pipeline and moves every body exactly
+    /// where rapier would have (bit-identical results either way: this switch exists to
+    /// prove that and to measure what the fast path saves).
+    pub fn set_fast_path(&mut self, enabled: bool) {
+        self.fast_path = enabled;
+    }
+
+    /// Whether the free-flight fast path is on.
+    pub fn fast_path(&self) -> bool {
+        self.fast_path
+    }
+
+    /// Steps this simulation took on the fast path since it was built (not part of the state:
+    /// a snapshot neither saves nor restores it).
+    pub fn fast_path_steps(&self) -> u64 {
+        self.fast_steps
     }
 
     /// Contacts that began during the last step.
@@ -581,7 +606,7 @@ impl Sim {
                 sc.motor.push(lag.step(w, if failed { 0.0 } else { c }));
             }
             sc.in_contact = vs.in_contact;
-            let (v_drift, w_drift_w) = if vs.in_contact {
+            sc.drift = if vs.in_contact {
                 let (v, w_b) = contact_kick(model, &d.inertia_inv_b, &y0, &sc.motor, &env, dt);
                 (v, y0.q_wb * w_b)
             } else {
@@ -596,16 +621,28 @@ impl Sim {
                 sc.y1 = y1;
                 ((y1.p_com_w - y0.p_com_w) / dt, turn.imag() * (2.0 / (turn.w * dt)))
             };
-            self.state.physics.set_velocity(&vs.body, &v_drift, &w_drift_w);
         }
 
-        // Stage 5: rapier. A vehicle resting since the last step needs less contact effort
-        // than one arriving (see physics::IMPACT_STABILIZATION_ITERATIONS).
-        let settled =
-            self.state.vehicles.iter().all(|v| {
+        // Stage 5: the free-flight fast path when nothing is within reach, else rapier. A
+        // vehicle resting since the last step needs less contact effort than one arriving
+        // (see physics::IMPACT_STABILIZATION_ITERATIONS).
+        let free = self.fast_path && self.scratch_vehicles.iter().all(|sc| !sc.in_contact) && {
+            let (vehicles, scratch) = (&self.state.vehicles, &self.scratch_vehicles);
+            self.state
+                .physics
+                .try_free_step(&mut self.scratch, n, |i| &vehicles[i].body, |i| scratch[i].drift)
+        };
+        if free {
+            self.fast_steps += 1;
+        } else {
+            for (vs, sc) in self.state.vehicles.iter().zip(&self.scratch_vehicles) {
+                self.state.physics.set_velocity(&vs.body, &sc.drift.0, &sc.drift.1);
+            }
+            let settled = self.state.vehicles.iter().all(|v| {
                 !v.in_contact || (v.v_com_w.norm() < SETTLED_SPEED_M_S && v.omega_b.norm() < SETTLED_RATE_RAD_S)
             });
-        self.state.physics.step(&mut self.scratch, settled);
+            self.state.physics.step(&mut self.scratch, settled);
+        }
         self.state.tick += 1;
 
         // Stage 6: velocities, contacts, divergence.
@@ -614,7 +651,11 @@ impl Sim {
         for i in 0..n {
             let sc = &mut self.scratch_vehicles[i];
             let body = &self.state.vehicles[i].body;
-            self.state.physics.contacts(body, &mut self.contacts);
+            if free {
+                self.contacts.clear();
+            } else {
+                self.state.physics.contacts(body, &mut self.contacts);
+            }
             let touching = !self.contacts.is_empty();
             let (p1, q1) = self.state.physics.base_pose(body);
             let (v_end, w_end) = if !sc.in_contact && !touching {
@@ -674,4 +715,6 @@ struct StepScratch {
     motor: Vec<MotorStep>,
     in_contact: bool,
     y1: BodyState,
+    /// Velocities rapier drifts the body with (centre of mass, angular; world frame).
+    drift: (Vec3, Vec3),
 }
