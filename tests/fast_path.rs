@@ -57,9 +57,10 @@ struct Run {
     fast_steps: u64,
 }
 
-fn run_with(world: &WorldBuilder, steps: u64, fast: bool, mut drive: impl FnMut(&mut Sim)) -> Run {
+fn run_with(world: &WorldBuilder, steps: u64, fast: bool, sleeping: bool, mut drive: impl FnMut(&mut Sim)) -> Run {
     let mut sim = Sim::new(world.build().expect("a valid world")).expect("sim builds");
     sim.set_fast_path(fast);
+    sim.set_sleeping(sleeping);
     let mut states = vec![observe(&sim)];
     let mut events = Vec::new();
     for _ in 0..steps {
@@ -75,27 +76,41 @@ fn run_with(world: &WorldBuilder, steps: u64, fast: bool, mut drive: impl FnMut(
     }
 }
 
-/// Runs `world` with the fast path on and off and checks they agree step by step; returns the
-/// contact events and how many steps the fast path took.
+/// Runs `world` with the fast path on and off, with and without sleeping at rest, and checks
+/// that the fast path changes nothing, step by step; returns the contact events and how many
+/// steps the fast path took (without sleeping).
 fn same_either_way(
     name: &str,
     world: &WorldBuilder,
     steps: u64,
     drive: impl Fn(&mut Sim) + Copy,
 ) -> (Vec<ContactEvent>, u64) {
-    let on = run_with(world, steps, true, drive);
-    let off = run_with(world, steps, false, drive);
-    assert_eq!(off.fast_steps, 0, "{name}: the fast path was off");
-    for (k, (a, b)) in on.states.iter().zip(&off.states).enumerate() {
-        assert!(a == b, "{name}: the state differs at tick {k} with the fast path on");
+    let mut result = None;
+    for sleeping in [false, true] {
+        let on = run_with(world, steps, true, sleeping, drive);
+        let off = run_with(world, steps, false, sleeping, drive);
+        assert_eq!(off.fast_steps, 0, "{name}: the fast path was off");
+        for (k, (a, b)) in on.states.iter().zip(&off.states).enumerate() {
+            if a != b {
+                let diff: Vec<(usize, f64, f64)> = a
+                    .iter()
+                    .zip(b)
+                    .enumerate()
+                    .filter(|(_, (x, y))| x != y)
+                    .map(|(i, (x, y))| (i, f64::from_bits(*x), f64::from_bits(*y)))
+                    .collect();
+                panic!("{name} (sleeping {sleeping}): the state differs at tick {k} with the fast path on: {diff:?}");
+            }
+        }
+        assert_eq!(on.events, off.events, "{name} (sleeping {sleeping}): contact events");
+        let ticks: Vec<u64> = on.events.iter().map(|e| e.tick).collect();
+        eprintln!(
+            "{name} (sleeping {sleeping}): {} of {steps} steps on the fast path; contacts began at ticks {ticks:?}",
+            on.fast_steps
+        );
+        result.get_or_insert((on.events, on.fast_steps));
     }
-    assert_eq!(on.events, off.events, "{name}: contact events");
-    let ticks: Vec<u64> = on.events.iter().map(|e| e.tick).collect();
-    eprintln!(
-        "{name}: {} of {steps} steps on the fast path; contacts began at ticks {ticks:?}",
-        on.fast_steps
-    );
-    (on.events, on.fast_steps)
+    result.expect("two runs")
 }
 
 /// The names of what each contact event touched.

@@ -18,6 +18,33 @@
 //! rapier alone integrates with first-order symplectic Euler (free fall off ½gt² by ½g·t·dt);
 //! the free-flight RK4 makes the world agree with an independent fine-step reference to
 //! micrometres, while contacts keep rapier's solver.
+//!
+//! # The free-flight fast path
+//! When no awake vehicle can reach any collider within the step (judged on bounds of rapier's
+//! own broad-phase leaves, see `physics::free_flight`), stage 5 does not run rapier's
+//! pipeline: each body is moved by exactly the floating-point operations rapier's solver
+//! would have applied, so results are bit-identical with the fast path on or off
+//! ([`Sim::set_fast_path`]; tests/fast_path.rs flies into walls, a thin plate, a thin pole,
+//! another vehicle and a moving obstacle both ways). The first step in reach of something is
+//! rapier's.
+//!
+//! # Sleeping at rest
+//! A vehicle falls asleep after resting [`SLEEP_AFTER_S`] in contact with something, slower
+//! than [`SLEEP_SPEED_M_S`] and [`SLEEP_RATE_RAD_S`], with its rotors below lift-off (their
+//! thrust at their speeds and at their commands at most [`SLEEP_THRUST_FRACTION`] of its
+//! weight) and no push on it. Asleep, its pose is frozen, its velocities and acceleration are
+//! exactly zero (an accelerometer reads −g), its rotors still follow their motor lag, and
+//! rapier holds it as a fixed body, so it costs next to nothing. It wakes, at rest and in
+//! contact, when
+//! - its latched motor commands change ([`Sim::set_motor_commands`] with other values), a
+//!   rotor fails or is repaired, its rotor speeds or state are set;
+//! - a push event acts on it, or the wind at it changes (a gust, a `set_wind` event);
+//! - an awake vehicle or a moving obstacle comes within reach of it (the same bounds as the
+//!   fast path: before any contact is possible);
+//! - sleeping is turned off ([`Sim::set_sleeping`]).
+//!
+//! Sleeping changes results against never sleeping by what rapier's solver would still have
+//! done to a body at rest (pose creep of order 1e-19 m per step, velocities of order 1e-16).
 
 pub mod contact;
 pub mod dynamics;
@@ -37,7 +64,7 @@ use crate::math::{all_finite, Mat3, Quat, Transform, Vec3};
 use crate::time::tick_seconds;
 use crate::world::{EventKind, VehicleSpec, WorldModel};
 use dynamics::{contact_kick, rk4_step, BodyState, Surroundings};
-use physics::{ContactSample, PhysicsScratch, PhysicsState};
+use physics::{ContactSample, Motion, PhysicsScratch, PhysicsState, Plan};
 use state::{ActiveGust, ActiveMove, ActivePush, SimState, VehicleState};
 
 /// Why a world cannot be simulated, or a call into the simulation was refused (nothing changes
@@ -96,6 +123,15 @@ const START_OVERLAP_TOLERANCE_M: f64 = 1e-3;
 const SETTLED_SPEED_M_S: f64 = 0.05;
 const SETTLED_RATE_RAD_S: f64 = 0.1;
 
+/// A vehicle in contact falls asleep after resting this long (s) below these speeds (m/s,
+/// rad/s) with its rotors below lift-off; see the module docs for what wakes it.
+const SLEEP_AFTER_S: f64 = 0.2;
+const SLEEP_SPEED_M_S: f64 = 1e-6;
+const SLEEP_RATE_RAD_S: f64 = 1e-5;
+/// "Below lift-off": the rotors' thrust, at their speeds and at their commands, is at most
+/// this fraction of the vehicle's weight.
+const SLEEP_THRUST_FRACTION: f64 = 0.25;
+
 /// How a step ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepOutcome {
@@ -137,6 +173,12 @@ pub struct Sim {
     fast_path: bool,
     /// Steps taken on the fast path since the simulation was built (a statistic, not state).
     fast_steps: u64,
+    /// Vehicles at rest fall asleep (see [`Sim::set_sleeping`]).
+    sleeping: bool,
+    /// [`SLEEP_AFTER_S`] in steps.
+    sleep_after_steps: u64,
+    /// Scratch: sleepers the step's plan found something near.
+    wake_list: Vec<usize>,
 }
 
 /// One vehicle of a [`Sim`], read through [`Sim::vehicle`]: the index was checked once.
@@ -196,9 +238,15 @@ impl<'a> VehicleRef<'a> {
         self.vs().last_step_accel_w
     }
 
-    /// The vehicle touched something with impulse in the last step.
+    /// The vehicle touched something with impulse in the last step (a sleeping vehicle rests
+    /// on what it touched when it fell asleep).
     pub fn in_contact(&self) -> bool {
         self.vs().in_contact
+    }
+
+    /// The vehicle is asleep at rest (see the [`crate::sim`] module docs).
+    pub fn asleep(&self) -> bool {
+        self.vs().asleep
     }
 }
 
@@ -261,6 +309,9 @@ impl Sim {
                 in_contact: false,
                 touching: Vec::new(),
                 last_step_accel_w: Vec3::zeros(),
+                asleep: false,
+                rest_steps: 0,
+                sleep_wind_w: Vec3::zeros(),
             });
         }
         physics.prepare_queries();
@@ -291,6 +342,7 @@ impl Sim {
             next_event: 0,
             contact_events: Vec::new(),
         };
+        let sleep_after_steps = (SLEEP_AFTER_S / world.dt_s()).round().max(1.0) as u64;
         Ok(Sim {
             world,
             derived,
@@ -300,6 +352,9 @@ impl Sim {
             scratch_vehicles: Vec::new(),
             fast_path: true,
             fast_steps: 0,
+            sleeping: false,
+            sleep_after_steps,
+            wake_list: Vec::new(),
         })
     }
 
@@ -373,8 +428,14 @@ impl Sim {
             });
         }
         let vs = &mut self.state.vehicles[vehicle];
+        let mut changed = false;
         for ((slot, &c), r) in vs.commands.iter_mut().zip(commands).zip(rotors) {
-            *slot = c.clamp(0.0, r.max_speed_rad_s);
+            let c = c.clamp(0.0, r.max_speed_rad_s);
+            changed |= *slot != c;
+            *slot = c;
+        }
+        if changed {
+            self.wake(vehicle);
         }
         Ok(())
     }
@@ -384,7 +445,10 @@ impl Sim {
     pub fn set_rotor_speeds(&mut self, vehicle: usize, speeds: &[f64]) -> Result<(), SimError> {
         self.set_motor_commands(vehicle, speeds)?;
         let vs = &mut self.state.vehicles[vehicle];
-        vs.rotor_speeds = vs.commands.clone();
+        if vs.rotor_speeds != vs.commands {
+            vs.rotor_speeds = vs.commands.clone();
+            self.wake(vehicle);
+        }
         Ok(())
     }
 
@@ -399,7 +463,10 @@ impl Sim {
                 rotors,
             });
         }
-        self.state.vehicles[vehicle].failed[rotor] = failed;
+        if self.state.vehicles[vehicle].failed[rotor] != failed {
+            self.state.vehicles[vehicle].failed[rotor] = failed;
+            self.wake(vehicle);
+        }
         Ok(())
     }
 
@@ -418,6 +485,7 @@ impl Sim {
             });
         }
         let com_b = spec.model.com_b;
+        self.wake(vehicle);
         let vs = &mut self.state.vehicles[vehicle];
         self.state.physics.set_base_pose(
             &vs.body,
@@ -443,6 +511,23 @@ impl Sim {
     /// Whether the free-flight fast path is on.
     pub fn fast_path(&self) -> bool {
         self.fast_path
+    }
+
+    /// Turns sleeping at rest on or off (off by default for now); turning it off wakes every
+    /// sleeper.
+    /// What puts a vehicle to sleep and what wakes it is in the module docs.
+    pub fn set_sleeping(&mut self, enabled: bool) {
+        self.sleeping = enabled;
+        if !enabled {
+            for i in 0..self.state.vehicles.len() {
+                self.wake(i);
+            }
+        }
+    }
+
+    /// Whether vehicles at rest fall asleep.
+    pub fn sleeping(&self) -> bool {
+        self.sleeping
     }
 
     /// Steps this simulation took on the fast path since it was built (not part of the state:
@@ -539,7 +624,10 @@ impl Sim {
                     force_w: *force_w,
                     end_tick: *end_tick,
                 }),
-                EventKind::MotorFailure { vehicle, rotor } => self.state.vehicles[*vehicle].failed[*rotor] = true,
+                EventKind::MotorFailure { vehicle, rotor } => {
+                    self.state.vehicles[*vehicle].failed[*rotor] = true;
+                    self.wake(*vehicle);
+                }
                 EventKind::MoveObstacle {
                     obstacle,
                     target,
@@ -585,6 +673,101 @@ impl Sim {
         }
     }
 
+    /// Stages 2–4 for vehicle `i`: motor lag over the step, and either the free-flight RK4
+    /// step with the drift velocities that carry rapier's body to its pose, or (in contact)
+    /// the kick for rapier's contact solve. A vehicle asleep gets its motor lag only.
+    fn prepare(&mut self, i: usize, tick: u64) {
+        let dt = self.world.dt_s();
+        let d = &self.derived[i];
+        let vs = &self.state.vehicles[i];
+        let sc = &mut self.scratch_vehicles[i];
+        sc.motor.clear();
+        for (((&w, &c), &failed), lag) in vs.rotor_speeds.iter().zip(&vs.commands).zip(&vs.failed).zip(&d.lags) {
+            sc.motor.push(lag.step(w, if failed { 0.0 } else { c }));
+        }
+        sc.in_contact = vs.in_contact;
+        if vs.asleep {
+            return;
+        }
+        let env = self.surroundings(i, tick);
+        let y0 = self.body_state(i);
+        let model = &self.world.vehicles()[i].model;
+        let vs = &self.state.vehicles[i];
+        let sc = &mut self.scratch_vehicles[i];
+        sc.drift = if vs.in_contact {
+            let (v, w_b) = contact_kick(model, &d.inertia_inv_b, &y0, &sc.motor, &env, dt);
+            (v, y0.q_wb * w_b)
+        } else {
+            // rapier drifts with the velocities that carry the body to the RK4 pose. Its
+            // solver rotates by the linearised update q ← normalise((1, ½ω dt) ⊗ q), so the
+            // rate that lands exactly on the turn (w, v) is 2v / (w dt), not its log map.
+            let y1 = rk4_step(model, &d.inertia_inv_b, &y0, &sc.motor, &env, dt);
+            let mut turn = (y1.q_wb * y0.q_wb.inverse()).into_inner();
+            if turn.w < 0.0 {
+                turn = -turn;
+            }
+            sc.y1 = y1;
+            ((y1.p_com_w - y0.p_com_w) / dt, turn.imag() * (2.0 / (turn.w * dt)))
+        };
+    }
+
+    /// Wakes a sleeping vehicle: at rest, in contact, a dynamic body in rapier again.
+    fn wake(&mut self, i: usize) {
+        let vs = &mut self.state.vehicles[i];
+        vs.rest_steps = 0;
+        if vs.asleep {
+            vs.asleep = false;
+            self.state.physics.set_asleep(&vs.body, false);
+        }
+    }
+
+    /// The rotors of vehicle `i` (at their speeds and at their commands) cannot lift it: their
+    /// thrust is below [`SLEEP_THRUST_FRACTION`] of its weight.
+    fn below_lift_off(&self, i: usize) -> bool {
+        let model = &self.world.vehicles()[i].model;
+        let vs = &self.state.vehicles[i];
+        let thrust: f64 = model
+            .rotors
+            .iter()
+            .zip(&vs.rotor_speeds)
+            .zip(vs.commands.iter().zip(&vs.failed))
+            .map(|((r, &w), (&c, &failed))| {
+                let c = if failed { 0.0 } else { c };
+                r.motor_constant * w.max(c).powi(2)
+            })
+            .sum();
+        thrust <= SLEEP_THRUST_FRACTION * model.mass_kg * self.world.gravity_w().norm()
+    }
+
+    /// After a step: counts the steps vehicle `i` has rested, and puts it to sleep once it
+    /// has rested long enough.
+    fn maybe_fall_asleep(&mut self, i: usize) {
+        let rests = {
+            let vs = &self.state.vehicles[i];
+            self.sleeping
+                && vs.in_contact
+                && vs.v_com_w.norm() < SLEEP_SPEED_M_S
+                && vs.omega_b.norm() < SLEEP_RATE_RAD_S
+                && self.push_on(i) == Vec3::zeros()
+                && self.below_lift_off(i)
+                && !PhysicsState::was_near_a_mover(&self.scratch, i)
+        };
+        let wind = self.wind_at(self.state.tick);
+        let vs = &mut self.state.vehicles[i];
+        if !rests {
+            vs.rest_steps = 0;
+            return;
+        }
+        vs.rest_steps += 1;
+        if vs.rest_steps as u64 >= self.sleep_after_steps {
+            vs.asleep = true;
+            vs.v_com_w = Vec3::zeros();
+            vs.omega_b = Vec3::zeros();
+            vs.sleep_wind_w = wind;
+            self.state.physics.set_asleep(&vs.body, true);
+        }
+    }
+
     /// Advances the world by one physics step (stages in the module docs).
     pub fn step(&mut self) -> StepOutcome {
         self.apply_events();
@@ -593,50 +776,62 @@ impl Sim {
         let n = self.state.vehicles.len();
         self.scratch_vehicles.resize_with(n, StepScratch::default);
 
-        // Stages 2–4: latch, motor lag, integrate (free flight) or kick (contact).
+        // Sleepers wake for a push or a change of the wind.
         for i in 0..n {
-            let env = self.surroundings(i, tick);
-            let y0 = self.body_state(i);
-            let model = &self.world.vehicles()[i].model;
-            let d = &self.derived[i];
             let vs = &self.state.vehicles[i];
-            let sc = &mut self.scratch_vehicles[i];
-            sc.motor.clear();
-            for (((&w, &c), &failed), lag) in vs.rotor_speeds.iter().zip(&vs.commands).zip(&vs.failed).zip(&d.lags) {
-                sc.motor.push(lag.step(w, if failed { 0.0 } else { c }));
+            if vs.asleep && (self.push_on(i) != Vec3::zeros() || self.wind_at(tick) != vs.sleep_wind_w) {
+                self.wake(i);
             }
-            sc.in_contact = vs.in_contact;
-            sc.drift = if vs.in_contact {
-                let (v, w_b) = contact_kick(model, &d.inertia_inv_b, &y0, &sc.motor, &env, dt);
-                (v, y0.q_wb * w_b)
-            } else {
-                // rapier drifts with the velocities that carry the body to the RK4 pose. Its
-                // solver rotates by the linearised update q ← normalise((1, ½ω dt) ⊗ q), so the
-                // rate that lands exactly on the turn (w, v) is 2v / (w dt), not its log map.
-                let y1 = rk4_step(model, &d.inertia_inv_b, &y0, &sc.motor, &env, dt);
-                let mut turn = (y1.q_wb * y0.q_wb.inverse()).into_inner();
-                if turn.w < 0.0 {
-                    turn = -turn;
-                }
-                sc.y1 = y1;
-                ((y1.p_com_w - y0.p_com_w) / dt, turn.imag() * (2.0 / (turn.w * dt)))
-            };
         }
 
-        // Stage 5: the free-flight fast path when nothing is within reach, else rapier. A
-        // vehicle resting since the last step needs less contact effort than one arriving
-        // (see physics::IMPACT_STABILIZATION_ITERATIONS).
-        let free = self.fast_path && self.scratch_vehicles.iter().all(|sc| !sc.in_contact) && {
+        // Stages 2–4: latch, motor lag, integrate (free flight) or kick (contact).
+        for i in 0..n {
+            self.prepare(i, tick);
+        }
+
+        // Stage 5: the free-flight fast path when nothing is within reach, else rapier; what
+        // comes near a sleeper wakes it first. A vehicle resting since the last step needs
+        // less contact effort than one arriving (see physics::IMPACT_STABILIZATION_ITERATIONS).
+        let plan = {
             let (vehicles, scratch) = (&self.state.vehicles, &self.scratch_vehicles);
+            self.state.physics.plan_free_step(
+                &mut self.scratch,
+                n,
+                |i| {
+                    let vs = &vehicles[i];
+                    let motion = if vs.asleep {
+                        Motion::Asleep
+                    } else {
+                        let (v_com_w, omega_w) = scratch[i].drift;
+                        Motion::Drift {
+                            v_com_w,
+                            omega_w,
+                            settled: vs.rest_steps > 0,
+                        }
+                    };
+                    (&vs.body, motion)
+                },
+                &mut self.wake_list,
+            )
+        };
+        for k in 0..self.wake_list.len() {
+            let i = self.wake_list[k];
+            self.wake(i);
+            self.prepare(i, tick);
+        }
+        let free = self.fast_path && plan == Plan::Free && self.wake_list.is_empty();
+        self.wake_list.clear();
+        if free {
+            let vehicles = &self.state.vehicles;
             self.state
                 .physics
-                .try_free_step(&mut self.scratch, n, |i| &vehicles[i].body, |i| scratch[i].drift)
-        };
-        if free {
+                .apply_free_step(&self.scratch, n, |i| &vehicles[i].body);
             self.fast_steps += 1;
         } else {
             for (vs, sc) in self.state.vehicles.iter().zip(&self.scratch_vehicles) {
-                self.state.physics.set_velocity(&vs.body, &sc.drift.0, &sc.drift.1);
+                if !vs.asleep {
+                    self.state.physics.set_velocity(&vs.body, &sc.drift.0, &sc.drift.1);
+                }
             }
             let settled = self.state.vehicles.iter().all(|v| {
                 !v.in_contact || (v.v_com_w.norm() < SETTLED_SPEED_M_S && v.omega_b.norm() < SETTLED_RATE_RAD_S)
@@ -645,11 +840,19 @@ impl Sim {
         }
         self.state.tick += 1;
 
-        // Stage 6: velocities, contacts, divergence.
+        // Stage 6: velocities, contacts, divergence, sleep.
         self.state.contact_events.clear();
         let mut outcome = StepOutcome::Running;
         for i in 0..n {
             let sc = &mut self.scratch_vehicles[i];
+            if self.state.vehicles[i].asleep {
+                let vs = &mut self.state.vehicles[i];
+                vs.last_step_accel_w = Vec3::zeros();
+                for (w, m) in vs.rotor_speeds.iter_mut().zip(&sc.motor) {
+                    *w = m.end_speed();
+                }
+                continue;
+            }
             let body = &self.state.vehicles[i].body;
             if free {
                 self.contacts.clear();
@@ -703,6 +906,11 @@ impl Sim {
                 && q1.coords.iter().all(|c| c.is_finite());
             if !finite && outcome == StepOutcome::Running {
                 outcome = StepOutcome::Diverged { vehicle: i };
+            }
+            if touching {
+                self.maybe_fall_asleep(i);
+            } else {
+                self.state.vehicles[i].rest_steps = 0;
             }
         }
         outcome

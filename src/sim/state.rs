@@ -44,6 +44,12 @@ pub struct VehicleState {
     pub touching: Vec<Body>,
     /// Mean acceleration of the centre of mass over the last step, world, m/s².
     pub last_step_accel_w: Vec3,
+    /// Asleep at rest: pose frozen, velocities zero, a fixed body in rapier until woken.
+    pub asleep: bool,
+    /// Consecutive steps it has met the conditions to fall asleep.
+    pub rest_steps: u32,
+    /// Wind at the vehicle when it fell asleep (a change wakes it), world, m/s.
+    pub sleep_wind_w: Vec3,
 }
 
 #[derive(Clone, Debug)]

@@ -11,7 +11,7 @@
 //! exactly one dt long; at 1 kHz that is still four times rapier's default substep rate.
 //!
 //! # The free-flight fast path
-//! A step in which no vehicle can reach anything ([`PhysicsState::try_free_step`]) skips
+//! A step in which no vehicle can reach anything ([`PhysicsState::plan_free_step`]) skips
 //! rapier's pipeline: each body gets the pose rapier's solver would give it, computed with
 //! the same floating-point operations (`free_drift`), and its colliders and broad-phase leaf
 //! follow so ray casts see it where it is. "Cannot reach anything" is decided on bounds of
@@ -20,8 +20,13 @@
 //! warm-start impulses) can differ from a run that never took the fast path, and the first
 //! step near something is rapier's as before.
 
+mod free_flight;
+
 use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier3d::prelude::*;
+
+use free_flight::{LeafReach, Mover, BROAD_PHASE_SKIN_M, CLEARANCE_SLACK_M};
+pub use free_flight::{Motion, Plan};
 
 use super::contact::Body;
 use crate::math::{Quat, Transform, Vec3};
@@ -33,18 +38,6 @@ use crate::shape::{Geometry, PlacedShape};
 /// needs few, and the passes are most of the cost of a resting step.
 pub const IMPACT_STABILIZATION_ITERATIONS: usize = 16;
 pub const RESTING_STABILIZATION_ITERATIONS: usize = 4;
-
-/// rapier's broad-phase change-detection skin (`BroadPhaseBvh::CHANGE_DETECTION_FACTOR` ×
-/// length unit 1 m): a collider's leaf is its AABB fattened by this, kept until the AABB
-/// leaves it, and two colliders can only form a pair when their leaves overlap.
-const BROAD_PHASE_SKIN_M: f64 = 0.04;
-
-/// Slack on every free-flight bound (m), far above rounding.
-const CLEARANCE_SLACK_M: f64 = 1e-3;
-
-/// rapier's solver caps a body's rotation to this per step (`MAX_ROTATION` of the staged
-/// island solver), rad.
-const SOLVER_MAX_ROTATION_RAD: f64 = std::f64::consts::FRAC_PI_4;
 
 /// Why a shape cannot become a collider.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
@@ -92,35 +85,6 @@ pub struct ObstacleBody {
     reach: LeafReach,
 }
 
-/// A cube, fixed to a moving body, that contains the body's broad-phase leaf whatever the
-/// leaf's history: the leaf is the collider's AABB at some earlier pose, loosened by half the
-/// prediction distance and the skin, and it still contains the AABB now, so it lies within
-/// twice its own half-width of the centre of the collider's local bounding box.
-#[derive(Debug, Clone, Copy)]
-struct LeafReach {
-    /// Centre of the collider's bounding box, body frame, m.
-    center_b: Vector,
-    /// Half-width of the cube around that centre, m.
-    half_width_m: f64,
-}
-
-impl LeafReach {
-    fn of(local: &Aabb, prediction_m: f64) -> LeafReach {
-        let half = local.half_extents().length();
-        LeafReach {
-            center_b: local.center(),
-            half_width_m: 2.0 * (half + prediction_m / 2.0 + BROAD_PHASE_SKIN_M) + CLEARANCE_SLACK_M,
-        }
-    }
-
-    /// The box that holds the leaf at both poses of a step.
-    fn over(&self, from: &Pose, to: &Pose) -> Aabb {
-        let (a, b) = (*from * self.center_b, *to * self.center_b);
-        let h = Vector::splat(self.half_width_m);
-        Aabb::new(a.min(b) - h, a.max(b) + h)
-    }
-}
-
 /// Everything rapier keeps between steps. Cloning it is an exact snapshot.
 #[derive(Clone)]
 pub struct PhysicsState {
@@ -139,6 +103,8 @@ pub struct PhysicsState {
     fixed_leaves: Bvh,
     /// Obstacles a scripted event may move (kinematic bodies).
     kinematic: Vec<ObstacleBody>,
+    /// Vehicles asleep: body, colliders and the pose they sleep at.
+    sleepers: Vec<(RigidBodyHandle, Vec<ColliderHandle>, Pose)>,
 }
 
 /// rapier's pipeline and the free-flight path's buffers: scratch memory only, rebuilt freely.
@@ -148,8 +114,12 @@ pub struct PhysicsScratch {
     /// can reach during it.
     poses: Vec<Pose>,
     regions: Vec<Aabb>,
-    /// Vehicle indices sorted by their region's lower x (sweep and prune).
+    /// What each region belongs to (vehicles in order, then the kinematic obstacles).
+    movers: Vec<Mover>,
+    /// Region indices sorted by their lower x (sweep and prune).
     order: Vec<usize>,
+    /// Per vehicle: its region met one of a vehicle that is not settled or a moving obstacle.
+    near: Vec<bool>,
 }
 
 impl Default for PhysicsScratch {
@@ -158,7 +128,9 @@ impl Default for PhysicsScratch {
             pipeline: PhysicsPipeline::new(),
             poses: Vec::new(),
             regions: Vec::new(),
+            movers: Vec::new(),
             order: Vec::new(),
+            near: Vec::new(),
         }
     }
 }
@@ -242,6 +214,7 @@ impl PhysicsState {
             ccd: CCDSolver::new(),
             fixed_leaves: Bvh::new(),
             kinematic: Vec::new(),
+            sleepers: Vec::new(),
         }
     }
 
@@ -436,133 +409,7 @@ impl PhysicsState {
             &(),
             &(),
         );
-    }
-
-    /// The pose rapier's step gives a body that is in no contact constraint and hits nothing:
-    /// the same floating-point operations as its staged island solver (the zero external-force
-    /// increment, the speed caps, the linearised rotation about the centre of mass) and its
-    /// write-back, so the result is bit-identical to the pipeline's.
-    fn free_drift(&self, body: RigidBodyHandle, linvel: Vector, angvel: Vector) -> Pose {
-        let rb = &self.bodies[body];
-        let dt = self.params.dt;
-        // Gravity is zero in rapier and no force is ever applied: the increment is +0 (which
-        // turns a -0 velocity component into +0, as the solver's addition does).
-        let mut linvel = linvel + Vector::ZERO;
-        let mut angvel = angvel + Vector::ZERO;
-        let max_lin = self.params.max_linear_velocity();
-        if max_lin != Real::MAX {
-            let n = linvel.length();
-            if n > max_lin {
-                linvel *= max_lin / n;
-            }
-        }
-        if !rb.is_fast_rotation_allowed() {
-            let max_ang = SOLVER_MAX_ROTATION_RAD * self.params.inv_dt();
-            let n = angvel.length();
-            if n > max_ang {
-                angvel *= max_ang / n;
-            }
-        }
-        let local_com = rb.local_center_of_mass();
-        let com = rb.position().prepend_translation(local_com);
-        let hang = angvel * (dt * 0.5);
-        let rotation = (Rotation::from_xyzw(hang.x, hang.y, hang.z, 1.0) * com.rotation).normalize();
-        let translation = com.translation + linvel * dt;
-        Pose::from_parts(translation, rotation).prepend_translation(-local_com)
-    }
-
-    /// One step without rapier's pipeline, if none of the `n` vehicles (`vehicle(i)`) can
-    /// reach anything in it: `drift(i)` gives each one's velocities for the step (centre of
-    /// mass, angular; world frame). Returns false and changes nothing when some vehicle has a collider
-    /// pair in rapier, or its leaf could overlap another collider's leaf at the start or the
-    /// end of the step (rapier must take that step). On success every body is where rapier
-    /// would have put it, kinematic obstacles at their targets, and ray casts see them there.
-    pub fn try_free_step<'a>(
-        &mut self,
-        scratch: &mut PhysicsScratch,
-        n: usize,
-        vehicle: impl Fn(usize) -> &'a VehicleBody,
-        drift: impl Fn(usize) -> (Vec3, Vec3),
-    ) -> bool {
-        scratch.poses.clear();
-        scratch.regions.clear();
-        for i in 0..n {
-            let vb = vehicle(i);
-            if vb
-                .colliders
-                .iter()
-                .any(|&ch| self.narrow_phase.contact_pairs_with(ch).next().is_some())
-            {
-                return false;
-            }
-            let (lin, ang) = drift(i);
-            let to = self.free_drift(vb.body, v(&lin), v(&ang));
-            let from = self.bodies[vb.body].position();
-            if !to.is_finite() {
-                // Let rapier meet the blow-up (its quarantine), as it always has.
-                return false;
-            }
-            let region = vb.reach.over(from, &to);
-            if self.fixed_leaves.intersect_aabb(&region).next().is_some() {
-                return false;
-            }
-            scratch.poses.push(to);
-            scratch.regions.push(region);
-        }
-        for ob in &self.kinematic {
-            let rb = &self.bodies[ob.body];
-            let region = ob.reach.over(rb.position(), rb.next_position());
-            if scratch.regions.iter().any(|r| r.intersects(&region)) {
-                return false;
-            }
-        }
-        // Vehicle against vehicle: sweep and prune along x.
-        scratch.order.clear();
-        scratch.order.extend(0..n);
-        let regions = &scratch.regions;
-        scratch
-            .order
-            .sort_by(|&a, &b| regions[a].mins.x.total_cmp(&regions[b].mins.x));
-        for (k, &a) in scratch.order.iter().enumerate() {
-            for &b in &scratch.order[k + 1..] {
-                if regions[b].mins.x > regions[a].maxs.x {
-                    break;
-                }
-                if regions[a].intersects(&regions[b]) {
-                    return false;
-                }
-            }
-        }
-        // Clear: move everything as rapier's step would.
-        let half_prediction = self.params.prediction_distance() / 2.0;
-        for (i, to) in scratch.poses.iter().enumerate() {
-            let vb = vehicle(i);
-            self.bodies[vb.body].set_position(*to, false);
-            self.follow_body(vb.body, &vb.colliders, half_prediction);
-        }
-        for k in 0..self.kinematic.len() {
-            let ob = self.kinematic[k];
-            let target = *self.bodies[ob.body].next_position();
-            if target != *self.bodies[ob.body].position() {
-                self.bodies[ob.body].set_position(target, false);
-                self.follow_body(ob.body, &[ob.collider], half_prediction);
-            }
-        }
-        true
-    }
-
-    /// Colliders and broad-phase leaves follow a body moved without the pipeline (rapier's own
-    /// end-of-step update: collider pose = body pose × pose relative to it, leaf from the
-    /// AABB loosened by half the prediction distance).
-    fn follow_body(&mut self, body: RigidBodyHandle, colliders: &[ColliderHandle], half_prediction: f64) {
-        let pose = *self.bodies[body].position();
-        for &ch in colliders {
-            let co = &mut self.colliders[ch];
-            let local = co.position_wrt_parent().copied().unwrap_or(Pose::IDENTITY);
-            co.set_position(pose * local);
-            let aabb = co.compute_collision_aabb(half_prediction);
-            self.broad_phase.set_aabb(&self.params, ch, aabb);
-        }
+        self.hold_sleepers();
     }
 
     /// Contacts of a vehicle's colliders that carried impulse in the last step, in a stable
