@@ -1,6 +1,8 @@
 //! µs per world step (1 kHz physics, the reference quad): (a) flying at hover, (b) resting on
 //! the ground with motors off, (c) flying among 100 static obstacles, (d) tumbling under
-//! changing commands. Run: `cargo bench --bench world_step`.
+//! changing commands, (e) 1, 10 and 100 vehicles hovering 3 m apart; (a), (b) and (e) also
+//! through rapier every step (`_rapier`: fast path off, sleeping off), the path before the
+//! fast path and sleeping, measured in the same run. Run: `cargo bench --bench world_step`.
 
 use criterion::{criterion_group, criterion_main, Criterion};
 use rotorsim::math::{Transform, Vec3, STANDARD_GRAVITY};
@@ -10,19 +12,28 @@ use rotorsim::sim::Sim;
 use rotorsim::world::{Obstacle, VehicleSpec, WorldModel};
 
 fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
+    swarm(1, z, hover, obstacles)
+}
+
+/// `vehicles` reference quads on a 3 m grid at height `z`, and `obstacles` boxes.
+fn swarm(vehicles: usize, z: f64, hover: bool, obstacles: usize) -> WorldModel {
     let model = load_vehicle(std::path::Path::new(concat!(
         env!("CARGO_MANIFEST_DIR"),
         "/models/x_quad.urdf"
     )))
     .unwrap();
     let mut w = WorldModel::builder("bench", 0.001).unwrap();
-    w.vehicle(VehicleSpec::new(
-        "quad",
-        model,
-        Vec3::new(0.0, 0.0, z),
-        STANDARD_GRAVITY,
-        hover,
-    ));
+    let side = (vehicles as f64).sqrt().ceil() as usize;
+    for k in 0..vehicles {
+        let (i, j) = ((k % side) as f64, (k / side) as f64);
+        w.vehicle(VehicleSpec::new(
+            &format!("quad{k}"),
+            model.clone(),
+            Vec3::new(3.0 * i, 3.0 * j, z),
+            STANDARD_GRAVITY,
+            hover,
+        ));
+    }
     for k in 0..obstacles {
         // A 10 × 10 grid of 1 m boxes, 4 m apart, the vehicle hovering in a free cell.
         let (i, j) = ((k % 10) as f64 - 4.5, (k / 10) as f64 - 4.5);
@@ -42,19 +53,34 @@ fn world(z: f64, hover: bool, obstacles: usize) -> WorldModel {
     w.build().unwrap()
 }
 
+/// A simulation of `world`; `rapier`: every step through rapier (fast path and sleeping off).
+fn sim(world: WorldModel, rapier: bool) -> Sim {
+    let mut sim = Sim::new(world).unwrap();
+    sim.set_fast_path(!rapier);
+    sim.set_sleeping(!rapier);
+    sim
+}
+
 fn bench(c: &mut Criterion) {
     let mut g = c.benchmark_group("world_step");
-    let mut flying = Sim::new(world(5.0, true, 0)).unwrap();
-    g.bench_function("flying", |b| b.iter(|| flying.step()));
-    let mut resting = Sim::new(world(0.12, false, 0)).unwrap();
-    for _ in 0..2000 {
-        resting.step();
+    for rapier in [false, true] {
+        let tag = if rapier { "_rapier" } else { "" };
+        let mut flying = sim(world(5.0, true, 0), rapier);
+        g.bench_function(format!("flying{tag}"), |b| b.iter(|| flying.step()));
+        let mut resting = sim(world(0.12, false, 0), rapier);
+        for _ in 0..2000 {
+            resting.step();
+        }
+        let v = resting.vehicle(0).expect("a vehicle of the world");
+        assert!(
+            v.in_contact() && v.asleep() != rapier,
+            "resting (asleep unless through rapier)"
+        );
+        g.bench_function(format!("resting{tag}"), |b| b.iter(|| resting.step()));
     }
-    assert!(resting.vehicle(0).expect("a vehicle of the world").in_contact());
-    g.bench_function("resting", |b| b.iter(|| resting.step()));
-    let mut cluttered = Sim::new(world(1.0, true, 100)).unwrap();
+    let mut cluttered = sim(world(1.0, true, 100), false);
     g.bench_function("flying_100_obstacles", |b| b.iter(|| cluttered.step()));
-    let mut tumbling = Sim::new(world(1e6, true, 0)).unwrap();
+    let mut tumbling = sim(world(1e6, true, 0), false);
     let mut k = 0u64;
     g.bench_function("tumbling", |b| {
         b.iter(|| {
@@ -68,6 +94,13 @@ fn bench(c: &mut Criterion) {
             tumbling.step()
         })
     });
+    for n in [1, 10, 100] {
+        for rapier in [false, true] {
+            let tag = if rapier { "_rapier" } else { "" };
+            let mut many = sim(swarm(n, 5.0, true, 0), rapier);
+            g.bench_function(format!("vehicles_{n}{tag}"), |b| b.iter(|| many.step()));
+        }
+    }
     g.finish();
 }
 

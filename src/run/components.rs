@@ -251,6 +251,11 @@ impl Components {
         self.estimators.is_empty()
     }
 
+    /// Every vehicle's estimator and controller, in vehicle order.
+    pub fn pairs_mut(&mut self) -> impl Iterator<Item = (&mut Box<dyn Estimator>, &mut Box<dyn Controller>)> {
+        self.estimators.iter_mut().zip(self.controllers.iter_mut())
+    }
+
     /// The estimator and controller of `vehicle`.
     pub fn get_mut(&mut self, vehicle: usize) -> Option<(&mut dyn Estimator, &mut dyn Controller)> {
         let e = self.estimators.get_mut(vehicle)?;

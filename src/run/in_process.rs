@@ -3,10 +3,14 @@
 
 use std::sync::atomic::{AtomicBool, Ordering};
 
+use rayon::prelude::*;
+
 use super::components::Components;
 use super::recorder::{RecordPaths, Recorder};
+use super::runner::PARALLEL_VEHICLES;
 use super::{RunError, WorldRunner};
-use crate::controller::ControlOutput;
+use crate::controller::{ControlOutput, Controller};
+use crate::estimator::Estimator;
 use crate::messages::{SensorFrame, VehicleStateEstimate};
 use crate::record::RunSummary;
 use crate::world::WorldModel;
@@ -74,18 +78,32 @@ fn drive(
                     t_s: runner.sim().time_s(),
                 });
             }
-            for v in 0..n {
-                let (estimator, controller) = components.get_mut(v).expect("one pair per vehicle, checked");
-                let frame = runner.frame(v);
+            // Every vehicle's estimator and controller see only their own vehicle's frame and
+            // state, so they run in parallel (from PARALLEL_VEHICLES vehicles on) with the same
+            // results; recording, observing and applying the commands stay in vehicle order.
+            let frames = runner.frames();
+            let answer = |(frame, (estimator, controller)): (
+                SensorFrame,
+                (&mut Box<dyn Estimator>, &mut Box<dyn Controller>),
+            )| {
                 let est = estimator.update(&frame);
                 let out = controller.update(&est);
-                recorder.record(&runner, v, &frame, &est, &out)?;
+                (frame, est, out)
+            };
+            let pairs = frames.into_iter().zip(components.pairs_mut());
+            let answers: Vec<(SensorFrame, VehicleStateEstimate, ControlOutput)> = if n >= PARALLEL_VEHICLES {
+                pairs.collect::<Vec<_>>().into_par_iter().map(answer).collect()
+            } else {
+                pairs.map(answer).collect()
+            };
+            for (v, (frame, est, out)) in answers.iter().enumerate() {
+                recorder.record(&runner, v, frame, est, out)?;
                 observe(&TickView {
                     runner: &runner,
                     vehicle: v,
-                    frame: &frame,
-                    estimate: &est,
-                    output: &out,
+                    frame,
+                    estimate: est,
+                    output: out,
                 });
                 runner.apply(v, &out.motors)?;
             }

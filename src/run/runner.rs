@@ -2,6 +2,7 @@
 //! one control tick at a time. Both `rotorsim run` (one process) and `rotorsim world` (the world
 //! process of `sitl`) drive this same type, which is why their results are bit-identical.
 
+use rayon::prelude::*;
 use thiserror::Error;
 
 use crate::messages::{clock_flags, motor_flags, ActuatorMotors, SensorFrame};
@@ -151,6 +152,11 @@ fn describe_process(pid: Option<u32>, stopped: bool) -> String {
     }
 }
 
+/// From this many vehicles on, per-vehicle work (sensor sampling here, estimators and
+/// controllers in [`super::run_in_process`]) is spread over rayon's threads: below it the
+/// hand-over costs more than it saves. Results are the same either way.
+pub const PARALLEL_VEHICLES: usize = 4;
+
 pub struct WorldRunner {
     sim: Sim,
     /// Contacts that began during the last advance.
@@ -240,6 +246,25 @@ impl WorldRunner {
         f
     }
 
+    /// The sensor frames of every vehicle for the current tick (in parallel from
+    /// [`PARALLEL_VEHICLES`] on; the same frames as [`WorldRunner::frame`] one by one).
+    pub fn frames(&mut self) -> Vec<SensorFrame> {
+        let (tick, end) = (self.tick, self.finished());
+        let sim = &self.sim;
+        let frame = |(i, suite): (usize, &mut SensorSuite)| {
+            let mut f = suite.frame(tick, &truth(sim, i));
+            if end {
+                f.clock.flags |= clock_flags::END;
+            }
+            f
+        };
+        if self.suites.len() >= PARALLEL_VEHICLES {
+            self.suites.par_iter_mut().enumerate().map(frame).collect()
+        } else {
+            self.suites.iter_mut().enumerate().map(frame).collect()
+        }
+    }
+
     /// True IMU biases of a vehicle now (accelerometer, gyroscope), for estimator evaluation.
     pub fn true_imu_biases(&self, vehicle: usize) -> (crate::math::Vec3, crate::math::Vec3) {
         self.suites[vehicle].imu_biases()
@@ -285,9 +310,16 @@ impl WorldRunner {
             }
             self.contacts.extend_from_slice(self.sim.contact_events());
             let step = self.sim.tick();
-            for (i, suite) in self.suites.iter_mut().enumerate() {
-                let sim = &self.sim;
+            let sim = &self.sim;
+            let sample = |(i, suite): (usize, &mut SensorSuite)| {
                 suite.sample(step, &truth(sim, i), &|o, d, max| sim.cast_ray(o, d, max, Some(i)));
+            };
+            // Each vehicle's sensors are its own (their noise streams too): in parallel or not,
+            // the samples are the same.
+            if self.suites.len() >= PARALLEL_VEHICLES {
+                self.suites.par_iter_mut().enumerate().for_each(sample);
+            } else {
+                self.suites.iter_mut().enumerate().for_each(sample);
             }
         }
         self.tick += 1;

@@ -2,5 +2,6 @@
 //! processes ([`processes`]) and the supervisor that spawns and watches them (`rotorsim sitl`).
 //! The world side they run is [`crate::run::WorldRunner`], the same as a one-process run's.
 
+pub mod handoff;
 pub mod processes;
 pub mod supervisor;

@@ -14,6 +14,7 @@
 use std::path::Path;
 use std::time::{Duration, Instant};
 
+use super::handoff::Handoff;
 use crate::messages::*;
 use crate::record::cycle_times::CycleTimes;
 use crate::record::RunSummary;
@@ -541,13 +542,18 @@ fn collect_commands(
 ) -> Result<Vec<ActuatorMotors>, RunError> {
     let mut got: Vec<Option<ActuatorMotors>> = vec![None; names.len()];
     let mut waited = Duration::ZERO;
+    // The poll before each blocking wait is bounded (sitl::handoff) and not counted as waiting.
+    let handoff = Handoff::for_this_process();
     loop {
-        for (i, sub) in motors.iter().enumerate() {
-            if got[i].is_none() {
-                got[i] = take_tick(sub, tick, |m| m.stamp.tick)?;
+        let complete = handoff.poll(|| {
+            for (i, sub) in motors.iter().enumerate() {
+                if got[i].is_none() {
+                    got[i] = take_tick(sub, tick, |m| m.stamp.tick)?;
+                }
             }
-        }
-        if got.iter().all(|g| g.is_some()) {
+            Ok::<_, RunError>(got.iter().all(|g| g.is_some()).then_some(()))
+        })?;
+        if complete.is_some() || got.iter().all(|g| g.is_some()) {
             return Ok(got.into_iter().map(|g| g.expect("checked")).collect());
         }
         if waited >= timeout {
@@ -634,8 +640,9 @@ fn next<T: crate::transport::ipc::Message>(
     let mut silent = Duration::ZERO;
     let mut seen_world = served > 0 || world_pid.is_some();
     let limit = if served == 0 { PEER_SILENCE_LIMIT } else { limit };
+    let handoff = Handoff::for_this_process();
     loop {
-        if let Some(m) = sub.receive().map_err(t)? {
+        if let Some(m) = handoff.poll(|| sub.receive().map_err(t))? {
             return Ok(m);
         }
         let began = Instant::now();
