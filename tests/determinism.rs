@@ -13,7 +13,7 @@ use rotorsim::shape::{Geometry, PlacedShape};
 use rotorsim::sim::Sim;
 use rotorsim::world::Obstacle;
 
-const GOLDEN_COLLISION: u64 = 0x8d744afc34a3b483;
+const GOLDEN_COLLISION: u64 = 0x2cccbcc3b3d05fbb;
 /// Snapshot time: while the collision scenario is touching the wall. Its wall contacts are
 /// impacts one step long (restitution 0.2): the steps ending at ticks 271 and 364 (the vehicle
 /// is clear of the wall at 300); the snapshot is taken at the end of the first.

@@ -167,3 +167,11 @@ fn px4_client_climbs_and_lands_through_the_mavlink_bridge() {
         .unwrap();
     assert!((z + 9.81).abs() < 0.05, "{out}");
 }
+
+#[test]
+fn swarm_takes_off_flies_and_lands_every_vehicle() {
+    let out = run("swarm", &[]);
+    assert!(out.contains("25 vehicles"), "{out}");
+    assert!(out.contains("every vehicle climbed above 2.5 m and landed"), "{out}");
+    assert!(number_after(&out, "fast path:") > 0.0, "{out}");
+}

@@ -352,7 +352,7 @@ impl Sim {
             scratch_vehicles: Vec::new(),
             fast_path: true,
             fast_steps: 0,
-            sleeping: false,
+            sleeping: true,
             sleep_after_steps,
             wake_list: Vec::new(),
         })
@@ -513,8 +513,7 @@ impl Sim {
         self.fast_path
     }
 
-    /// Turns sleeping at rest on or off (off by default for now); turning it off wakes every
-    /// sleeper.
+    /// Turns sleeping at rest on (the default) or off; turning it off wakes every sleeper.
     /// What puts a vehicle to sleep and what wakes it is in the module docs.
     pub fn set_sleeping(&mut self, enabled: bool) {
         self.sleeping = enabled;
