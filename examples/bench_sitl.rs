@@ -1,6 +1,9 @@
 //! Lockstep SITL figures: the cycle latency world → estimator → controller → world (p50/p99)
 //! and the real-time factor of `sitl` (pinned to one CPU, and unpinned) and `run`, at 1 kHz
 //! physics, 1 kHz IMU sampling and 250 Hz control, on `worlds/hover.toml`. Medians of 5 runs.
+//! Each `sitl` mode runs with its default hand-off (`sitl::handoff`: yield on one CPU, a
+//! bounded spin otherwise) and with the plain blocking wait (`ROTORSIM_HANDOFF=block`), so the
+//! two are compared in the same run.
 //!
 //! Run: `cargo build --release && cargo run --release --example bench_sitl`
 
@@ -18,10 +21,14 @@ fn rotorsim_exe() -> PathBuf {
         .expect("target dir")
 }
 
-fn once(args: &[&str]) -> RunSummary {
+fn once(args: &[&str], handoff: Option<&str>) -> RunSummary {
     let summary = std::env::temp_dir().join(format!("rotorsim-bench-{}.json", std::process::id()));
     let world = concat!(env!("CARGO_MANIFEST_DIR"), "/worlds/hover.toml");
-    let out = Command::new(rotorsim_exe())
+    let mut cmd = Command::new(rotorsim_exe());
+    if let Some(h) = handoff {
+        cmd.env("ROTORSIM_HANDOFF", h);
+    }
+    let out = cmd
         .args(args)
         .arg(world)
         // The transport and lockstep cost, not the EKF's or the recorder's.
@@ -46,12 +53,14 @@ fn median(mut v: Vec<f64>) -> f64 {
 }
 
 fn main() {
-    for (label, args) in [
-        ("sitl (pinned to one CPU)", vec!["sitl", "--quiet"]),
-        ("sitl (unpinned)", vec!["sitl", "--quiet", "--no-pin"]),
-        ("run (one process)", vec!["run"]),
+    for (label, args, handoff) in [
+        ("sitl pinned, blocking wait", vec!["sitl", "--quiet"], Some("block")),
+        ("sitl pinned (default)", vec!["sitl", "--quiet"], None),
+        ("sitl unpinned, blocking", vec!["sitl", "--quiet", "--no-pin"], Some("block")),
+        ("sitl unpinned (default)", vec!["sitl", "--quiet", "--no-pin"], None),
+        ("run (one process)", vec!["run"], None),
     ] {
-        let runs: Vec<RunSummary> = (0..5).map(|_| once(&args)).collect();
+        let runs: Vec<RunSummary> = (0..5).map(|_| once(&args, handoff)).collect();
         let rtf = median(runs.iter().map(|s| s.real_time_factor).collect());
         print!("{label:<26} real-time factor {rtf:>6.0}x (median of 5)");
         if runs[0].lockstep.is_some() {
