@@ -68,11 +68,7 @@ fn main() {
         .map(|a| a.parse().expect("vehicle counts"))
         .collect();
     let counts = if counts.is_empty() { vec![1, 10, 100] } else { counts };
-    let no_record = RecordPaths {
-        log: None,
-        mcap: None,
-        live: None,
-    };
+    let no_record = RecordPaths::default();
     for n in counts {
         let world = grid(n);
         let steps = world.duration_ticks();

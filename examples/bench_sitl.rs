@@ -56,7 +56,11 @@ fn main() {
     for (label, args, handoff) in [
         ("sitl pinned, blocking wait", vec!["sitl", "--quiet"], Some("block")),
         ("sitl pinned (default)", vec!["sitl", "--quiet"], None),
-        ("sitl unpinned, blocking", vec!["sitl", "--quiet", "--no-pin"], Some("block")),
+        (
+            "sitl unpinned, blocking",
+            vec!["sitl", "--quiet", "--no-pin"],
+            Some("block"),
+        ),
         ("sitl unpinned (default)", vec!["sitl", "--quiet", "--no-pin"], None),
         ("run (one process)", vec!["run"], None),
     ] {

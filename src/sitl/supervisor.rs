@@ -60,7 +60,9 @@ impl SitlError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            SitlError::World(_) | SitlError::Instance(_) | SitlError::InstanceInUse { .. }
+            SitlError::World(_)
+                | SitlError::Instance(_)
+                | SitlError::InstanceInUse { .. }
                 | SitlError::TooManyVehicles { .. }
                 | SitlError::Spawn { .. }
         )
@@ -168,13 +170,11 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
     die_with_parent(&mut cmd);
-    let mut child = cmd
-        .spawn()
-        .map_err(|source| SitlError::Spawn {
-            process: label.to_string(),
-            exe: exe.to_path_buf(),
-            source,
-        })?;
+    let mut child = cmd.spawn().map_err(|source| SitlError::Spawn {
+        process: label.to_string(),
+        exe: exe.to_path_buf(),
+        source,
+    })?;
     let last_error = Arc::new(std::sync::Mutex::new(String::new()));
     let streams = [
         (
