@@ -1,9 +1,9 @@
 //! Lockstep SITL figures: the cycle latency world → estimator → controller → world (p50/p99)
 //! and the real-time factor of `sitl` (pinned to one CPU, and unpinned) and `run`, at 1 kHz
 //! physics, 1 kHz IMU sampling and 250 Hz control, on `worlds/hover.toml`. Medians of 5 runs.
-//! Each `sitl` mode runs with its default hand-off (`sitl::handoff`: yield on one CPU, a
-//! bounded spin otherwise) and with the plain blocking wait (`ROTORSIM_HANDOFF=block`), so the
-//! two are compared in the same run.
+//! Each `sitl` mode runs with the default blocking wait and with the polling hand-off
+//! (`sitl::handoff`: `ROTORSIM_HANDOFF=yield:50` pinned, `spin:100` unpinned), so the two are
+//! compared in the same run.
 //!
 //! Run: `cargo build --release && cargo run --release --example bench_sitl`
 
@@ -54,14 +54,14 @@ fn median(mut v: Vec<f64>) -> f64 {
 
 fn main() {
     for (label, args, handoff) in [
-        ("sitl pinned, blocking wait", vec!["sitl", "--quiet"], Some("block")),
         ("sitl pinned (default)", vec!["sitl", "--quiet"], None),
-        (
-            "sitl unpinned, blocking",
-            vec!["sitl", "--quiet", "--no-pin"],
-            Some("block"),
-        ),
+        ("sitl pinned, yield:50", vec!["sitl", "--quiet"], Some("yield:50")),
         ("sitl unpinned (default)", vec!["sitl", "--quiet", "--no-pin"], None),
+        (
+            "sitl unpinned, spin:100",
+            vec!["sitl", "--quiet", "--no-pin"],
+            Some("spin:100"),
+        ),
         ("run (one process)", vec!["run"], None),
     ] {
         let runs: Vec<RunSummary> = (0..5).map(|_| once(&args, handoff)).collect();

@@ -1,10 +1,11 @@
 //! The lockstep hand-off: how a SITL process waits for the message its peer is about to send.
 //!
 //! Blocking on the iceoryx2 event costs a futex sleep and a wake-up (tens of µs on a VM) at
-//! each of the three hand-offs of a cycle. Before blocking, a process polls the subscriber for
-//! a bounded time: when it shares one CPU with its peers (`sitl` pins the three processes to
-//! one) it yields the CPU at each poll, so the peer that must answer runs at once; with CPUs
-//! of its own it spins. Either way the blocking wait is still there once the budget is spent,
+//! each of the three hand-offs of a cycle. A process may instead poll the subscriber for a
+//! bounded time before blocking: when it shares one CPU with its peers (`sitl` pins the three
+//! processes to one) by yielding the CPU at each poll, so the peer that must answer runs at
+//! once; with CPUs of its own by spinning. The default is still the plain blocking wait (see
+//! [`Handoff::for_this_process`]: not yet measured to win on this machine). Either way the blocking wait is still there once the budget is spent,
 //! so a slow or stalled peer costs the cores nothing beyond the budget. Results do not depend
 //! on which of these wins: the stamps decide, not the timing.
 //!
@@ -32,17 +33,26 @@ const DEFAULT_YIELDS: u32 = 50;
 
 impl Handoff {
     /// The strategy for this process: `ROTORSIM_HANDOFF` if set (an unreadable value is named
-    /// on stderr and the default stands), else yielding when the process may run on one CPU
-    /// only and spinning when it has more.
+    /// on stderr and the default stands), else the blocking wait. Polling is opt-in until it is
+    /// measured to win here: on the shared machine this was written on, yielding a pinned CPU
+    /// handed it to other users' builds (cycle p99 13.6 ms) and the blocking runs timed out at
+    /// tick 0 under the same load, so no comparison could be made. [`Handoff::suggested`] is
+    /// what to try first.
     pub fn for_this_process() -> Handoff {
         if let Ok(v) = std::env::var("ROTORSIM_HANDOFF") {
             match Handoff::parse(&v) {
                 Some(h) => return h,
                 None => eprintln!(
-                    "rotorsim: warning: ROTORSIM_HANDOFF={v:?} is not block, spin:US or yield:N; using the default"
+                    "rotorsim: warning: ROTORSIM_HANDOFF={v:?} is not block, spin:US or yield:N; using the blocking wait"
                 ),
             }
         }
+        Handoff::Block
+    }
+
+    /// The strategy to try first on a quiet machine: yield when the process may run on one CPU
+    /// only, spin when it has more.
+    pub fn suggested() -> Handoff {
         if allowed_cpus() <= 1 {
             Handoff::Yield(DEFAULT_YIELDS)
         } else {
