@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 /// How a process polls for its peer's message before blocking on the event.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Handoff {
-    /// Block at once.
+    /// Look once, then block.
     Block,
     /// Poll, spinning, for up to this long.
     Spin(Duration),
@@ -71,10 +71,12 @@ impl Handoff {
         }
     }
 
-    /// Polls `ready` until it gives a value or the budget is spent (then `None`: block).
+    /// Polls `ready` until it gives a value or the budget is spent (then `None`: block);
+    /// [`Handoff::Block`] looks once.
     pub fn poll<T, E>(&self, mut ready: impl FnMut() -> Result<Option<T>, E>) -> Result<Option<T>, E> {
         match *self {
-            Handoff::Block => Ok(None),
+            // Still looks once: the message may already be there.
+            Handoff::Block => ready(),
             Handoff::Spin(budget) => {
                 let start = Instant::now();
                 loop {
@@ -147,7 +149,7 @@ mod tests {
         let never: Result<Option<u32>, ()> = Handoff::Yield(3).poll(|| Ok(None));
         assert_eq!(never, Ok(None));
         let blocked: Result<Option<u32>, ()> = Handoff::Block.poll(|| Ok(Some(1)));
-        assert_eq!(blocked, Ok(None), "block polls nothing");
+        assert_eq!(blocked, Ok(Some(1)), "block looks once");
         let err: Result<Option<u32>, &str> = Handoff::Yield(3).poll(|| Err("gone"));
         assert_eq!(err, Err("gone"));
     }
