@@ -236,3 +236,54 @@ fn with_a_log_dir_every_run_leaves_its_log() {
         assert!(lines.count() >= 4900, "rows of run {}", r.variation);
     }
 }
+
+#[test]
+fn a_run_computed_alone_and_reported_from_elsewhere_equals_the_batchs() {
+    use rotorsim::run::batch::{condition_world, report, run_variation, BatchRun};
+    let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
+    let mut opts = options(3);
+    opts.controllers = vec![ControllerKind::Mission];
+    opts.condition.wind_m_s = [0.5, 0.0, 0.0];
+    let whole = batch(&world, &opts, &|_, _| {}).unwrap();
+    let cw = condition_world(&world, &opts.condition).unwrap();
+    let vars = variations(&cw, &opts);
+    // Variation 2 alone, as a Ray task runs it, then through JSON and back as it returns.
+    let alone = run_variation(&cw, &opts, &vars[2], ControllerKind::Mission);
+    let text = serde_json::to_string(&alone).unwrap();
+    let back: BatchRun = serde_json::from_str(&text).unwrap();
+    // Every simulated figure is bit-identical; the MPC solve times are wall-clock measurements.
+    let simulated = |r: &BatchRun| {
+        let mut r = r.clone();
+        if let Some(f) = r.flip.as_mut() {
+            f.timing.solve_time_median_us = 0.0;
+            f.timing.solve_time_max_us = 0.0;
+        }
+        serde_json::to_string(&r).unwrap()
+    };
+    assert_eq!(simulated(&back), simulated(&whole.runs[2]), "bit-identical figures");
+    // Runs in any order make the same report.
+    let mut shuffled = whole.runs.clone();
+    shuffled.reverse();
+    let again = report(world.source().display().to_string(), &opts, vars, shuffled);
+    assert_eq!(
+        serde_json::to_string(&again).unwrap(),
+        serde_json::to_string(&whole).unwrap()
+    );
+}
+
+#[test]
+fn a_changed_standard_condition_is_custom_and_keeps_what_was_not_changed() {
+    use rotorsim::run::batch::{standard_condition, ConditionChanges};
+    let gust4 = standard_condition("gust-4").unwrap();
+    assert_eq!(gust4.clone().changed(&ConditionChanges::default()), gust4);
+    let c = gust4.clone().changed(&ConditionChanges {
+        wind_m_s: Some([1.0, 0.0, 0.0]),
+        ..Default::default()
+    });
+    assert_eq!(c.name, "gust-4-custom");
+    assert_eq!(c.target_within, None);
+    assert_eq!(
+        (c.gust_m_s, c.mismatch, c.wind_m_s),
+        (4.0, gust4.mismatch, [1.0, 0.0, 0.0])
+    );
+}

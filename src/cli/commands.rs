@@ -441,32 +441,22 @@ pub struct BatchArgs {
 fn batch_condition(a: &BatchArgs) -> Result<rotorsim::run::batch::BatchCondition, Failure> {
     use rotorsim::run::batch::{standard_condition, standard_conditions};
     let base = a.condition.as_deref().unwrap_or("default");
-    let mut c = standard_condition(base).ok_or_else(|| {
+    let c = standard_condition(base).ok_or_else(|| {
         let names: Vec<String> = standard_conditions().into_iter().map(|c| c.name).collect();
         Failure::BadInput(format!("--condition {base:?}: not one of {}", names.join(", ")))
     })?;
-    let changed = a.mismatch.is_some() || a.gust.is_some() || a.wind.is_some() || a.vehicle.is_some();
-    if let Some(m) = a.mismatch {
-        c.mismatch = m;
-    }
-    if let Some(g) = a.gust {
-        c.gust_m_s = g;
-    }
-    if let Some(w) = a.wind {
-        c.wind_m_s = w;
-    }
     if let Some(v) = &a.vehicle {
         if !v.is_file() {
             return Err(Failure::BadInput(format!("--vehicle {}: no such file", v.display())));
         }
         load_vehicle(v).map_err(|e| Failure::BadInput(format!("--vehicle: {e}")))?;
-        c.vehicle = Some(v.clone());
     }
-    if changed {
-        // Not the standard condition any more: its target does not apply.
-        c.target_within = None;
-        c.name = format!("{}-custom", c.name);
-    }
+    let mut c = c.changed(&rotorsim::run::batch::ConditionChanges {
+        mismatch: a.mismatch,
+        gust_m_s: a.gust,
+        wind_m_s: a.wind,
+        vehicle: a.vehicle.clone(),
+    });
     if let Some(n) = &a.name {
         c.name = n.clone();
     }

@@ -139,6 +139,46 @@ pub fn standard_conditions() -> Vec<BatchCondition> {
     ]
 }
 
+/// What a user changes in a standard condition (`rotorsim batch --mismatch/--gust/--wind/--vehicle`,
+/// `rotorsim.batch(...)` in Python); `None` keeps the condition's own.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct ConditionChanges {
+    pub mismatch: Option<f64>,
+    pub gust_m_s: Option<f64>,
+    pub wind_m_s: Option<[f64; 3]>,
+    pub vehicle: Option<std::path::PathBuf>,
+}
+
+impl BatchCondition {
+    /// This condition with `changes`: any change makes it `<name>-custom`, without the
+    /// standard condition's target.
+    pub fn changed(mut self, changes: &ConditionChanges) -> BatchCondition {
+        let ConditionChanges {
+            mismatch,
+            gust_m_s,
+            wind_m_s,
+            vehicle,
+        } = changes;
+        if let Some(m) = mismatch {
+            self.mismatch = *m;
+        }
+        if let Some(g) = gust_m_s {
+            self.gust_m_s = *g;
+        }
+        if let Some(w) = wind_m_s {
+            self.wind_m_s = *w;
+        }
+        if let Some(v) = vehicle {
+            self.vehicle = Some(v.clone());
+        }
+        if *changes != ConditionChanges::default() {
+            self.target_within = None;
+            self.name = format!("{}-custom", self.name);
+        }
+        self
+    }
+}
+
 /// The standard condition called `name`.
 pub fn standard_condition(name: &str) -> Option<BatchCondition> {
     standard_conditions().into_iter().find(|c| c.name == name)
@@ -168,7 +208,8 @@ pub struct Variation {
     pub gust_velocity_m_s: [f64; 3],
 }
 
-#[derive(Debug, Clone, Serialize)]
+/// One run's outcome (serialisable both ways, so runs computed elsewhere can be reported).
+#[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct BatchRun {
     pub variation: usize,
     pub controller: String,
@@ -349,50 +390,71 @@ pub fn batch(
                 let Some(&(i, controller)) = jobs.get(k) else {
                     break;
                 };
-                let paths = RecordPaths {
-                    log: opts
-                        .log_dir
-                        .as_ref()
-                        .map(|d| d.join(format!("{}-{i}.csv", controller_name(controller)))),
-                    ..Default::default()
-                };
-                let outcome = varied_world(world, &vars[i]).and_then(|w| {
-                    let components = Components::built_in(&w, opts.estimator, controller)?;
-                    run_in_process(w, components, &paths)
-                });
-                let run = match outcome {
-                    Ok(summary) => {
-                        let flip = summary.flip.into_iter().next();
-                        let violations = match &flip {
-                            Some(f) => opts.condition.limits.violations(f),
-                            None => vec!["no flip".to_string()],
-                        };
-                        BatchRun {
-                            variation: i,
-                            controller: controller_name(controller),
-                            completed: flip.as_ref().is_some_and(|f| f.completed),
-                            within_acceptance: violations.is_empty(),
-                            violations,
-                            flip,
-                            error: None,
-                        }
-                    }
-                    Err(e) => BatchRun {
-                        variation: i,
-                        controller: controller_name(controller),
-                        flip: None,
-                        completed: false,
-                        within_acceptance: false,
-                        violations: vec![format!("run failed: {e}")],
-                        error: Some(e.to_string()),
-                    },
-                };
+                let run = run_variation(world, opts, &vars[i], controller);
                 results.lock().expect("no poisoned runs").push(run);
                 progress(done.fetch_add(1, Ordering::SeqCst) + 1, jobs.len());
             });
         }
     });
-    let mut runs = results.into_inner().expect("no poisoned runs");
+    Ok(report(
+        source,
+        opts,
+        vars,
+        results.into_inner().expect("no poisoned runs"),
+    ))
+}
+
+/// One run of a batch: variation `v` of `world` (the condition's world, [`condition_world`])
+/// flown by `controller` with the batch's estimator, judged by the condition's limits, its
+/// log written to `opts.log_dir` if set. [`batch`] runs exactly this for every (variation,
+/// controller) pair, so a run computed alone (e.g. in a Ray task of the Python package) is
+/// bit-identical to the same run inside `rotorsim batch`.
+pub fn run_variation(world: &WorldModel, opts: &BatchOptions, v: &Variation, controller: ControllerKind) -> BatchRun {
+    let i = v.index;
+    let paths = RecordPaths {
+        log: opts
+            .log_dir
+            .as_ref()
+            .map(|d| d.join(format!("{}-{i}.csv", controller_name(controller)))),
+        ..Default::default()
+    };
+    let outcome = varied_world(world, v).and_then(|w| {
+        let components = Components::built_in(&w, opts.estimator, controller)?;
+        run_in_process(w, components, &paths)
+    });
+    match outcome {
+        Ok(summary) => {
+            let flip = summary.flip.into_iter().next();
+            let violations = match &flip {
+                Some(f) => opts.condition.limits.violations(f),
+                None => vec!["no flip".to_string()],
+            };
+            BatchRun {
+                variation: i,
+                controller: controller_name(controller),
+                completed: flip.as_ref().is_some_and(|f| f.completed),
+                within_acceptance: violations.is_empty(),
+                violations,
+                flip,
+                error: None,
+            }
+        }
+        Err(e) => BatchRun {
+            variation: i,
+            controller: controller_name(controller),
+            flip: None,
+            completed: false,
+            within_acceptance: false,
+            violations: vec![format!("run failed: {e}")],
+            error: Some(e.to_string()),
+        },
+    }
+}
+
+/// The report of a batch of the world from `source` from its variations and runs (in any
+/// order: they are sorted by controller and variation), with the statistics of every
+/// controller in `opts`.
+pub fn report(source: String, opts: &BatchOptions, vars: Vec<Variation>, mut runs: Vec<BatchRun>) -> BatchReport {
     runs.sort_by(|a, b| (a.controller.as_str(), a.variation).cmp(&(b.controller.as_str(), b.variation)));
     let stats = opts
         .controllers
@@ -421,14 +483,14 @@ pub fn batch(
             }
         })
         .collect();
-    Ok(BatchReport {
+    BatchReport {
         world: source,
         seed: opts.seed,
         condition: opts.condition.clone(),
         stats,
         variations: vars,
         runs,
-    })
+    }
 }
 
 /// What a condition varies, in words.
