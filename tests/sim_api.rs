@@ -85,3 +85,15 @@ fn contact_events_name_the_other_body_by_a_typed_id_resolved_on_request() {
     assert_eq!(sim.body_name(Body::Obstacle(0)), sim.world().obstacles()[0].shape.name);
     assert_eq!(sim.body_name(Body::Obstacle(999)), "?");
 }
+
+#[test]
+fn a_builder_tells_its_step_gravity_and_vehicles_so_events_can_be_aimed() {
+    let mut b = WorldModel::builder("api", DT).unwrap();
+    assert_eq!(b.dt_ns(), 1_000_000);
+    assert_eq!(b.gravity(), Vec3::new(0.0, 0.0, -STANDARD_GRAVITY));
+    assert_eq!(b.vehicle_index("quad"), None);
+    b.vehicle(hovering_quad());
+    assert_eq!(b.vehicle_index("quad"), Some(0));
+    let loaded = WorldModel::load(&repo_path("worlds/hover.toml")).unwrap();
+    assert_eq!(loaded.to_builder().dt_ns(), loaded.dt_ns());
+}

@@ -69,6 +69,22 @@ impl WorldBuilder {
         }
     }
 
+    /// Physics step of the world being built, ns (fixed at [`WorldBuilder::new`]): to turn an
+    /// event's time into its tick.
+    pub fn dt_ns(&self) -> u64 {
+        self.draft.dt_ns
+    }
+
+    /// Gravity of the world being built, world ENU, m/s² (e.g. for a vehicle's hover speed).
+    pub fn gravity(&self) -> Vec3 {
+        self.draft.gravity_w
+    }
+
+    /// Index of the vehicle added as `name`, to aim an event at it.
+    pub fn vehicle_index(&self, name: &str) -> Option<usize> {
+        self.draft.vehicles.iter().position(|v| v.name == name)
+    }
+
     /// One line on what happens in the scenario.
     pub fn description(&mut self, text: &str) -> &mut Self {
         self.draft.description = text.to_string();

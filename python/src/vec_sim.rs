@@ -1,0 +1,395 @@
+//! `VecSim`: N independent copies of a world's physics stepped in parallel (rayon, GIL
+//! released, no Python per environment), with batched numpy I/O and optional per-copy domain
+//! randomisation. The batch is what the gymnasium vector environment steps.
+
+use std::sync::Arc;
+
+use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use pyo3::prelude::*;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use rayon::prelude::*;
+use rotorsim::math::attitude::RollCounter;
+use rotorsim::math::Vec3;
+use rotorsim::model::ModelOverrides;
+use rotorsim::sim::{RigidState, Sim, Snapshot};
+use rotorsim::world::WorldModel;
+
+use crate::convert::f64_matrix;
+use crate::errors;
+use crate::sim::{step_n, write_state_row};
+use crate::world::World;
+
+/// Columns of `VecSim.params()`: the physics of each copy relative to the world's.
+const PARAM_COLUMNS: usize = 6;
+
+/// Half-widths of the uniform domain randomisation (0.1: ±10 %), and the largest horizontal
+/// wind speed drawn (m/s, random heading).
+#[derive(Debug, Clone, Copy, Default)]
+struct Randomization {
+    mass: f64,
+    inertia: f64,
+    kf: f64,
+    wind_m_s: f64,
+}
+
+impl Randomization {
+    fn is_none(&self) -> bool {
+        self.mass == 0.0 && self.inertia == 0.0 && self.kf == 0.0 && self.wind_m_s == 0.0
+    }
+}
+
+/// One copy: its simulation, the snapshot a reset returns to, its draw.
+struct Env {
+    sim: Sim,
+    start: Snapshot,
+    rng: ChaCha8Rng,
+    /// mass, inertia and kf scales, wind x, y, z (m/s).
+    params: [f64; PARAM_COLUMNS],
+    diverged: bool,
+    /// Cumulative roll since the reset (updated every `step`; a control tick turns far less
+    /// than the π the counter allows).
+    roll: RollCounter,
+}
+
+fn draw(rng: &mut ChaCha8Rng, r: &Randomization) -> [f64; PARAM_COLUMNS] {
+    let mut scale = |half: f64| {
+        if half > 0.0 {
+            rng.random_range(1.0 - half..=1.0 + half)
+        } else {
+            1.0
+        }
+    };
+    let (m, i, k) = (scale(r.mass), scale(r.inertia), scale(r.kf));
+    let (speed, heading) = if r.wind_m_s > 0.0 {
+        (
+            rng.random_range(0.0..=r.wind_m_s),
+            rng.random_range(0.0..std::f64::consts::TAU),
+        )
+    } else {
+        (0.0, 0.0)
+    };
+    [m, i, k, speed * heading.cos(), speed * heading.sin(), 0.0]
+}
+
+/// The world of one draw: every vehicle's physics scaled (its nominal model unchanged), wind
+/// added to the world's.
+fn varied(world: &Arc<WorldModel>, p: &[f64; PARAM_COLUMNS]) -> Result<Arc<WorldModel>, String> {
+    if p[..3] == [1.0, 1.0, 1.0] && p[3..] == [0.0, 0.0, 0.0] {
+        return Ok(world.clone());
+    }
+    let mut b = world.to_builder();
+    b.wind_w(world.wind_w() + Vec3::new(p[3], p[4], p[5]));
+    let o = ModelOverrides {
+        mass_scale: Some(p[0]),
+        inertia_scale: Some(p[1]),
+        motor_constant_scale: Some(p[2]),
+        ..Default::default()
+    };
+    for spec in b.vehicles_mut() {
+        spec.model = o
+            .apply(&spec.model)
+            .map_err(|e| format!("randomised {}: {}: {}", spec.name, e.field, e.message))?;
+    }
+    Ok(Arc::new(b.build().map_err(|e| e.to_string())?))
+}
+
+impl Env {
+    fn new(world: &Arc<WorldModel>, seed: u64, r: &Randomization) -> Result<Env, String> {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let params = draw(&mut rng, r);
+        let sim = Sim::new(varied(world, &params)?).map_err(|e| e.to_string())?;
+        let start = sim.snapshot();
+        let mut roll = RollCounter::default();
+        roll.reset(&sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
+        Ok(Env {
+            sim,
+            start,
+            rng,
+            params,
+            diverged: false,
+            roll,
+        })
+    }
+
+    /// Back to the start; with randomisation, a new draw (a new simulation of it).
+    fn reset(&mut self, world: &Arc<WorldModel>, r: &Randomization) -> Result<(), String> {
+        if r.is_none() {
+            self.sim.restore(&self.start);
+        } else {
+            self.params = draw(&mut self.rng, r);
+            self.sim = Sim::new(varied(world, &self.params)?).map_err(|e| e.to_string())?;
+            self.start = self.sim.snapshot();
+        }
+        self.diverged = false;
+        self.restart_roll();
+        Ok(())
+    }
+
+    fn restart_roll(&mut self) {
+        self.roll
+            .reset(&self.sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
+    }
+}
+
+/// N copies of a world's physics (vehicle 0 of each is the one commanded and observed):
+/// `VecSim(world, n, seed=0, mass=0, inertia=0, kf=0, wind_m_s=0)`. Copy i draws its
+/// randomisation from seed + i (uniform ±mass, ±inertia, ±kf fractions, horizontal wind up to
+/// wind_m_s at a random heading), again at every reset of it.
+#[pyclass(module = "rotorsim")]
+pub struct VecSim {
+    world: Arc<WorldModel>,
+    envs: Vec<Env>,
+    rotors: usize,
+    randomization: Randomization,
+}
+
+impl VecSim {
+    fn obs_width(&self) -> usize {
+        13 + self.rotors
+    }
+
+    fn observe_into(&self, out: &mut [f64]) {
+        let w = self.obs_width();
+        let rotors = self.rotors;
+        let fill = |e: &Env, o: &mut [f64]| {
+            write_state_row(&e.sim, 0, &mut o[..13]);
+            o[13..13 + rotors].copy_from_slice(e.sim.vehicle(0).expect("vehicle 0 checked").rotor_speeds());
+        };
+        if self.envs.len() > 1 {
+            self.envs
+                .par_iter()
+                .zip(out.par_chunks_mut(w))
+                .for_each(|(e, o)| fill(e, o));
+        } else {
+            self.envs.iter().zip(out.chunks_mut(w)).for_each(|(e, o)| fill(e, o));
+        }
+    }
+}
+
+#[pymethods]
+impl VecSim {
+    #[new]
+    #[allow(clippy::too_many_arguments)]
+    #[pyo3(signature = (world, n, seed = 0, *, mass = 0.0, inertia = 0.0, kf = 0.0, wind_m_s = 0.0))]
+    fn new(
+        py: Python<'_>,
+        world: &World,
+        n: usize,
+        seed: u64,
+        mass: f64,
+        inertia: f64,
+        kf: f64,
+        wind_m_s: f64,
+    ) -> PyResult<Self> {
+        if n == 0 {
+            return Err(errors::value("n: at least one copy"));
+        }
+        for (name, v, max) in [
+            ("mass", mass, 0.9),
+            ("inertia", inertia, 0.9),
+            ("kf", kf, 0.9),
+            ("wind_m_s", wind_m_s, 100.0),
+        ] {
+            if !(v.is_finite() && (0.0..=max).contains(&v)) {
+                return Err(errors::value(format!("{name} = {v}: must be in [0, {max}]")));
+            }
+        }
+        let rotors = match world.inner.vehicles().first() {
+            Some(v) => v.model.rotors.len(),
+            None => return Err(errors::value(format!("world {:?} has no vehicle", world.inner.name()))),
+        };
+        let randomization = Randomization {
+            mass,
+            inertia,
+            kf,
+            wind_m_s,
+        };
+        let w = world.inner.clone();
+        let envs = py
+            .detach(|| {
+                (0..n)
+                    .into_par_iter()
+                    .map(|i| Env::new(&w, seed.wrapping_add(i as u64), &randomization))
+                    .collect::<Result<Vec<_>, _>>()
+            })
+            .map_err(errors::WorldError::new_err)?;
+        Ok(VecSim {
+            world: world.inner.clone(),
+            envs,
+            rotors,
+            randomization,
+        })
+    }
+
+    /// Number of copies.
+    fn __len__(&self) -> usize {
+        self.envs.len()
+    }
+
+    /// Rotors of the commanded vehicle.
+    #[getter]
+    fn rotors(&self) -> usize {
+        self.rotors
+    }
+
+    /// Physics steps per control tick of the world (the default of `step`).
+    #[getter]
+    fn control_steps(&self) -> u64 {
+        self.world.sitl().control_steps
+    }
+
+    /// Sets every copy's rotor commands (`commands`: float64, shape (n, rotors), rad/s) and
+    /// steps each `steps` physics steps (default: one control tick), in parallel with the GIL
+    /// released. Returns the observation (n, 13 + rotors): `STATE_COLUMNS` then rotor speeds.
+    /// A copy whose state diverges stops there and is flagged in `diverged()` until reset.
+    #[pyo3(signature = (commands, steps = None))]
+    fn step<'py>(
+        &mut self,
+        py: Python<'py>,
+        commands: &Bound<'py, PyAny>,
+        steps: Option<u64>,
+    ) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.envs.len();
+        let rotors = self.rotors;
+        let cmds = f64_matrix(commands, "commands", n, rotors)?;
+        let view = cmds.as_array();
+        if let Some((idx, v)) = view.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+            return Err(errors::value(format!(
+                "commands[{}, {}] = {v}: must be finite",
+                idx / rotors,
+                idx % rotors
+            )));
+        }
+        let steps = steps.unwrap_or(self.world.sitl().control_steps);
+        let width = self.obs_width();
+        let mut out = vec![0.0; n * width];
+        let owned;
+        // Zero-copy when the caller's array is C-contiguous; a copy of the view otherwise.
+        let flat: &[f64] = match cmds.as_slice() {
+            Ok(s) => s,
+            Err(_) => {
+                owned = view.iter().copied().collect::<Vec<f64>>();
+                &owned
+            }
+        };
+        let envs = &mut self.envs;
+        py.detach(|| {
+            let work = |(e, c): (&mut Env, &[f64])| {
+                if e.diverged {
+                    return;
+                }
+                e.sim.set_motor_commands(0, c).expect("count and finiteness checked");
+                let mut contacts = Vec::new();
+                if step_n(&mut e.sim, steps, &mut contacts).is_err() {
+                    e.diverged = true;
+                    return;
+                }
+                e.roll
+                    .update(&e.sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
+            };
+            if envs.len() > 1 {
+                envs.par_iter_mut().zip(flat.par_chunks(rotors)).for_each(work);
+            } else {
+                envs.iter_mut().zip(flat.chunks(rotors)).for_each(work);
+            }
+        });
+        py.detach(|| self.observe_into(&mut out));
+        PyArray1::from_vec(py, out).reshape([n, width])
+    }
+
+    /// The observation (n, 13 + rotors) now, as `step` returns it.
+    fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let n = self.envs.len();
+        let mut out = vec![0.0; n * self.obs_width()];
+        py.detach(|| self.observe_into(&mut out));
+        PyArray1::from_vec(py, out).reshape([n, self.obs_width()])
+    }
+
+    /// Copies whose state diverged (bool, n).
+    fn diverged<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_vec(py, self.envs.iter().map(|e| e.diverged).collect())
+    }
+
+    /// Copies whose vehicle touched something with impulse in the last step (bool, n).
+    fn in_contact<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<bool>> {
+        PyArray1::from_vec(
+            py,
+            self.envs
+                .iter()
+                .map(|e| e.sim.vehicle(0).is_some_and(|v| v.in_contact()))
+                .collect(),
+        )
+    }
+
+    /// Cumulative roll of each copy since its reset (rad, n; `rotorsim::math::attitude`: a
+    /// full flip reads 2π whatever the yaw and pitch on the way).
+    fn cumulative_roll<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.envs.iter().map(|e| e.roll.total_rad()).collect())
+    }
+
+    /// Simulated time of each copy, s (n).
+    fn time_s<'py>(&self, py: Python<'py>) -> Bound<'py, PyArray1<f64>> {
+        PyArray1::from_vec(py, self.envs.iter().map(|e| e.sim.time_s()).collect())
+    }
+
+    /// Each copy's draw (n, 6): mass, inertia and kf scales, wind x, y, z added (m/s).
+    fn params<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
+        let flat: Vec<f64> = self.envs.iter().flat_map(|e| e.params).collect();
+        PyArray1::from_vec(py, flat).reshape([self.envs.len(), PARAM_COLUMNS])
+    }
+
+    /// Resets copies `indices` (all if None) to the world's start (a new draw of their
+    /// randomisation), then, if given, places them: `state` (len(indices), 13) in
+    /// `STATE_COLUMNS` layout and `rotor_speeds` (len(indices), rotors).
+    #[pyo3(signature = (indices = None, state = None, rotor_speeds = None))]
+    fn reset<'py>(
+        &mut self,
+        py: Python<'py>,
+        indices: Option<Vec<usize>>,
+        state: Option<&Bound<'py, PyAny>>,
+        rotor_speeds: Option<&Bound<'py, PyAny>>,
+    ) -> PyResult<()> {
+        let n = self.envs.len();
+        let indices = indices.unwrap_or_else(|| (0..n).collect());
+        if let Some(&bad) = indices.iter().find(|&&i| i >= n) {
+            return Err(errors::value(format!("indices: {bad} out of range for {n} copies")));
+        }
+        let k = indices.len();
+        let state = state.map(|s| f64_matrix(s, "state", k, 13)).transpose()?;
+        let speeds = rotor_speeds
+            .map(|s| f64_matrix(s, "rotor_speeds", k, self.rotors))
+            .transpose()?;
+        let (world, r) = (self.world.clone(), self.randomization);
+        let envs = &mut self.envs;
+        let mut picked: Vec<(usize, &mut Env)> = envs
+            .iter_mut()
+            .enumerate()
+            .filter(|(i, _)| indices.contains(i))
+            .collect();
+        picked.sort_by_key(|(i, _)| indices.iter().position(|j| j == i));
+        py.detach(|| picked.par_iter_mut().try_for_each(|(_, e)| e.reset(&world, &r)))
+            .map_err(errors::WorldError::new_err)?;
+        for (row, (_, e)) in picked.iter_mut().enumerate() {
+            if let Some(s) = &state {
+                let s = s.as_array();
+                let s = s.row(row);
+                let rs = RigidState {
+                    position_w: Vec3::new(s[0], s[1], s[2]),
+                    velocity_w: Vec3::new(s[3], s[4], s[5]),
+                    q_wb: rotorsim::math::quat_from_wxyz([s[6], s[7], s[8], s[9]]),
+                    omega_b: Vec3::new(s[10], s[11], s[12]),
+                };
+                e.sim.set_vehicle_state(0, &rs).map_err(errors::refused)?;
+            }
+            if let Some(w) = &speeds {
+                let w = w.as_array();
+                let w: Vec<f64> = w.row(row).to_vec();
+                e.sim.set_rotor_speeds(0, &w).map_err(errors::refused)?;
+                e.sim.set_motor_commands(0, &w).map_err(errors::refused)?;
+            }
+            e.restart_roll();
+        }
+        Ok(())
+    }
+}
