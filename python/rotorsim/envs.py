@@ -219,7 +219,8 @@ class _Engine:
         self.steps = np.zeros(num_envs, dtype=np.int64)
         self.roll = np.zeros(num_envs)
         obs_dim = 13 + self.rotors + task.extra_obs
-        high = np.full(obs_dim, np.inf, dtype=np.float32)
+        # Far beyond anything an episode reaches before it terminates (finite for the checker).
+        high = np.full(obs_dim, 1e6, dtype=np.float32)
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (self.rotors,), dtype=np.float32)
 

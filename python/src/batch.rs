@@ -55,14 +55,31 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
         }
     }
     let default_jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
+    let runs: usize = get(d, "runs", 100usize)?;
+    let mismatch: f64 = get(d, "mismatch", 0.1f64)?;
+    let gust_m_s: f64 = get(d, "gust_m_s", 2.0f64)?;
+    let jobs: usize = get(d, "jobs", default_jobs)?;
+    // The CLI's ranges (its flags refuse the same values).
+    if runs == 0 {
+        return Err(errors::value("runs: at least 1"));
+    }
+    if !(mismatch.is_finite() && (0.0..0.5).contains(&mismatch)) {
+        return Err(errors::value(format!("mismatch = {mismatch}: must be in [0, 0.5)")));
+    }
+    if !(gust_m_s.is_finite() && gust_m_s >= 0.0) {
+        return Err(errors::value(format!("gust_m_s = {gust_m_s}: must be finite and not negative")));
+    }
+    if jobs == 0 {
+        return Err(errors::value("jobs: at least 1"));
+    }
     Ok(BatchOptions {
-        runs: get(d, "runs", 100usize)?,
+        runs,
         seed: get(d, "seed", 1u64)?,
         controllers,
         estimator,
-        mismatch: get(d, "mismatch", 0.1f64)?,
-        gust_m_s: get(d, "gust_m_s", 2.0f64)?,
-        jobs: get(d, "jobs", default_jobs)?,
+        mismatch,
+        gust_m_s,
+        jobs,
         log_dir: None,
     })
 }
