@@ -226,7 +226,10 @@ class _Engine:
 
     def commands(self, action):
         a = np.asarray(action, dtype=np.float64).reshape(self.n, self.rotors)
-        return (np.clip(a, -1.0, 1.0) + 1.0) * (0.5 * self.max_speed)
+        c = np.clip(a, -1.0, 1.0)
+        c += 1.0
+        c *= 0.5 * self.max_speed
+        return c
 
     def hover_action(self):
         return np.full(self.rotors, 2.0 * self.hover_speed / self.max_speed - 1.0, dtype=np.float32)
@@ -242,26 +245,31 @@ class _Engine:
 
     def observe(self, raw, rng):
         targets = self.task.targets(self.n)
+        r = self.rotors
         obs = np.empty((self.n, self.observation_space.shape[0]), dtype=np.float32)
         obs[:, 0:3] = raw[:, 0:3] - targets
         obs[:, 3:13] = raw[:, 3:13]
-        obs[:, 13 : 13 + self.rotors] = raw[:, 13:] / self.max_speed
-        obs[:, 13 + self.rotors :] = self.task.extras(self.roll)
+        obs[:, 13 : 13 + r] = raw[:, 13 : 13 + r] * (1.0 / self.max_speed)
+        if self.task.extra_obs:
+            obs[:, 13 + r :] = self.task.extras(self.roll)
         if self.obs_noise > 0.0:
             obs += rng.normal(0.0, self.obs_noise, obs.shape).astype(np.float32)
         return obs
 
     def step(self, action):
         raw = self.sim.step(self.commands(action))
+        r = self.rotors
         prev_roll = self.roll
-        self.roll = self.sim.cumulative_roll()
+        self.roll = raw[:, 13 + r]
         e = raw[:, 0:3] - self.task.targets(self.n)
         reward, done = self.task.reward(raw, e, self.roll, prev_roll)
-        crashed = (raw[:, 2] < 0.1) | self.sim.in_contact() | self.sim.diverged() | ~np.isfinite(raw).all(axis=1)
+        # Below 0.1 m, touching something (the flags after the roll) or diverged.
+        crashed = (raw[:, 2] < 0.1) | (raw[:, 14 + r :].max(axis=1) > 0.0)
         terminated = done | crashed
         self.steps += 1
         truncated = (self.steps >= self.max_steps) & ~terminated
-        reward = np.where(np.isfinite(reward), reward, -10.0)
+        if not np.isfinite(reward).all():
+            reward = np.where(np.isfinite(reward), reward, -10.0)
         return raw, reward, terminated, truncated
 
 

@@ -67,7 +67,9 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
         return Err(errors::value(format!("mismatch = {mismatch}: must be in [0, 0.5)")));
     }
     if !(gust_m_s.is_finite() && gust_m_s >= 0.0) {
-        return Err(errors::value(format!("gust_m_s = {gust_m_s}: must be finite and not negative")));
+        return Err(errors::value(format!(
+            "gust_m_s = {gust_m_s}: must be finite and not negative"
+        )));
     }
     if jobs == 0 {
         return Err(errors::value("jobs: at least 1"));

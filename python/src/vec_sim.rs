@@ -145,8 +145,10 @@ pub struct VecSim {
 }
 
 impl VecSim {
+    /// Observation columns: the state row, rotor speeds, then cumulative roll, contact and
+    /// divergence flags (one array per step: one call from Python, not four).
     fn obs_width(&self) -> usize {
-        13 + self.rotors
+        13 + self.rotors + 3
     }
 
     fn observe_into(&self, out: &mut [f64]) {
@@ -154,7 +156,11 @@ impl VecSim {
         let rotors = self.rotors;
         let fill = |e: &Env, o: &mut [f64]| {
             write_state_row(&e.sim, 0, &mut o[..13]);
-            o[13..13 + rotors].copy_from_slice(e.sim.vehicle(0).expect("vehicle 0 checked").rotor_speeds());
+            let v = e.sim.vehicle(0).expect("vehicle 0 checked");
+            o[13..13 + rotors].copy_from_slice(v.rotor_speeds());
+            o[13 + rotors] = e.roll.total_rad();
+            o[14 + rotors] = f64::from(u8::from(v.in_contact()));
+            o[15 + rotors] = f64::from(u8::from(e.diverged));
         };
         if self.envs.len() > 1 {
             self.envs
@@ -241,8 +247,10 @@ impl VecSim {
 
     /// Sets every copy's rotor commands (`commands`: float64, shape (n, rotors), rad/s) and
     /// steps each `steps` physics steps (default: one control tick), in parallel with the GIL
-    /// released. Returns the observation (n, 13 + rotors): `STATE_COLUMNS` then rotor speeds.
-    /// A copy whose state diverges stops there and is flagged in `diverged()` until reset.
+    /// released. Returns the observation (n, 13 + rotors + 3): `STATE_COLUMNS`, the rotor
+    /// speeds (rad/s), the cumulative roll since the reset (rad), 1.0 if the vehicle touched
+    /// something with impulse in the last step, 1.0 if its state diverged (the copy then
+    /// stops until reset).
     #[pyo3(signature = (commands, steps = None))]
     fn step<'py>(
         &mut self,
@@ -298,7 +306,7 @@ impl VecSim {
         PyArray1::from_vec(py, out).reshape([n, width])
     }
 
-    /// The observation (n, 13 + rotors) now, as `step` returns it.
+    /// The observation (n, 13 + rotors + 3) now, as `step` returns it.
     fn observe<'py>(&self, py: Python<'py>) -> PyResult<Bound<'py, PyArray2<f64>>> {
         let n = self.envs.len();
         let mut out = vec![0.0; n * self.obs_width()];

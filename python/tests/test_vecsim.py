@@ -23,8 +23,11 @@ def test_parallel_copies_equal_separate_sims_bit_for_bit(world):
             s.set_motor_commands(0, cmds[i])
             s.step(vs.control_steps)
             assert np.array_equal(obs[i, :13], s.state_vector(0))
-            assert np.array_equal(obs[i, 13:], s.state(0)["rotor_speeds"])
-    assert obs.shape == (n, 17) and obs.dtype == np.float64
+            assert np.array_equal(obs[i, 13:17], s.state(0)["rotor_speeds"])
+    assert obs.shape == (n, 20) and obs.dtype == np.float64
+    # Cumulative roll, contact and divergence after the rotor speeds.
+    assert np.array_equal(obs[:, 17], vs.cumulative_roll())
+    assert (obs[:, 18:] == 0.0).all()
     assert np.array_equal(vs.observe(), obs)
 
 
@@ -56,7 +59,7 @@ def test_reset_places_copies_and_bad_batches_are_value_errors(world):
     vs.reset([2, 0], state, np.full((2, 4), 900.0))
     obs = vs.observe()
     assert np.array_equal(obs[2, :3], [1.0, 2.0, 3.0]) and np.array_equal(obs[0, :3], [-1.0, 0.0, 4.0])
-    assert np.array_equal(obs[0, 13:], np.full(4, 900.0))
+    assert np.array_equal(obs[0, 13:17], np.full(4, 900.0))
     for bad, match in [
         (np.zeros((3, 3)), r"shape \(3, 4\)"),
         (np.zeros((3, 4), dtype=np.float32), "dtype float32"),
@@ -86,3 +89,16 @@ def test_a_flip_reads_a_cumulative_roll_of_two_pi(world):
         vs.step(np.full((2, 4), w_h))
     roll = vs.cumulative_roll()
     assert roll[0] > 1.0 and abs(roll[1]) < 1e-9
+
+
+def test_a_crash_sets_the_contact_flag(world):
+    vs = rotorsim.VecSim(world, 2)
+    state = np.zeros((1, 13))
+    state[0, 2], state[0, 6] = 0.3, 1.0
+    vs.reset([1], state)
+    touched = np.zeros(2, dtype=bool)
+    for _ in range(30):
+        obs = vs.step(np.zeros((2, 4)))
+        touched |= obs[:, 18] == 1.0
+    assert touched.tolist() == [False, True]
+    assert np.array_equal(vs.diverged(), [False, False])
