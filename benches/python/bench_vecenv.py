@@ -88,7 +88,8 @@ def main():
             capture_output=True,
             text=True,
         )
-        sys.stdout.write(peer.stdout)
+        # Only the peer script's own lines (pybullet prints progress junk).
+        sys.stdout.write("".join(l + "\n" for l in peer.stdout.splitlines() if l.startswith(("PyFlyt", "gym-pybullet"))))
         if peer.returncode != 0:
             sys.stdout.write(peer.stderr[-2000:])
         for line in peer.stdout.splitlines():
@@ -96,7 +97,10 @@ def main():
                 for k, v in json.loads(line).items():
                     out[k] = v
                     if k.endswith("_env_steps_per_s") and v:
-                        print(f"ratio rotorsim 1 env / {k[:-17]}: {out['vecenv_hover_1'] / v:.1f}x; 1,024 envs / {k[:-17]}: {out['vecenv_hover_1024'] / v:.0f}x")
+                        name = k.replace("_env_steps_per_s", "")
+                        out[f"ratio_1env_over_{name}"] = out["vecenv_hover_1"] / v
+                        out[f"ratio_1024env_over_{name}"] = out["vecenv_hover_1024"] / v
+                        print(f"rotorsim / {name}: {out['vecenv_hover_1'] / v:.1f}x at 1 env, {out['vecenv_hover_1024'] / v:.0f}x at 1,024 envs")
     print(json.dumps(out))
 
 

@@ -81,3 +81,8 @@ def test_domain_randomisation_and_noise_reach_the_environment():
     assert np.array_equal(a, b)
     p = venv._engine.sim.params()
     assert len(np.unique(p[:, 0])) == 8
+
+
+def test_the_packaged_model_is_the_repositorys_reference_quad(repo):
+    packaged = open(rotorsim.data_path("models", "x_quad.urdf"), "rb").read()
+    assert packaged == (repo / "models" / "x_quad.urdf").read_bytes(), "copy models/x_quad.urdf to python/rotorsim/data/models/"
