@@ -10,12 +10,13 @@ import rotorsim
 world = rotorsim.World.load(sys.argv[1] if len(sys.argv) > 1 else "worlds/default.toml")
 summary = rotorsim.run(world, estimator="ekf", controller="mission")
 for flip in summary["flip"]:
+    restab = flip["time_to_restabilise_s"]
     print(
         f"{flip['vehicle']} flip: completed {flip['completed']}, "
-        f"altitude loss {flip['altitude_loss_m']:.3f} m, "
+        f"altitude loss {flip['altitude_loss_m']:.3f} m, climb {flip['max_climb_m']:.2f} m, "
         f"max horizontal deviation {flip['max_horizontal_deviation_m']:.3f} m, "
         f"over-rotation {flip['over_rotation_deg']:.1f} deg, "
-        f"upright {flip['time_to_upright_s']:.2f} s after 360 deg, "
+        f"re-stabilised {'never' if restab is None else f'{restab:.2f} s'} after 360 deg, "
         f"peak rate {flip['peak_rate_rad_s']:.1f} rad/s"
     )
 ekf = summary["estimator"][0]

@@ -25,15 +25,24 @@ def batch(
     backend="local",
     controllers=("mission", "clover"),
     estimator="ekf",
-    mismatch=0.1,
-    gust_m_s=2.0,
+    condition="default",
+    mismatch=None,
+    gust_m_s=None,
+    wind_m_s=None,
+    vehicle=None,
+    name=None,
     jobs=None,
     chunk_size=None,
     progress=None,
 ):
     """Runs ``runs`` seeded variations of ``world`` (a ``World`` or a world file) flown by
-    each of ``controllers``; returns the report (a dict, as ``batch.json``: ``stats``,
-    ``variations``, ``runs``) with the CLI's table under ``"table"``.
+    each of ``controllers``; returns the report (a dict, as ``batch.json``: ``condition``,
+    ``stats``, ``variations``, ``runs``) with the CLI's table under ``"table"``.
+
+    What varies is ``rotorsim batch``'s: a standard ``condition`` (``default``, ``gust-4``,
+    ``gust-6``, ``mismatch-20``) with, as its flags, ``mismatch`` (half-width, 0.1 = ±10 %),
+    ``gust_m_s``, ``wind_m_s`` (world ENU, m/s), ``vehicle`` (a URDF flown instead of the
+    world's) and ``name`` changed if given.
 
     ``backend="local"``: Rust threads in this process (``jobs``, default every core).
     ``backend="ray"``: the runs go to Ray tasks, ``chunk_size`` runs each (default: about four
@@ -48,8 +57,12 @@ def batch(
         "seed": int(seed),
         "controllers": list(controllers),
         "estimator": estimator,
-        "mismatch": float(mismatch),
-        "gust_m_s": float(gust_m_s),
+        "condition": condition,
+        "mismatch": None if mismatch is None else float(mismatch),
+        "gust_m_s": None if gust_m_s is None else float(gust_m_s),
+        "wind_m_s": None if wind_m_s is None else [float(x) for x in wind_m_s],
+        "vehicle": None if vehicle is None else os.fspath(vehicle),
+        "name": name,
         "jobs": jobs,
     }
     if backend == "local":

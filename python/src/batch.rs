@@ -6,15 +6,16 @@
 
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
-use rotorsim::run::batch::{self as engine, BatchOptions, BatchRun};
+use rotorsim::run::batch::{self as engine, BatchOptions, BatchRun, ConditionChanges};
 use rotorsim::run::components::{ControllerKind, EstimatorKind, UnknownKind};
 
 use crate::errors;
 use crate::world::World;
 
 /// The batch's options from a dict (keys as `rotorsim batch`'s flags: runs, seed, controllers,
-/// estimator, mismatch, gust_m_s, jobs; absent keys take the CLI's defaults), checked as the
-/// CLI checks them.
+/// estimator, condition (a standard condition's name), mismatch, gust_m_s, wind_m_s, vehicle
+/// (a URDF), name, jobs; absent or None keys take the CLI's defaults), checked as the CLI
+/// checks them.
 fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
     fn get<'py, T: for<'a> FromPyObject<'a, 'py>>(d: &Bound<'py, PyDict>, key: &str, default: T) -> PyResult<T> {
         match d.get_item(key)? {
@@ -56,34 +57,61 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
     }
     let default_jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let runs: usize = get(d, "runs", 100usize)?;
-    let mismatch: f64 = get(d, "mismatch", 0.1f64)?;
-    let gust_m_s: f64 = get(d, "gust_m_s", 2.0f64)?;
     let jobs: usize = get(d, "jobs", default_jobs)?;
+    let mismatch: Option<f64> = get(d, "mismatch", None)?;
+    let gust_m_s: Option<f64> = get(d, "gust_m_s", None)?;
+    let wind_m_s: Option<[f64; 3]> = get(d, "wind_m_s", None)?;
+    let vehicle: Option<std::path::PathBuf> = get(d, "vehicle", None)?;
     // The CLI's ranges (its flags refuse the same values).
     if runs == 0 {
         return Err(errors::value("runs: at least 1"));
     }
-    if !(mismatch.is_finite() && (0.0..0.5).contains(&mismatch)) {
-        return Err(errors::value(format!("mismatch = {mismatch}: must be in [0, 0.5)")));
-    }
-    if !(gust_m_s.is_finite() && gust_m_s >= 0.0) {
-        return Err(errors::value(format!(
-            "gust_m_s = {gust_m_s}: must be finite and not negative"
-        )));
-    }
     if jobs == 0 {
         return Err(errors::value("jobs: at least 1"));
+    }
+    if let Some(m) = mismatch.filter(|m| !(m.is_finite() && (0.0..0.5).contains(m))) {
+        return Err(errors::value(format!("mismatch = {m}: must be in [0, 0.5)")));
+    }
+    if let Some(g) = gust_m_s.filter(|g| !(g.is_finite() && *g >= 0.0)) {
+        return Err(errors::value(format!(
+            "gust_m_s = {g}: must be finite and not negative"
+        )));
+    }
+    if let Some(w) = wind_m_s.filter(|w| !w.iter().all(|x| x.is_finite())) {
+        return Err(errors::value(format!("wind_m_s = {w:?}: must be finite")));
+    }
+    if let Some(v) = &vehicle {
+        rotorsim::model::load_vehicle(v)
+            .map_err(|e| errors::WorldError::new_err(format!("vehicle: {}: {e}", v.display())))?;
+    }
+    let base: String = get(d, "condition", "default".to_string())?;
+    let condition = engine::standard_condition(&base).ok_or_else(|| {
+        let names: Vec<String> = engine::standard_conditions().into_iter().map(|c| c.name).collect();
+        errors::value(format!("condition = {base:?}: not one of {}", names.join(", ")))
+    })?;
+    let mut condition = condition.changed(&ConditionChanges {
+        mismatch,
+        gust_m_s,
+        wind_m_s,
+        vehicle,
+    });
+    if let Some(name) = get::<Option<String>>(d, "name", None)? {
+        condition.name = name;
     }
     Ok(BatchOptions {
         runs,
         seed: get(d, "seed", 1u64)?,
         controllers,
         estimator,
-        mismatch,
-        gust_m_s,
+        condition,
         jobs,
         log_dir: None,
     })
+}
+
+/// The world the batch's condition flies in (its vehicle, its wind).
+fn condition_world(world: &World, opts: &BatchOptions) -> PyResult<rotorsim::world::WorldModel> {
+    engine::condition_world(&world.inner, &opts.condition).map_err(errors::run)
 }
 
 /// Every run of the batch as (variation, controller) pairs, in the report's order.
@@ -107,7 +135,8 @@ pub fn batch_run_chunk(
     jobs: Vec<(usize, String)>,
 ) -> PyResult<Vec<String>> {
     let opts = options(world, options_)?;
-    let vars = engine::variations(&world.inner, &opts);
+    let w = &condition_world(world, &opts)?;
+    let vars = engine::variations(w, &opts);
     let mut todo = Vec::new();
     for (i, c) in jobs {
         let v = vars
@@ -116,7 +145,6 @@ pub fn batch_run_chunk(
         let c: ControllerKind = c.parse().map_err(|e: UnknownKind| errors::value(e.to_string()))?;
         todo.push((v, c));
     }
-    let w = &world.inner;
     py.detach(|| {
         todo.into_iter()
             .map(|(v, c)| serde_json::to_string(&engine::run_variation(w, &opts, v, c)))
@@ -135,8 +163,8 @@ pub fn batch_report(world: &World, options_: &Bound<'_, PyDict>, runs: Vec<Strin
         .map(|r| serde_json::from_str::<BatchRun>(r))
         .collect::<Result<Vec<_>, _>>()
         .map_err(|e| errors::value(format!("a run's result: {e}")))?;
-    let vars = engine::variations(&world.inner, &opts);
-    let report = engine::report(&world.inner, &opts, vars, runs);
+    let vars = engine::variations(&condition_world(world, &opts)?, &opts);
+    let report = engine::report(world.inner.source().display().to_string(), &opts, vars, runs);
     let text = serde_json::to_string(&report).map_err(|e| errors::value(e.to_string()))?;
     Ok((text, engine::table(&report)))
 }
@@ -153,17 +181,19 @@ pub fn batch_local(
 ) -> PyResult<(String, String)> {
     let opts = options(world, options_)?;
     let w = &world.inner;
-    let report = py.detach(|| {
-        engine::batch(w, &opts, &|done, total| {
-            if let Some(p) = &progress {
-                Python::attach(|py| {
-                    if let Err(e) = p.call1(py, (done, total)) {
-                        e.print(py);
-                    }
-                });
-            }
+    let report = py
+        .detach(|| {
+            engine::batch(w, &opts, &|done, total| {
+                if let Some(p) = &progress {
+                    Python::attach(|py| {
+                        if let Err(e) = p.call1(py, (done, total)) {
+                            e.print(py);
+                        }
+                    });
+                }
+            })
         })
-    });
+        .map_err(errors::run)?;
     let text = serde_json::to_string(&report).map_err(|e| errors::value(e.to_string()))?;
     Ok((text, engine::table(&report)))
 }

@@ -35,6 +35,7 @@ def assert_same_runs(report, cli_report):
     for a, b in zip(report["runs"], cli_report["runs"]):
         assert simulated(a) == simulated(b)
     assert report["variations"] == cli_report["variations"]
+    assert report["condition"] == cli_report["condition"]
     assert report["stats"][0]["success_rate"] == cli_report["stats"][0]["success_rate"]
 
 
@@ -78,3 +79,18 @@ def test_bad_batch_options_are_value_errors(repo):
         rotorsim.batch(repo / "worlds" / "hover.toml", 1)
     with pytest.raises(ValueError, match="backend"):
         rotorsim.batch(w, 1, backend="spark")
+    with pytest.raises(ValueError, match="not one of default, gust-4"):
+        rotorsim.batch(w, 1, condition="hurricane")
+    with pytest.raises(rotorsim.WorldError, match="vehicle: .*nope.urdf"):
+        rotorsim.batch(w, 1, vehicle=repo / "nope.urdf")
+
+
+def test_a_named_condition_with_changes_matches_the_cli(repo, cli, tmp_path):
+    args = ["--condition", "gust-4", "--wind", "0.5,0,0", "--runs", "2", "--seed", "2", "--controllers", "clover"]
+    subprocess.run([cli, "--quiet", "batch", str(repo / "worlds" / "default.toml"), *args, "--run-dir", str(tmp_path)],
+                   check=True, capture_output=True)
+    cli_report = json.loads((tmp_path / "batch.json").read_text())
+    report = rotorsim.batch(repo / "worlds" / "default.toml", 2, 2, controllers=["clover"], condition="gust-4",
+                            wind_m_s=[0.5, 0.0, 0.0])
+    assert report["condition"]["name"] == "gust-4-custom"
+    assert_same_runs(report, cli_report)

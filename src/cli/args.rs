@@ -354,7 +354,7 @@ fn simulated_seconds(s: &str) -> Result<f64, String> {
 /// `--mismatch`: a half-width in [0, 0.5) (a model at −50 % mass or kf is no longer the vehicle).
 fn mismatch_fraction(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if (0.0..0.5).contains(&v) => Ok(v),
+        Ok(v) if (0.0..rotorsim::run::batch::MAX_MISMATCH).contains(&v) => Ok(v),
         _ => Err("the mismatch half-width must be a number in [0, 0.5)".into()),
     }
 }
@@ -362,7 +362,7 @@ fn mismatch_fraction(s: &str) -> Result<f64, String> {
 /// `--gust`: a peak speed in [0, 50] m/s.
 fn gust_speed(s: &str) -> Result<f64, String> {
     match s.parse::<f64>() {
-        Ok(v) if (0.0..=50.0).contains(&v) => Ok(v),
+        Ok(v) if (0.0..=rotorsim::run::batch::MAX_GUST_M_S).contains(&v) => Ok(v),
         _ => Err("the gust must be a speed in [0, 50] m/s".into()),
     }
 }
@@ -371,7 +371,10 @@ fn gust_speed(s: &str) -> Result<f64, String> {
 fn wind_vector(s: &str) -> Result<[f64; 3], String> {
     let parts: Vec<Option<f64>> = s
         .split(',')
-        .map(|p| p.trim().parse::<f64>().ok().filter(|v| (-30.0..=30.0).contains(v)))
+        .map(|p| {
+            let max = rotorsim::run::batch::MAX_WIND_M_S;
+            p.trim().parse::<f64>().ok().filter(|v| (-max..=max).contains(v))
+        })
         .collect();
     match parts.as_slice() {
         [Some(x), Some(y), Some(z)] => Ok([*x, *y, *z]),

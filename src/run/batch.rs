@@ -139,6 +139,13 @@ pub fn standard_conditions() -> Vec<BatchCondition> {
     ]
 }
 
+/// A condition's mismatch half-width is below this (0.5: ±50 %).
+pub const MAX_MISMATCH: f64 = 0.5;
+/// A condition's gust is at most this fast, m/s.
+pub const MAX_GUST_M_S: f64 = 50.0;
+/// Each component of a condition's added wind is at most this, m/s.
+pub const MAX_WIND_M_S: f64 = 30.0;
+
 /// What a user changes in a standard condition (`rotorsim batch --mismatch/--gust/--wind/--vehicle`,
 /// `rotorsim.batch(...)` in Python); `None` keeps the condition's own.
 #[derive(Debug, Clone, Default, PartialEq)]
