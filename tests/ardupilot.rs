@@ -1025,18 +1025,18 @@ fn a_hard_touchdowns_velocity_change_reaches_the_json_stream_in_full() {
     // From 20 frames before to 100 after: Σ (R f + g) dt against the change of the velocity.
     let (from, to) = (peak_at - 20, peak_at + 100);
     let mut integrated = [0.0; 3];
+    let gravity_ned = [0.0, 0.0, G];
     for s in &states[from + 1..=to] {
         let a = frd_to_ned(s.quaternion, s.accel_body);
-        for k in 0..3 {
-            integrated[k] += (a[k] + if k == 2 { G } else { 0.0 }) * dt;
+        for ((i, a), g) in integrated.iter_mut().zip(a).zip(gravity_ned) {
+            *i += (a + g) * dt;
         }
     }
-    for k in 0..3 {
+    for (k, i) in integrated.iter().enumerate() {
         let change = states[to].velocity[k] - states[from].velocity[k];
         assert!(
-            (integrated[k] - change).abs() < 0.02,
-            "axis {k}: integrated {:.4} m/s, the velocity changed {change:.4} m/s",
-            integrated[k]
+            (i - change).abs() < 0.02,
+            "axis {k}: integrated {i:.4} m/s, the velocity changed {change:.4} m/s"
         );
     }
     eprintln!(
