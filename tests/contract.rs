@@ -172,3 +172,51 @@ fn a_lossless_observer_that_joins_before_sitl_sees_every_tick_as_logged() {
     assert_eq!(logged.len(), 2501);
     assert_eq!(seen, logged, "every tick seen, in order, as logged (tick, pz, cmd1)");
 }
+
+/// docs/messages.md (generated, and checked equal to the code by tests/world_files.rs) states
+/// the whole contract: every topic's layout, `FlightPhase` and `ObserverAck` included, the
+/// start condition, timeouts, overflow, signals, `armed` and observers.
+#[test]
+fn the_message_reference_states_every_topic_and_the_whole_contract() {
+    use rotorsim::transport::names::Topic;
+    let doc = rotorsim::messages::layout::layout_markdown();
+    for topic in [
+        Topic::Clock,
+        Topic::Imu,
+        Topic::Baro,
+        Topic::Mag,
+        Topic::Gps,
+        Topic::Range,
+        Topic::Esc,
+        Topic::Odometry,
+        Topic::Estimate,
+        Topic::Motors,
+        Topic::Phase,
+    ] {
+        assert!(
+            doc.contains(&format!("Topic `{}`", topic.name())),
+            "{} has a layout",
+            topic.name()
+        );
+    }
+    assert!(doc.contains("Topic `_world/observer_ack`"));
+    for section in [
+        "### Quality of service",
+        "### Overflow",
+        "### Start condition",
+        "### Timeouts and stalls",
+        "### Signals",
+        "### Motor commands: `armed`",
+        "### Observers",
+    ] {
+        assert!(doc.contains(section), "{section}");
+    }
+    for fact in [
+        "20 s; SIGINT, SIGTERM or SIGHUP end the wait at once",
+        "subscriber buffer 16 samples",
+        "overwrites the oldest",
+        "2 × `command_timeout`",
+    ] {
+        assert!(doc.contains(fact), "{fact}");
+    }
+}

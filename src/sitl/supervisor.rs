@@ -168,13 +168,11 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
         .stdout(Stdio::piped())
         .stderr(Stdio::piped());
     die_with_parent(&mut cmd);
-    let mut child = cmd
-        .spawn()
-        .map_err(|source| SitlError::Spawn {
-            process: label.to_string(),
-            exe: exe.to_path_buf(),
-            source,
-        })?;
+    let mut child = cmd.spawn().map_err(|source| SitlError::Spawn {
+        process: label.to_string(),
+        exe: exe.to_path_buf(),
+        source,
+    })?;
     let last_error = Arc::new(std::sync::Mutex::new(String::new()));
     let streams = [
         (
