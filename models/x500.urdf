@@ -8,7 +8,10 @@
   at (±0.174, ±0.174, 0.06) m; motorConstant 8.54858e-06, momentConstant 0.016,
   timeConstantUp/Down 0.0125/0.025 s, maxRotVelocity 1000 rad/s,
   rotorDragCoefficient 8.06428e-05, rollingMomentCoefficient 1e-06.
-  Rotor inertia comes from the rotor links' izz (RotorS style). No body drag (PX4's model has none).
+  Rotor inertia: the rotor links' izz, 2.65e-5 kg m^2, given explicitly below. It is the 13-inch
+  propeller's own inertia (not scaled up RotorS style); gz-sim spins that link at
+  omega / rotorVelocitySlowdownSim and so simulates a tenth of it, which is what rotorsim reads
+  from PX4's SDF. No body drag (PX4's model has none).
   Collision boxes as in the SDF (body plate, two slanted legs, two skids, prop boxes);
   the base link origin stands 0.227 m above the ground.
 -->
@@ -181,4 +184,8 @@
       <rotorVelocitySlowdownSim>10</rotorVelocitySlowdownSim>
     </plugin>
   </gazebo>
+  <rotorsim>
+    <!-- The propeller's own inertia about its axis (see the header). -->
+    <rotor_inertia value="2.649858234714004e-05"/>
+  </rotorsim>
 </robot>

@@ -2,11 +2,88 @@
 
 use std::fmt::Write;
 
+use crate::controller::cascade::CascadeGains;
+use crate::controller::margin::{rate_loops, TARGET_PHASE_MARGIN_DEG};
 use crate::model::VehicleModel;
 use crate::world::WorldModel;
 
-/// Mass, inertia, rotor table, hover speed, thrust-to-weight and allocation of a vehicle.
+/// The loop timing a rate-loop margin is computed for.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopTiming {
+    /// Control period, s.
+    pub control_period_s: f64,
+    /// Physics step, s: the IMU's raw sample averages the rate over one step.
+    pub physics_step_s: f64,
+    /// IMU publication period, s.
+    pub imu_period_s: f64,
+}
+
+impl Default for LoopTiming {
+    /// A world's defaults: 250 Hz control, 1 kHz physics, 250 Hz IMU.
+    fn default() -> Self {
+        LoopTiming {
+            control_period_s: 0.004,
+            physics_step_s: 0.001,
+            imu_period_s: 0.004,
+        }
+    }
+}
+
+/// The rate-loop phase margins under the cascade's gains, one line per axis, and a warning
+/// below [`TARGET_PHASE_MARGIN_DEG`] or with an IMU slower than the control loop.
+pub fn rate_loop_summary(m: &VehicleModel, gravity: f64, timing: &LoopTiming) -> String {
+    let mut s = String::new();
+    let t = timing.control_period_s;
+    let gains = CascadeGains::from_model(m, gravity, t);
+    // An IMU slower than the control loop: its sample is reused, on average half the excess.
+    let hold = ((timing.imu_period_s - t) / 2.0).max(0.0);
+    let loops = rate_loops(m, gravity, gains.rate_bandwidth_axes, t, timing.physics_step_s.min(t), hold);
+    let margins = loops.phase_margins_deg();
+    let _ = writeln!(
+        s,
+        "  rate loop       {:.0} Hz control, gyro averaged over {:.1} ms, IMU {:.0} Hz; target phase margin {TARGET_PHASE_MARGIN_DEG:.0} deg",
+        1.0 / t,
+        timing.physics_step_s.min(t) * 1e3,
+        1.0 / timing.imu_period_s
+    );
+    for (k, axis) in ["roll (x)", "pitch (y)", "yaw (z)"].iter().enumerate() {
+        let lead = loops.loops[k][0].rotor_inertia_lead_s;
+        let margin = match margins[k] {
+            Some(pm) => format!("{pm:.1} deg"),
+            None => "none (unstable)".into(),
+        };
+        let _ = writeln!(
+            s,
+            "    {axis:<10} bandwidth {:>6.2} rad/s (nominal {:.2}), J_r lead {:.4} s, phase margin {margin}",
+            gains.rate_bandwidth_axes[k], gains.rate_bandwidth, lead
+        );
+    }
+    for (k, axis) in ["roll", "pitch", "yaw"].iter().enumerate() {
+        if margins[k].is_none_or(|pm| pm < TARGET_PHASE_MARGIN_DEG - 0.05) {
+            let _ = writeln!(
+                s,
+                "  warning: the {axis} rate loop keeps less than {TARGET_PHASE_MARGIN_DEG:.0} deg of phase margin at this timing: expect oscillation or a fall"
+            );
+        }
+    }
+    if timing.imu_period_s > t * (1.0 + 1e-9) {
+        let _ = writeln!(
+            s,
+            "  warning: the control rate ({:.0} Hz) is above the IMU rate ({:.0} Hz): the rate loop reuses gyro samples (raise the IMU rate to the control rate)",
+            1.0 / t,
+            1.0 / timing.imu_period_s
+        );
+    }
+    s
+}
+
+/// Mass, inertia, rotor table, hover speed, thrust-to-weight and allocation of a vehicle, and
+/// its rate-loop margins at a world's default timing.
 pub fn vehicle_summary(m: &VehicleModel, gravity: f64) -> String {
+    vehicle_summary_at(m, gravity, &LoopTiming::default())
+}
+
+fn vehicle_summary_at(m: &VehicleModel, gravity: f64, timing: &LoopTiming) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "vehicle {:?} ({})", m.name, m.source.display());
     let _ = writeln!(s, "  mass            {:.4} kg", m.mass_kg);
@@ -64,6 +141,7 @@ pub fn vehicle_summary(m: &VehicleModel, gravity: f64) -> String {
         let row: Vec<String> = (0..a.ncols()).map(|c| format!("{:>11.4e}", a[(r, c)])).collect();
         let _ = writeln!(s, "    [{}]", row.join(" "));
     }
+    s += &rate_loop_summary(m, gravity, timing);
     for w in &m.warnings {
         let _ = writeln!(s, "  warning: {w}");
     }
@@ -148,7 +226,12 @@ pub fn world_summary(w: &WorldModel) -> String {
             "  vehicle {:?} at [{}, {}, {}], rotors {:?} rad/s",
             v.name, p.x, p.y, p.z, v.rotor_speeds
         );
-        for line in vehicle_summary(&v.model, g).lines() {
+        let timing = LoopTiming {
+            control_period_s: w.control_period_ns() as f64 * 1e-9,
+            physics_step_s: w.dt_ns() as f64 * 1e-9,
+            imu_period_s: 1.0 / v.sensors.imu.rate_hz,
+        };
+        for line in vehicle_summary_at(&v.model, g, &timing).lines() {
             let _ = writeln!(s, "    {line}");
         }
     }

@@ -76,11 +76,14 @@ const EXPECTED: &[(&str, &[&str])] = &[
     (
         "inertia_not_positive_definite.urdf",
         &[
-            ":20: <link name=\"base_link\"> inertial/inertia",
+            ":24: <link name=\"base_link\"> inertial/inertia",
             "not positive definite",
         ],
     ),
-    ("inertia_triangle_inequality.urdf", &[":20:", "triangle inequality"]),
+    (
+        "inertia_triangle_inequality.urdf",
+        &[":24:", "triangle inequality", "izz = 0.500000 must be at most"],
+    ),
     (
         "joint_unknown_parent.urdf",
         &[
@@ -117,7 +120,7 @@ const EXPECTED: &[(&str, &[&str])] = &[
     ),
     (
         "model_is_a_directory.toml",
-        &[":10: vehicles[0].model", "a directory, not a URDF file"],
+        &[":10: vehicles[0].model", "a directory without a model.config"],
     ),
     ("nan_gravity.toml", &[":4: physics.gravity", "must be finite"]),
     ("negative_dt.toml", &[":2: physics.dt", "-0.001"]),

@@ -57,8 +57,9 @@ fn check_controller(path: &Path, w: &WorldModel, kind: ControllerKind, vehicles:
 }
 
 pub fn check(file: &Path) -> Outcome {
-    match file.extension().and_then(|e| e.to_str()).unwrap_or("") {
-        "urdf" => {
+    let ext = file.extension().and_then(|e| e.to_str()).unwrap_or("");
+    match ext {
+        _ if ext == "urdf" || rotorsim::model::is_sdf(file) => {
             let m = load_vehicle(file).map_err(|e| Failure::BadInput(e.to_string()))?;
             print!("{}", vehicle_summary(&m, STANDARD_GRAVITY));
         }
@@ -68,7 +69,7 @@ pub fn check(file: &Path) -> Outcome {
         }
         _ => {
             return Err(Failure::BadInput(format!(
-                "{}: expected a .urdf model or a .toml world file",
+                "{}: expected a .urdf or .sdf model, a Gazebo model directory or a .toml world file",
                 file.display()
             )))
         }

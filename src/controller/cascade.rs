@@ -3,6 +3,7 @@
 //! the vehicle model (inertia, mass, motor time constant), not tuned per vehicle: each loop's
 //! bandwidth is a fixed fraction of the next inner one, the innermost below the motor lag.
 
+use super::margin::{self, TARGET_PHASE_MARGIN_DEG};
 use super::mixer::{Mix, Mixer};
 use crate::math::{Quat, Vec3};
 use crate::model::VehicleModel;
@@ -10,7 +11,13 @@ use crate::model::VehicleModel;
 /// Loop bandwidths (rad/s) and limits, derived from the model.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct CascadeGains {
+    /// The rate loop's bandwidth before the per-axis margin check: 0.4 / τ_motor.
     pub rate_bandwidth: f64,
+    /// Rate-loop bandwidth per body axis (x, y, z): `rate_bandwidth`, lowered on an axis whose
+    /// loop would keep less than [`TARGET_PHASE_MARGIN_DEG`] (heavy rotors on yaw).
+    pub rate_bandwidth_axes: [f64; 3],
+    /// Attitude bandwidth per body axis: a quarter of that axis's rate bandwidth.
+    pub attitude_bandwidth_axes: [f64; 3],
     pub attitude_bandwidth: f64,
     pub velocity_bandwidth: f64,
     pub position_bandwidth: f64,
@@ -24,7 +31,11 @@ pub struct CascadeGains {
 }
 
 impl CascadeGains {
-    pub fn from_model(model: &VehicleModel) -> Self {
+    /// Gains for `model` flown at control period `dt_s` under `gravity` (m/s²). The rate loop
+    /// is designed for a gyro averaged over the whole control period (the slowest IMU the
+    /// loop can use without reusing samples); `rotorsim check` reports the margin with the
+    /// world's actual timing.
+    pub fn from_model(model: &VehicleModel, gravity: f64, dt_s: f64) -> Self {
         let tau = model
             .rotors
             .iter()
@@ -32,11 +43,19 @@ impl CascadeGains {
             .fold(0.0, f64::max);
         // The rate loop stays a factor 2.5 below the motor lag's corner frequency.
         let rate = 0.4 / tau.max(1e-3);
+        let loops = margin::rate_loops(model, gravity, [rate; 3], dt_s, dt_s, 0.0);
+        let rate_axes: [f64; 3] = std::array::from_fn(|k| {
+            margin::bandwidth_for_margin(&loops.loops[k], rate, margin::TARGET_PHASE_MARGIN_DEG)
+        });
+        // The outer loops follow the slower of roll and pitch.
+        let tilt_rate = rate_axes[0].min(rate_axes[1]);
         CascadeGains {
             rate_bandwidth: rate,
-            attitude_bandwidth: rate / 4.0,
-            velocity_bandwidth: rate / 12.0,
-            position_bandwidth: rate / 36.0,
+            rate_bandwidth_axes: rate_axes,
+            attitude_bandwidth_axes: rate_axes.map(|r| r / 4.0),
+            attitude_bandwidth: tilt_rate / 4.0,
+            velocity_bandwidth: tilt_rate / 12.0,
+            position_bandwidth: tilt_rate / 36.0,
             max_tilt: 35f64.to_radians(),
             max_rate: 25.0,
             max_speed_xy: 5.0,
@@ -77,7 +96,7 @@ pub struct Cascade {
 impl Cascade {
     pub fn new(model: &VehicleModel, gravity: f64, dt: f64) -> Self {
         Cascade {
-            gains: CascadeGains::from_model(model),
+            gains: CascadeGains::from_model(model, gravity, dt),
             mixer: Mixer::new(model),
             mass: model.mass_kg,
             inertia: model.inertia_b,
@@ -156,7 +175,9 @@ impl Cascade {
     pub fn attitude(&mut self, q_d: &Quat, collective: f64, s: &FlightState) -> Mix {
         let q_e = s.q_wb.inverse() * q_d;
         let sign = if q_e.w < 0.0 { -1.0 } else { 1.0 };
-        let mut w_d = q_e.imag() * (2.0 * sign * self.gains.attitude_bandwidth);
+        let bw = &self.gains.attitude_bandwidth_axes;
+        let v = q_e.imag();
+        let mut w_d = Vec3::new(v.x * (2.0 * sign * bw[0]), v.y * (2.0 * sign * bw[1]), v.z * (2.0 * sign * bw[2]));
         let n = w_d.norm();
         if n > self.gains.max_rate {
             w_d *= self.gains.max_rate / n;
@@ -166,9 +187,9 @@ impl Cascade {
 
     /// Body-rate loop: PI on the rate error scaled by inertia, plus the gyroscopic feedforward.
     pub fn rates(&mut self, w_d: &Vec3, collective: f64, s: &FlightState) -> Mix {
-        let wr = self.gains.rate_bandwidth;
+        let wr = Vec3::from(self.gains.rate_bandwidth_axes);
         let err = w_d - s.omega_b;
-        let alpha = err * wr + self.rate_integral * (wr * wr / 4.0);
+        let alpha = err.component_mul(&wr) + self.rate_integral.component_mul(&wr.component_mul(&wr).map(|w| w / 4.0));
         let torque = self.inertia * alpha + s.omega_b.cross(&(self.inertia * s.omega_b));
         let mix = self.mixer.mix(collective, &torque);
         if !mix.saturated {

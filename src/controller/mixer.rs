@@ -36,6 +36,12 @@ impl Mixer {
         Mixer { pinv, max_sq }
     }
 
+    /// n × 4: squared rotor speeds ((rad/s)²) per unit of [thrust (N), τx, τy, τz (N m)], the
+    /// pseudo-inverse of the allocation's thrust and torque rows.
+    pub fn speeds_sq_per_unit(&self) -> &DMatrix<f64> {
+        &self.pinv
+    }
+
     fn column(&self, k: usize) -> DVector<f64> {
         self.pinv.column(k).into_owned()
     }

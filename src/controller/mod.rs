@@ -8,6 +8,7 @@ pub mod flip;
 pub mod hold;
 pub mod ilqr;
 pub mod ilqr_flip;
+pub mod margin;
 pub mod mission;
 pub mod mixer;
 pub mod model;

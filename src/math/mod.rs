@@ -69,6 +69,15 @@ impl Transform {
     pub fn apply_point(&self, p: &Vec3) -> Vec3 {
         self.translation + self.rotation * p
     }
+
+    /// The inverse transform: `t.inverse().compose(&t)` is the identity.
+    pub fn inverse(&self) -> Transform {
+        let rotation = self.rotation.inverse();
+        Transform {
+            rotation,
+            translation: -(rotation * self.translation),
+        }
+    }
 }
 
 /// True when every component is finite.

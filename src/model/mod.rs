@@ -9,12 +9,21 @@ mod attributes;
 mod error;
 mod overrides;
 mod plugins;
+mod sdf;
 mod urdf;
 
 pub use allocation::AllocationMatrix;
 pub use error::ModelError;
 pub use overrides::{EffectOverrides, ModelOverrides, OverrideError};
+pub use sdf::is_sdf;
 pub use urdf::load_vehicle;
+
+/// Loads a vehicle file whose inertia the caller replaces (a world's `[vehicles.overrides]
+/// inertia`): everything is checked except the file's composite inertia, so a physically
+/// invalid one (RotorS's firefly) can be corrected without editing the file.
+pub fn load_vehicle_replacing_inertia(path: &std::path::Path) -> Result<VehicleModel, ModelError> {
+    urdf::load(path, false)
+}
 
 use std::path::PathBuf;
 
@@ -184,4 +193,94 @@ pub fn check_inertia(inertia: &Mat3) -> Result<(), InertiaError> {
         return Err(InertiaError::TriangleInequality { moments });
     }
     Ok(())
+}
+
+/// The smallest change of an inertia tensor that satisfies [`check_inertia`], in its principal
+/// axes: for a triangle-inequality violation c > a + b (a ≤ b ≤ c the principal moments) the
+/// largest moment must drop by at least c − a − b (or the other two rise by that much together);
+/// for a tensor that is not positive definite, its smallest moment must rise above zero.
+#[derive(Debug, Clone, PartialEq)]
+pub struct InertiaFix {
+    /// Unit principal axis whose moment is wrong, in the tensor's own axes.
+    pub axis: Vec3,
+    /// The moment about `axis` now, kg m².
+    pub moment_kg_m2: f64,
+    /// Change of that moment that makes the tensor valid, kg m² (negative: lower it).
+    pub change_kg_m2: f64,
+    /// All three principal moments after the change, ascending, kg m².
+    pub fixed_moments_kg_m2: [f64; 3],
+    /// The tensor after the change (same principal axes), kg m².
+    pub fixed_kg_m2: Mat3,
+}
+
+/// Where [`check_inertia`] fails, the smallest change that would make it pass; `None` for a
+/// valid (or non-finite) tensor.
+pub fn inertia_fix(inertia: &Mat3) -> Option<InertiaFix> {
+    if !inertia.iter().all(|v| v.is_finite()) || check_inertia(inertia).is_ok() {
+        return None;
+    }
+    let eig = nalgebra::SymmetricEigen::new(*inertia);
+    let mut order = [0usize, 1, 2];
+    order.sort_by(|&i, &j| eig.eigenvalues[i].total_cmp(&eig.eigenvalues[j]));
+    let [a, b, c] = order.map(|i| eig.eigenvalues[i]);
+    let (k, change) = if a <= 1e-12 * c.abs().max(1e-30) {
+        // Raise the smallest moment to a small positive share of the others (it must exceed 0).
+        (order[0], (b.max(c) * 1e-3).max(1e-9) - a)
+    } else {
+        (order[2], -(c - a - b))
+    };
+    let mut fixed = [a, b, c];
+    if k == order[2] {
+        fixed[2] += change;
+    } else {
+        fixed[0] += change;
+    }
+    fixed.sort_by(f64::total_cmp);
+    let axis: Vec3 = eig.eigenvectors.column(k).into_owned();
+    Some(InertiaFix {
+        fixed_kg_m2: inertia + axis * axis.transpose() * change,
+        axis,
+        moment_kg_m2: eig.eigenvalues[k],
+        change_kg_m2: change,
+        fixed_moments_kg_m2: fixed,
+    })
+}
+
+/// The tail of an inertia error: the smallest valid change, in the axes of the file's tensor
+/// `local` (rotated into the composite's axes by `to_composite`), named by `fields` (x, y, z
+/// moments as the format spells them), and the world override that replaces it.
+pub(crate) fn describe_inertia_fix(composite: &Mat3, to_composite: &Mat3, local: &Mat3, fields: [&str; 3]) -> String {
+    let Some(fix) = inertia_fix(composite) else {
+        return String::new();
+    };
+    let axis_local = to_composite.transpose() * fix.axis;
+    let f = &fix.fixed_kg_m2;
+    let off_diagonal = f[(0, 1)].abs() + f[(0, 2)].abs() + f[(1, 2)].abs();
+    let override_hint = if off_diagonal <= 1e-9 * f.trace() {
+        format!(
+            "; or replace it in the world: [vehicles.overrides] inertia = [{:.6}, {:.6}, {:.6}]",
+            f[(0, 0)],
+            f[(1, 1)],
+            f[(2, 2)]
+        )
+    } else {
+        let [a, b, c] = fix.fixed_moments_kg_m2;
+        format!("; or replace it in the world: [vehicles.overrides] inertia = principal moments [x, y, z] (e.g. {a:.6}, {b:.6}, {c:.6})")
+    };
+    let change = fix.change_kg_m2;
+    let (verb, bound) = if change < 0.0 { ("lower", "at most") } else { ("raise", "at least") };
+    match (0..3).find(|&k| axis_local[k].abs() > 0.999) {
+        Some(k) => format!(
+            "; smallest fix: {} = {:.6} must be {bound} {:.6} ({verb} it by {:.6}){override_hint}",
+            fields[k],
+            local[(k, k)],
+            local[(k, k)] + change,
+            change.abs()
+        ),
+        None => format!(
+            "; smallest fix: {verb} the moment about the principal axis {:.3?} by {:.6} kg m^2{override_hint}",
+            axis_local.as_slice(),
+            change.abs()
+        ),
+    }
 }

@@ -10,7 +10,8 @@
 //! ```xml
 //! <rotorsim>
 //!   <!-- J_r of each rotor's spinning parts about its axis, kg m^2. Without it, the rotor
-//!        link's inertial about the spin axis is used (RotorS style), else 0. -->
+//!        link's inertial about the spin axis divided by the plugin's
+//!        rotorVelocitySlowdownSim (default 10), as Gazebo simulates it; else 0. -->
 //!   <rotor_inertia value="6.56e-6"/>
 //!   <!-- Body drag F = -linear ⊙ v_air (N/(m/s)) and angular damping
 //!        M = -angular ⊙ ‖ω‖ ω (N m/(rad/s)^2), body axes x y z. -->
@@ -31,6 +32,8 @@ use super::error::Invalid;
 /// One motor-model plugin block, fields as written (strings) with their lines.
 #[derive(Debug, Clone)]
 pub struct MotorPlugin {
+    /// File the block is written in.
+    pub file: String,
     pub name: String,
     pub line: u32,
     pub fields: Vec<PluginField>,
@@ -52,6 +55,11 @@ impl MotorPlugin {
         format!("<plugin name=\"{}\">", self.name)
     }
 }
+
+/// `rotorVelocitySlowdownSim` when a motor plugin does not give it: the default of RotorS's
+/// `gazebo_motor_model`, PX4's classic `gazebo_motor_model` and gz-sim's
+/// `MulticopterMotorModel` alike.
+pub const DEFAULT_ROTOR_VELOCITY_SLOWDOWN: f64 = 10.0;
 
 /// Fields of the motor plugin that rotorsim uses.
 pub const USED_FIELDS: [&str; 12] = [
@@ -86,12 +94,16 @@ pub fn line_of(doc: &Document, node: Node) -> u32 {
     doc.text_pos_at(node.range().start).row
 }
 
-/// Finds the motor-model plugin blocks: `<gazebo><plugin filename="...motor_model...">`.
-pub fn motor_plugins(doc: &Document) -> Vec<MotorPlugin> {
+/// Finds the motor-model plugin blocks: `<robot><gazebo><plugin filename="...motor_model...">`
+/// in a URDF, `<model><plugin ...>` in an SDF (file `file`).
+pub fn motor_plugins(doc: &Document, file: &str) -> Vec<MotorPlugin> {
     let root = doc.root_element();
     let mut out = Vec::new();
-    for gazebo in root.children().filter(|n| n.has_tag_name("gazebo")) {
-        for plugin in gazebo.children().filter(|n| n.has_tag_name("plugin")) {
+    let holders = root
+        .children()
+        .filter(|n| n.has_tag_name("gazebo") || n.has_tag_name("model"));
+    for holder in holders {
+        for plugin in holder.children().filter(|n| n.has_tag_name("plugin")) {
             let filename = plugin.attribute("filename").unwrap_or("");
             let name = plugin.attribute("name").unwrap_or("");
             let is_motor = [filename, name].iter().any(|s| {
@@ -111,6 +123,7 @@ pub fn motor_plugins(doc: &Document) -> Vec<MotorPlugin> {
                 })
                 .collect();
             out.push(MotorPlugin {
+                file: file.to_string(),
                 name: name.to_string(),
                 line: line_of(doc, plugin),
                 fields,
@@ -131,11 +144,11 @@ pub struct Extension {
     pub effects: Vec<(String, String, u32)>,
 }
 
-/// Reads the optional `<rotorsim>` extension block, strictly.
-pub fn extension(doc: &Document, file: &str) -> Result<Extension, Invalid> {
+/// Reads the optional `<rotorsim>` extension block among the children of `parent` (URDF:
+/// `<robot>`, SDF: `<model>`), strictly.
+pub fn extension(parent: Node, doc: &Document, file: &str) -> Result<Extension, Invalid> {
     let mut ext = Extension::default();
-    let blocks: Vec<Node> = doc
-        .root_element()
+    let blocks: Vec<Node> = parent
         .children()
         .filter(|n| n.has_tag_name("rotorsim"))
         .collect();

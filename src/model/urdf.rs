@@ -17,19 +17,33 @@ use super::{BodyAero, Effects, Rotor, Spin, VehicleModel};
 use crate::math::{Mat3, Transform, Vec3};
 use crate::shape::{load_mesh, Geometry, PlacedShape};
 
-/// Loads and validates a multirotor URDF.
+/// Loads and validates a multirotor: a URDF file, or an SDF file / Gazebo model directory
+/// (`model.config`), read as [`super::sdf`] describes.
 pub fn load_vehicle(path: &Path) -> Result<VehicleModel, ModelError> {
-    let file = path.display().to_string();
-    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
-        file: file.clone(),
-        source,
-    })?;
-    load_vehicle_from_str(&text, path)
+    load(path, true)
 }
 
 /// Same as [`load_vehicle`] for text already in memory; `path` names it in errors and anchors
 /// relative mesh paths.
 pub fn load_vehicle_from_str(text: &str, path: &Path) -> Result<VehicleModel, ModelError> {
+    load_str(text, path, true)
+}
+
+/// Reads the file; `check_inertia` false skips the composite inertia's physical check (the
+/// caller replaces that inertia and checks its own).
+pub(super) fn load(path: &Path, check_inertia: bool) -> Result<VehicleModel, ModelError> {
+    if super::sdf::is_sdf(path) {
+        return super::sdf::load(path, check_inertia);
+    }
+    let file = path.display().to_string();
+    let text = std::fs::read_to_string(path).map_err(|source| ModelError::Io {
+        file: file.clone(),
+        source,
+    })?;
+    load_str(&text, path, check_inertia)
+}
+
+fn load_str(text: &str, path: &Path, check_inertia: bool) -> Result<VehicleModel, ModelError> {
     let file = path.display().to_string();
     let doc = Document::parse(text).map_err(|e| {
         let pos = e.pos();
@@ -59,23 +73,68 @@ pub fn load_vehicle_from_str(text: &str, path: &Path) -> Result<VehicleModel, Mo
         file: file.clone(),
         message: e.to_string(),
     })?;
+    let ext = plugins::extension(doc.root_element(), &doc, &file).map_err(ModelError::Invalid)?;
     Loader {
         file: &file,
         path,
-        doc: &doc,
         robot: &robot,
         dir: path.parent().unwrap_or(Path::new(".")),
+        lines: &Lines::of_document(&doc, &file),
+        plugins: plugins::motor_plugins(&doc, &file),
+        ext,
+        warnings: Vec::new(),
     }
-    .build()
+    .build(check_inertia)
     .map_err(ModelError::Invalid)
 }
 
-struct Loader<'a> {
-    file: &'a str,
-    path: &'a Path,
-    doc: &'a Document<'a>,
-    robot: &'a urdf_rs::Robot,
-    dir: &'a Path,
+/// Where the elements the messages point at are written: `(tag, name)` of links and joints,
+/// and each link's `<inertia>`, as (file, line). Both formats fill it (an SDF model's included
+/// models live in other files).
+#[derive(Debug, Default)]
+pub(super) struct Lines {
+    pub elements: BTreeMap<(String, String), (String, u32)>,
+    pub inertia: BTreeMap<String, (String, u32)>,
+}
+
+impl Lines {
+    /// The lines of every `<link>` and `<joint>` of `doc` (and their `<inertia>`), named `file`.
+    pub fn of_document(doc: &Document, file: &str) -> Lines {
+        let mut lines = Lines::default();
+        for n in doc.descendants().filter(|n| n.has_tag_name("link") || n.has_tag_name("joint")) {
+            let Some(name) = n.attribute("name") else { continue };
+            let key = (n.tag_name().name().to_string(), name.to_string());
+            lines
+                .elements
+                .entry(key)
+                .or_insert((file.to_string(), plugins::line_of(doc, n)));
+            if n.has_tag_name("link") {
+                if let Some(i) = n.descendants().find(|c| c.has_tag_name("inertia")) {
+                    lines
+                        .inertia
+                        .entry(name.to_string())
+                        .or_insert((file.to_string(), plugins::line_of(doc, i)));
+                }
+            }
+        }
+        lines
+    }
+}
+
+/// A vehicle description in URDF terms, whichever format it was read from: the part urdf-rs
+/// (or the SDF reader) gives, the motor plugins and the extension block, and where things are.
+pub(super) struct Loader<'a> {
+    /// The file named in messages about the vehicle as a whole, the plugins and the extension.
+    pub file: &'a str,
+    pub path: &'a Path,
+    pub robot: &'a urdf_rs::Robot,
+    /// Relative mesh paths are resolved against it.
+    pub dir: &'a Path,
+    pub lines: &'a Lines,
+    pub plugins: Vec<MotorPlugin>,
+    pub ext: Extension,
+    /// What the format's reader accepted but wants the user to know.
+    pub warnings: Vec<String>,
 }
 
 /// Link frames relative to the root link, in URDF document order.
@@ -85,31 +144,32 @@ struct Tree {
 }
 
 impl<'a> Loader<'a> {
-    fn line(&self, tag: &str, name: &str) -> Option<u32> {
-        self.doc
-            .descendants()
-            .find(|n| n.has_tag_name(tag) && n.attribute("name") == Some(name))
-            .map(|n| plugins::line_of(self.doc, n))
+    fn line(&self, tag: &str, name: &str) -> (String, Option<u32>) {
+        match self.lines.elements.get(&(tag.to_string(), name.to_string())) {
+            Some((file, line)) => (file.clone(), Some(*line)),
+            None => (self.file.to_string(), None),
+        }
     }
 
     fn err(&self, tag: &str, name: &str, field: &str, message: impl Into<String>) -> Invalid {
+        let (file, line) = self.line(tag, name);
         Invalid {
-            file: self.file.to_string(),
-            line: self.line(tag, name),
+            file,
+            line,
             element: format!("<{tag} name=\"{name}\">"),
             field: field.to_string(),
             message: message.into(),
         }
     }
 
-    fn build(&self) -> Result<VehicleModel, Invalid> {
-        let mut warnings = Vec::new();
+    pub fn build(&self, check_inertia: bool) -> Result<VehicleModel, Invalid> {
+        let mut warnings = self.warnings.clone();
         let tree = self.tree()?;
-        let (mass_kg, com_b, inertia_b) = self.mass_properties(&tree)?;
-        let ext = plugins::extension(self.doc, self.file)?;
-        let rotors = self.rotors(&tree, &ext, &mut warnings)?;
-        let effects = self.effects(&ext)?;
-        let aero = self.aero(&ext)?;
+        let (mass_kg, com_b, inertia_b) = self.mass_properties(&tree, check_inertia)?;
+        let ext = &self.ext;
+        let rotors = self.rotors(&tree, ext, &mut warnings)?;
+        let effects = self.effects(ext)?;
+        let aero = self.aero(ext)?;
         let collision = self.collision(&tree, &mut warnings)?;
         let model = VehicleModel {
             name: self.robot.name.clone(),
@@ -295,14 +355,16 @@ impl<'a> Loader<'a> {
         Ok(Some((m, frame.translation, r * local * r.transpose())))
     }
 
-    fn mass_properties(&self, tree: &Tree) -> Result<(f64, Vec3, Mat3), Invalid> {
+    /// Composite mass, centre of mass and inertia of every link. The inertia is checked unless
+    /// `check_inertia` is false (a world that replaces it checks its own instead).
+    fn mass_properties(&self, tree: &Tree, check_inertia: bool) -> Result<(f64, Vec3, Mat3), Invalid> {
         let mut parts = Vec::new();
         for link in &self.robot.links {
             if let Some(p) = self.link_inertia(tree, link)? {
-                parts.push(p);
+                parts.push((link, p));
             }
         }
-        let mass: f64 = parts.iter().map(|p| p.0).sum();
+        let mass: f64 = parts.iter().map(|(_, p)| p.0).sum();
         if mass <= 0.0 {
             return Err(self.err(
                 "link",
@@ -311,32 +373,54 @@ impl<'a> Loader<'a> {
                 "the vehicle has no mass (every link's mass is 0 or missing)",
             ));
         }
-        let com = parts.iter().map(|p| p.1 * p.0).sum::<Vec3>() / mass;
+        let com = parts.iter().map(|(_, p)| p.1 * p.0).sum::<Vec3>() / mass;
         let mut inertia = Mat3::zeros();
-        for (m, c, i) in &parts {
+        for (_, (m, c, i)) in &parts {
             let d = c - com;
             inertia += i + (Mat3::identity() * d.norm_squared() - d * d.transpose()) * *m;
         }
+        if !check_inertia {
+            return Ok((mass, com, inertia));
+        }
         super::check_inertia(&inertia).map_err(|m| {
-            self.err(
-                "link",
-                &tree.root,
-                "inertial/inertia",
-                format!("composite inertia: {m}"),
-            )
+            // The numbers live in the link with the largest own inertia (RotorS: base_link_inertia,
+            // not the empty base_link): point at its <inertia> line, in its axes.
+            let (link, _) = parts
+                .iter()
+                .max_by(|a, b| a.1 .2.trace().total_cmp(&b.1 .2.trace()))
+                .expect("mass > 0");
+            let (file, line) = match self.lines.inertia.get(&link.name) {
+                Some((file, line)) => (file.clone(), Some(*line)),
+                None => self.line("link", &link.name),
+            };
+            let r = Transform::from_xyz_rpy(link.inertial.origin.xyz.0, link.inertial.origin.rpy.0)
+                .rotation
+                .to_rotation_matrix()
+                .into_inner();
+            let i = &link.inertial.inertia;
+            let local = Mat3::new(i.ixx, i.ixy, i.ixz, i.ixy, i.iyy, i.iyz, i.ixz, i.iyz, i.izz);
+            let root_to_local = tree.frames[&link.name].rotation.to_rotation_matrix().into_inner() * r;
+            let hint = super::describe_inertia_fix(&inertia, &root_to_local, &local, ["ixx", "iyy", "izz"]);
+            Invalid {
+                file,
+                line,
+                element: format!("<link name=\"{}\">", link.name),
+                field: "inertial/inertia".into(),
+                message: format!("composite inertia: {m}{hint}"),
+            }
         })?;
         Ok((mass, com, inertia))
     }
 
     fn rotors(&self, tree: &Tree, ext: &Extension, warnings: &mut Vec<String>) -> Result<Vec<Rotor>, Invalid> {
-        let plugins = plugins::motor_plugins(self.doc);
+        let plugins = &self.plugins;
         let mut rotors: Vec<Rotor> = Vec::new();
-        for p in &plugins {
+        for p in plugins {
             let rotor = self.rotor(tree, ext, p, warnings)?;
             if let Some(other) = rotors.iter().find(|r| r.motor_number == rotor.motor_number) {
                 let f = p.field("motorNumber").expect("parsed above");
                 return Err(invalid(
-                    self.file,
+                    &p.file,
                     f.line,
                     &p.element(),
                     "motorNumber",
@@ -348,7 +432,7 @@ impl<'a> Loader<'a> {
             }
             if let Some(other) = rotors.iter().find(|r| r.joint == rotor.joint) {
                 return Err(invalid(
-                    self.file,
+                    &p.file,
                     p.line,
                     &p.element(),
                     "jointName",
@@ -380,7 +464,7 @@ impl<'a> Loader<'a> {
                     .find(|p| p.field("jointName").map(|f| f.text.as_str()) == Some(r.joint.as_str()))
                     .expect("rotor came from a plugin");
                 return Err(invalid(
-                    self.file,
+                    &p.file,
                     p.line,
                     &p.element(),
                     "motorNumber",
@@ -405,15 +489,15 @@ impl<'a> Loader<'a> {
         let element = p.element();
         let require = |tag: &str| {
             p.field(tag)
-                .ok_or_else(|| invalid(self.file, p.line, &element, tag, "missing"))
+                .ok_or_else(|| invalid(&p.file, p.line, &element, tag, "missing"))
         };
         let number = |tag: &str, allow_zero: bool, default: Option<f64>| -> Result<f64, Invalid> {
             let f = match (p.field(tag), default) {
                 (Some(f), _) => f,
                 (None, Some(d)) => return Ok(d),
-                (None, None) => return Err(invalid(self.file, p.line, &element, tag, "missing")),
+                (None, None) => return Err(invalid(&p.file, p.line, &element, tag, "missing")),
             };
-            let v = parse_number(&f.text).map_err(|m| invalid(self.file, f.line, &element, tag, m))?;
+            let v = parse_number(&f.text).map_err(|m| invalid(&p.file, f.line, &element, tag, m))?;
             let ok = v.is_finite() && (v > 0.0 || (allow_zero && v == 0.0));
             if !ok {
                 let what = if allow_zero {
@@ -422,7 +506,7 @@ impl<'a> Loader<'a> {
                     "finite and positive"
                 };
                 return Err(invalid(
-                    self.file,
+                    &p.file,
                     f.line,
                     &element,
                     tag,
@@ -437,7 +521,7 @@ impl<'a> Loader<'a> {
             if !known {
                 warnings.push(format!(
                     "{}:{}: {} field <{}> is not used by rotorsim",
-                    self.file, f.line, element, f.tag
+                    p.file, f.line, element, f.tag
                 ));
             }
         }
@@ -449,7 +533,7 @@ impl<'a> Loader<'a> {
             .find(|j| j.name == joint_field.text)
             .ok_or_else(|| {
                 invalid(
-                    self.file,
+                    &p.file,
                     joint_field.line,
                     &element,
                     "jointName",
@@ -461,7 +545,7 @@ impl<'a> Loader<'a> {
             urdf_rs::JointType::Continuous | urdf_rs::JointType::Revolute
         ) {
             return Err(invalid(
-                self.file,
+                &p.file,
                 joint_field.line,
                 &element,
                 "jointName",
@@ -471,7 +555,7 @@ impl<'a> Loader<'a> {
         let link_field = require("linkName")?;
         if !self.robot.links.iter().any(|l| l.name == link_field.text) {
             return Err(invalid(
-                self.file,
+                &p.file,
                 link_field.line,
                 &element,
                 "linkName",
@@ -480,7 +564,7 @@ impl<'a> Loader<'a> {
         }
         if joint.child.link != link_field.text {
             return Err(invalid(
-                self.file,
+                &p.file,
                 link_field.line,
                 &element,
                 "linkName",
@@ -496,7 +580,7 @@ impl<'a> Loader<'a> {
             "cw" => Spin::Cw,
             _ => {
                 return Err(invalid(
-                    self.file,
+                    &p.file,
                     dir_field.line,
                     &element,
                     "turningDirection",
@@ -507,7 +591,7 @@ impl<'a> Loader<'a> {
         let num_field = require("motorNumber")?;
         let motor_number: usize = num_field.text.parse().map_err(|_| {
             invalid(
-                self.file,
+                &p.file,
                 num_field.line,
                 &element,
                 "motorNumber",
@@ -524,6 +608,10 @@ impl<'a> Loader<'a> {
         let axis_b = (parent.rotation * joint_rot * axis_local).normalize();
         let position_b = tree.frames[&joint.child.link].translation;
 
+        // Gazebo's motor plugins spin the rotor link at ω / rotorVelocitySlowdownSim, so the
+        // angular momentum they simulate is the link's moment about the axis / slowdown (RotorS
+        // scales the rotor link's inertia up by that factor for the solver's sake).
+        let slowdown = number("rotorVelocitySlowdownSim", false, Some(plugins::DEFAULT_ROTOR_VELOCITY_SLOWDOWN))?;
         let inertia_kg_m2 = match ext.rotor_inertia {
             // Checked where it is read, with its line.
             Some(j) => j,
@@ -535,7 +623,7 @@ impl<'a> Loader<'a> {
                     .find(|l| l.name == joint.child.link)
                     .expect("checked");
                 self.link_inertia(tree, link)?
-                    .map(|(_, _, i)| axis_b.dot(&(i * axis_b)))
+                    .map(|(_, _, i)| axis_b.dot(&(i * axis_b)) / slowdown)
                     .unwrap_or(0.0)
             }
         };

@@ -329,9 +329,10 @@ impl<'a> Compiler<'a> {
             ));
         }
         let model_path = self.dir.join(&v.model);
-        if !model_path.is_file() {
+        let model_dir = model_path.is_dir() && model_path.join("model.config").is_file();
+        if !model_path.is_file() && !model_dir {
             let what = if model_path.is_dir() {
-                "a directory, not a URDF file"
+                "a directory without a model.config, not a URDF or SDF file"
             } else {
                 "no such file"
             };
@@ -340,7 +341,13 @@ impl<'a> Compiler<'a> {
                 format!("{:?}: {what} ({})", v.model, model_path.display()),
             ));
         }
-        let base = load_vehicle(&model_path).map_err(|source| WorldError::Model {
+        // An inertia override replaces the file's inertia before it is checked.
+        let load = if v.overrides.inertia.is_some() {
+            crate::model::load_vehicle_replacing_inertia
+        } else {
+            load_vehicle
+        };
+        let base = load(&model_path).map_err(|source| WorldError::Model {
             context: self.field(&at("model"), ""),
             source: Box::new(source),
         })?;
