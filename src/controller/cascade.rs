@@ -3,7 +3,7 @@
 //! the vehicle model (inertia, mass, motor time constant), not tuned per vehicle: each loop's
 //! bandwidth is a fixed fraction of the next inner one, the innermost below the motor lag.
 
-use super::margin::{self, TARGET_PHASE_MARGIN_DEG};
+use super::margin;
 use super::mixer::{Mix, Mixer};
 use crate::math::{Quat, Vec3};
 use crate::model::VehicleModel;
@@ -14,7 +14,7 @@ pub struct CascadeGains {
     /// The rate loop's bandwidth before the per-axis margin check: 0.4 / τ_motor.
     pub rate_bandwidth: f64,
     /// Rate-loop bandwidth per body axis (x, y, z): `rate_bandwidth`, lowered on an axis whose
-    /// loop would keep less than [`TARGET_PHASE_MARGIN_DEG`] (heavy rotors on yaw).
+    /// loop would keep less than [`margin::TARGET_PHASE_MARGIN_DEG`] (heavy rotors on yaw).
     pub rate_bandwidth_axes: [f64; 3],
     /// Attitude bandwidth per body axis: a quarter of that axis's rate bandwidth.
     pub attitude_bandwidth_axes: [f64; 3],

@@ -16,7 +16,7 @@ use std::path::{Path, PathBuf};
 
 use roxmltree::{Document, Node};
 
-use super::error::{Invalid, ModelError};
+use super::error::ModelError;
 use super::plugins::{self, invalid, line_of, parse_number, Extension, MotorPlugin};
 use super::urdf::{Lines, Loader};
 use super::VehicleModel;

@@ -23,12 +23,6 @@ pub fn load_vehicle(path: &Path) -> Result<VehicleModel, ModelError> {
     load(path, true)
 }
 
-/// Same as [`load_vehicle`] for text already in memory; `path` names it in errors and anchors
-/// relative mesh paths.
-pub fn load_vehicle_from_str(text: &str, path: &Path) -> Result<VehicleModel, ModelError> {
-    load_str(text, path, true)
-}
-
 /// Reads the file; `check_inertia` false skips the composite inertia's physical check (the
 /// caller replaces that inertia and checks its own).
 pub(super) fn load(path: &Path, check_inertia: bool) -> Result<VehicleModel, ModelError> {
