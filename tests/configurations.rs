@@ -25,7 +25,7 @@ struct Flight {
 fn fly(world_file: &str) -> Flight {
     let world = WorldModel::load(&repo_path(world_file)).unwrap_or_else(|e| panic!("{e}"));
     let start = world.vehicles()[0].pose.translation;
-    let hold_point = start + Vec3::new(0.0, 0.0, world.vehicles()[0].mission.takeoff_altitude);
+    let hold_point = start + Vec3::new(0.0, 0.0, world.vehicles()[0].mission.takeoff_altitude.expect("the world takes off"));
     let waypoints: Vec<Vec3> = world.vehicles()[0].mission.waypoints.iter().map(|w| Vec3::from(*w)).collect();
     let mut f = Flight {
         closest_m: vec![f64::INFINITY; waypoints.len()],
