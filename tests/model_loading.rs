@@ -114,10 +114,10 @@ fn a_rotors_style_pelican_reads_rotor_inertia_as_rotors_simulates_it() {
         assert_eq!(r.motor_constant, 9.9865e-06);
         assert_eq!((r.time_constant_up_s, r.time_constant_down_s), (0.0125, 0.025));
         assert_eq!(r.max_speed_rad_s, 838.0);
-        // The file's rotor link izz is scaled up by rotorVelocitySlowdownSim = 10.
-        let izz = 0.01 * (0.015f64.powi(2) + 0.003f64.powi(2)) / 12.0 * 10.0
-            + 0.01 * (0.256f64.powi(2) + 0.003f64.powi(2)) / 12.0 * 10.0;
-        assert!((r.inertia_kg_m2 - izz / 10.0).abs() < 1e-15, "{}", r.inertia_kg_m2);
+        // The file's rotor link izz (a 0.256 m blade box, 0.01 kg, scaled up by
+        // rotorVelocitySlowdownSim = 10 RotorS style, written to 10 digits) over the slowdown.
+        let izz = 0.0005481583333;
+        assert!((r.inertia_kg_m2 - izz / 10.0).abs() < 1e-18, "{}", r.inertia_kg_m2);
     }
     assert!((m.hover_speed(STANDARD_GRAVITY) - closed_form_hover(&m)).abs() < 1e-9);
 }
@@ -180,12 +180,11 @@ fn px4_style_sdf_files_load_the_values_they_hold() {
 #[test]
 fn an_sdf_composite_inertia_sums_the_links_at_their_poses() {
     let m = load_vehicle(&repo_path("tests/data/compat/px4_quad.sdf")).unwrap();
-    // Base diag(0.0216667, 0.0216667, 0.04) + 4 rotors (own moments + m d²) about the COM.
-    let rotor_izz = |r: f64| 0.016 * (0.015f64.powi(2) + 0.003f64.powi(2)) / 12.0 * 10.0
-        + 0.016 * ((2.0 * r) * (2.0 * r) + 0.003f64.powi(2)) / 12.0 * 10.0;
+    // Base diag(0.0216667, 0.0216667, 0.04) + 4 rotors (the file's own izz 0.00145524 + m d²,
+    // d² = 2 × 0.173948², the file's rounded pose) about the COM.
     let com_z = 4.0 * 0.016 * 0.06 / 2.064;
     assert!((m.com_b.z - com_z).abs() < 1e-12);
-    let izz = 0.04 + 4.0 * (rotor_izz(0.165) + 0.016 * 0.246f64.powi(2));
+    let izz = 0.04 + 4.0 * (0.00145524 + 0.016 * 2.0 * 0.173948f64.powi(2));
     assert!((m.inertia_b[(2, 2)] - izz).abs() < 1e-9, "{} vs {izz}", m.inertia_b[(2, 2)]);
 }
 
