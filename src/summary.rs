@@ -37,7 +37,14 @@ pub fn rate_loop_summary(m: &VehicleModel, gravity: f64, timing: &LoopTiming) ->
     let gains = CascadeGains::from_model(m, gravity, t);
     // An IMU slower than the control loop: its sample is reused, on average half the excess.
     let hold = ((timing.imu_period_s - t) / 2.0).max(0.0);
-    let loops = rate_loops(m, gravity, gains.rate_bandwidth_axes, t, timing.physics_step_s.min(t), hold);
+    let loops = rate_loops(
+        m,
+        gravity,
+        gains.rate_bandwidth_axes,
+        t,
+        timing.physics_step_s.min(t),
+        hold,
+    );
     let margins = loops.phase_margins_deg();
     let _ = writeln!(
         s,

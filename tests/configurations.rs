@@ -25,8 +25,21 @@ struct Flight {
 fn fly(world_file: &str) -> Flight {
     let world = WorldModel::load(&repo_path(world_file)).unwrap_or_else(|e| panic!("{e}"));
     let start = world.vehicles()[0].pose.translation;
-    let hold_point = start + Vec3::new(0.0, 0.0, world.vehicles()[0].mission.takeoff_altitude.expect("the world takes off"));
-    let waypoints: Vec<Vec3> = world.vehicles()[0].mission.waypoints.iter().map(|w| Vec3::from(*w)).collect();
+    let hold_point = start
+        + Vec3::new(
+            0.0,
+            0.0,
+            world.vehicles()[0]
+                .mission
+                .takeoff_altitude
+                .expect("the world takes off"),
+        );
+    let waypoints: Vec<Vec3> = world.vehicles()[0]
+        .mission
+        .waypoints
+        .iter()
+        .map(|w| Vec3::from(*w))
+        .collect();
     let mut f = Flight {
         closest_m: vec![f64::INFINITY; waypoints.len()],
         ..Default::default()
@@ -66,7 +79,11 @@ fn check(world_file: &str) {
     println!("{world_file}: {f:?}");
     assert!(f.max_z_m > 2.8, "{world_file}: never climbed to 3 m ({f:?})");
     assert!(f.held_s > 0.5, "{world_file}: no steady hold after takeoff ({f:?})");
-    assert!(f.hold_error_m < 0.25, "{world_file}: hold error {:.3} m", f.hold_error_m);
+    assert!(
+        f.hold_error_m < 0.25,
+        "{world_file}: hold error {:.3} m",
+        f.hold_error_m
+    );
     for (i, c) in f.closest_m.iter().enumerate() {
         assert!(*c < 0.3, "{world_file}: waypoint {i} missed by {c:.3} m");
     }

@@ -147,14 +147,36 @@ fn the_slowdown_a_plugin_states_divides_its_rotor_inertia() {
 #[test]
 fn px4_style_sdf_files_load_the_values_they_hold() {
     for (file, n, mass, arm, z, rotor_mass, kf, max) in [
-        ("tests/data/compat/px4_quad.sdf", 4, 2.0, 0.246, 0.06, 0.016, 8.54858e-06, 1000.0),
-        ("tests/data/compat/px4_hexa_classic.sdf", 6, 2.2, 0.28, 0.05, 0.012, 8.54858e-06, 1000.0),
+        (
+            "tests/data/compat/px4_quad.sdf",
+            4,
+            2.0,
+            0.246,
+            0.06,
+            0.016,
+            8.54858e-06,
+            1000.0,
+        ),
+        (
+            "tests/data/compat/px4_hexa_classic.sdf",
+            6,
+            2.2,
+            0.28,
+            0.05,
+            0.012,
+            8.54858e-06,
+            1000.0,
+        ),
         ("models/hexa_x", 6, 1.6, 0.25, 0.05, 0.01, 8.54858e-06, 1000.0),
         ("models/octo_x.sdf", 8, 2.5, 0.32, 0.05, 0.01, 8.54858e-06, 1000.0),
     ] {
         let m = load_vehicle(&repo_path(file)).unwrap_or_else(|e| panic!("{e}"));
         assert_eq!(m.rotors.len(), n, "{file}");
-        assert!((m.mass_kg - (mass + n as f64 * rotor_mass)).abs() < 1e-12, "{file}: {}", m.mass_kg);
+        assert!(
+            (m.mass_kg - (mass + n as f64 * rotor_mass)).abs() < 1e-12,
+            "{file}: {}",
+            m.mass_kg
+        );
         for (i, r) in m.rotors.iter().enumerate() {
             // X layouts: rotor i at 360° (i + ½) / n, counter-clockwise; spins alternate.
             let a = std::f64::consts::TAU * (i as f64 + 0.5) / n as f64;
@@ -162,11 +184,20 @@ fn px4_style_sdf_files_load_the_values_they_hold() {
             assert!((r.position_b - p).norm() < 1e-5, "{file} rotor {i}: {:?}", r.position_b);
             assert!((r.axis_b - Vec3::z()).norm() < 1e-12);
             assert_eq!(r.spin, if i % 2 == 0 { Spin::Ccw } else { Spin::Cw });
-            assert_eq!((r.motor_constant, r.moment_constant, r.max_speed_rad_s), (kf, 0.016, max));
+            assert_eq!(
+                (r.motor_constant, r.moment_constant, r.max_speed_rad_s),
+                (kf, 0.016, max)
+            );
             assert_eq!((r.time_constant_up_s, r.time_constant_down_s), (0.0125, 0.025));
-            assert_eq!((r.rotor_drag_coefficient, r.rolling_moment_coefficient), (8.06428e-05, 1e-06));
+            assert_eq!(
+                (r.rotor_drag_coefficient, r.rolling_moment_coefficient),
+                (8.06428e-05, 1e-06)
+            );
         }
-        assert!((m.hover_speed(STANDARD_GRAVITY) - closed_form_hover(&m)).abs() < 1e-9, "{file}");
+        assert!(
+            (m.hover_speed(STANDARD_GRAVITY) - closed_form_hover(&m)).abs() < 1e-9,
+            "{file}"
+        );
         // Body box + one disc per rotor; visual meshes are not collisions.
         assert_eq!(m.collision.len(), 1 + n, "{file}");
         // A balanced layout: no net torque at a common speed.
@@ -185,7 +216,11 @@ fn an_sdf_composite_inertia_sums_the_links_at_their_poses() {
     let com_z = 4.0 * 0.016 * 0.06 / 2.064;
     assert!((m.com_b.z - com_z).abs() < 1e-12);
     let izz = 0.04 + 4.0 * (0.00145524 + 0.016 * 2.0 * 0.173948f64.powi(2));
-    assert!((m.inertia_b[(2, 2)] - izz).abs() < 1e-9, "{} vs {izz}", m.inertia_b[(2, 2)]);
+    assert!(
+        (m.inertia_b[(2, 2)] - izz).abs() < 1e-9,
+        "{} vs {izz}",
+        m.inertia_b[(2, 2)]
+    );
 }
 
 #[test]
@@ -193,7 +228,10 @@ fn an_invalid_inertia_points_at_its_numbers_and_says_the_smallest_fix() {
     let e = load_vehicle(&repo_path("tests/data/compat/rotors_hexa_bad_inertia.urdf")).unwrap_err();
     let msg = e.to_string();
     // The <inertia> line of base_link_inertia (where the numbers are), not the empty base_link.
-    assert!(msg.contains("<link name=\"hexa_bad_inertia/base_link_inertia\"> inertial/inertia"), "{msg}");
+    assert!(
+        msg.contains("<link name=\"hexa_bad_inertia/base_link_inertia\"> inertial/inertia"),
+        "{msg}"
+    );
     let line = std::fs::read_to_string(repo_path("tests/data/compat/rotors_hexa_bad_inertia.urdf"))
         .unwrap()
         .lines()
@@ -205,6 +243,14 @@ fn an_invalid_inertia_points_at_its_numbers_and_says_the_smallest_fix() {
     assert!(msg.contains("izz = 0.097700 must be at most"), "{msg}");
     assert!(msg.contains("[vehicles.overrides] inertia = ["), "{msg}");
     // And the suggested izz is valid: the composite then meets the triangle inequality.
-    let at_most: f64 = msg.split("must be at most ").nth(1).unwrap().split(' ').next().unwrap().parse().unwrap();
+    let at_most: f64 = msg
+        .split("must be at most ")
+        .nth(1)
+        .unwrap()
+        .split(' ')
+        .next()
+        .unwrap()
+        .parse()
+        .unwrap();
     assert!(at_most < 0.0977 && at_most > 0.08, "{at_most}");
 }

@@ -75,11 +75,17 @@ fn the_margin_matches_the_closed_form_of_the_sampled_loop() {
         let l = loop_with(tau, r, window);
         for w in [0.5, 5.0, 20.0, 200.0, 700.0] {
             let (a, b) = (l.response(w), analytic(&l, w));
-            assert!((a - b).norm() < 1e-9 * b.norm().max(1.0), "τ {tau} r {r} window {window} at {w} rad/s: {a} vs {b}");
+            assert!(
+                (a - b).norm() < 1e-9 * b.norm().max(1.0),
+                "τ {tau} r {r} window {window} at {w} rad/s: {a} vs {b}"
+            );
         }
         let pm = l.phase_margin_deg().expect("stable");
         let expected = analytic_margin(&l);
-        assert!((pm - expected).abs() < 1e-6, "τ {tau} r {r} window {window}: {pm} vs {expected}");
+        assert!(
+            (pm - expected).abs() < 1e-6,
+            "τ {tau} r {r} window {window}: {pm} vs {expected}"
+        );
     }
 }
 
@@ -129,7 +135,11 @@ fn gains_keep_the_target_margin_on_every_axis_of_a_heavy_rotor_vehicle() {
     let g = CascadeGains::from_model(&heavy_pelican(), STANDARD_GRAVITY, 0.004);
     assert_eq!(g.rate_bandwidth_axes[0], g.rate_bandwidth);
     assert_eq!(g.rate_bandwidth_axes[1], g.rate_bandwidth);
-    assert!(g.rate_bandwidth_axes[2] < 0.5 * g.rate_bandwidth, "{:?}", g.rate_bandwidth_axes);
+    assert!(
+        g.rate_bandwidth_axes[2] < 0.5 * g.rate_bandwidth,
+        "{:?}",
+        g.rate_bandwidth_axes
+    );
 }
 
 #[test]

@@ -177,7 +177,11 @@ impl Cascade {
         let sign = if q_e.w < 0.0 { -1.0 } else { 1.0 };
         let bw = &self.gains.attitude_bandwidth_axes;
         let v = q_e.imag();
-        let mut w_d = Vec3::new(v.x * (2.0 * sign * bw[0]), v.y * (2.0 * sign * bw[1]), v.z * (2.0 * sign * bw[2]));
+        let mut w_d = Vec3::new(
+            v.x * (2.0 * sign * bw[0]),
+            v.y * (2.0 * sign * bw[1]),
+            v.z * (2.0 * sign * bw[2]),
+        );
         let n = w_d.norm();
         if n > self.gains.max_rate {
             w_d *= self.gains.max_rate / n;
@@ -189,7 +193,10 @@ impl Cascade {
     pub fn rates(&mut self, w_d: &Vec3, collective: f64, s: &FlightState) -> Mix {
         let wr = Vec3::from(self.gains.rate_bandwidth_axes);
         let err = w_d - s.omega_b;
-        let alpha = err.component_mul(&wr) + self.rate_integral.component_mul(&wr.component_mul(&wr).map(|w| w / 4.0));
+        let alpha = err.component_mul(&wr)
+            + self
+                .rate_integral
+                .component_mul(&wr.component_mul(&wr).map(|w| w / 4.0));
         let torque = self.inertia * alpha + s.omega_b.cross(&(self.inertia * s.omega_b));
         let mix = self.mixer.mix(collective, &torque);
         if !mix.saturated {

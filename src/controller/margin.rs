@@ -51,7 +51,10 @@ fn discretise(a: &Matrix3<f64>, b: &Vector3<f64>, h: f64) -> (Matrix3<f64>, Vect
     m.fixed_view_mut::<3, 3>(0, 0).copy_from(&(a * h));
     m.fixed_view_mut::<3, 1>(0, 3).copy_from(&(b * h));
     let e = m.exp();
-    (e.fixed_view::<3, 3>(0, 0).into_owned(), e.fixed_view::<3, 1>(0, 3).into_owned())
+    (
+        e.fixed_view::<3, 3>(0, 0).into_owned(),
+        e.fixed_view::<3, 1>(0, 3).into_owned(),
+    )
 }
 
 fn to_complex3(m: &Matrix3<f64>) -> Matrix3<Complex<f64>> {
@@ -236,7 +239,14 @@ pub fn bandwidth_for_margin(template: &[RateLoop; 2], nominal_rad_s: f64, target
     let margin = |wr: f64| {
         template
             .iter()
-            .map(|l| RateLoop { bandwidth_rad_s: wr, ..*l }.phase_margin_deg().unwrap_or(f64::NEG_INFINITY))
+            .map(|l| {
+                RateLoop {
+                    bandwidth_rad_s: wr,
+                    ..*l
+                }
+                .phase_margin_deg()
+                .unwrap_or(f64::NEG_INFINITY)
+            })
             .fold(f64::INFINITY, f64::min)
     };
     if margin(nominal_rad_s) >= target_deg {

@@ -268,7 +268,11 @@ pub(crate) fn describe_inertia_fix(composite: &Mat3, to_composite: &Mat3, local:
         format!("; or replace it in the world: [vehicles.overrides] inertia = principal moments [x, y, z] (e.g. {a:.6}, {b:.6}, {c:.6})")
     };
     let change = fix.change_kg_m2;
-    let (verb, bound) = if change < 0.0 { ("lower", "at most") } else { ("raise", "at least") };
+    let (verb, bound) = if change < 0.0 {
+        ("lower", "at most")
+    } else {
+        ("raise", "at least")
+    };
     match (0..3).find(|&k| axis_local[k].abs() > 0.999) {
         Some(k) => format!(
             "; smallest fix: {} = {:.6} must be {bound} {:.6} ({verb} it by {:.6}){override_hint}",

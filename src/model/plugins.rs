@@ -148,10 +148,7 @@ pub struct Extension {
 /// `<robot>`, SDF: `<model>`), strictly.
 pub fn extension(parent: Node, doc: &Document, file: &str) -> Result<Extension, Invalid> {
     let mut ext = Extension::default();
-    let blocks: Vec<Node> = parent
-        .children()
-        .filter(|n| n.has_tag_name("rotorsim"))
-        .collect();
+    let blocks: Vec<Node> = parent.children().filter(|n| n.has_tag_name("rotorsim")).collect();
     if blocks.len() > 1 {
         return Err(invalid(
             file,

@@ -23,7 +23,12 @@ use super::VehicleModel;
 use crate::math::{Quat, Transform, Vec3};
 
 /// Environment variables Gazebo resolves `model://NAME` against (colon-separated directories).
-const MODEL_PATH_VARIABLES: [&str; 4] = ["GZ_SIM_RESOURCE_PATH", "IGN_GAZEBO_RESOURCE_PATH", "GAZEBO_MODEL_PATH", "SDF_PATH"];
+const MODEL_PATH_VARIABLES: [&str; 4] = [
+    "GZ_SIM_RESOURCE_PATH",
+    "IGN_GAZEBO_RESOURCE_PATH",
+    "GAZEBO_MODEL_PATH",
+    "SDF_PATH",
+];
 
 /// Deepest `<include>` chain followed (a model including itself is an error before that).
 const MAX_INCLUDE_DEPTH: usize = 8;
@@ -36,7 +41,11 @@ pub fn is_sdf(path: &Path) -> bool {
 /// Loads an SDF model file or a model directory; `check_inertia` false leaves the composite
 /// inertia unchecked (a world replaces it).
 pub(super) fn load(path: &Path, check_inertia: bool) -> Result<VehicleModel, ModelError> {
-    let file_path = if path.is_dir() { model_config_sdf(path)? } else { path.to_path_buf() };
+    let file_path = if path.is_dir() {
+        model_config_sdf(path)?
+    } else {
+        path.to_path_buf()
+    };
     let mut reader = Reader::default();
     let top = reader.read_model_file(&file_path, 0)?;
     let file = file_path.display().to_string();
@@ -143,7 +152,13 @@ struct At<'a> {
 
 impl At<'_> {
     fn err(&self, node: Node, field: &str, message: impl Into<String>) -> ModelError {
-        ModelError::Invalid(invalid(self.file, line_of(self.doc, node), &self.element, field, &message.into()))
+        ModelError::Invalid(invalid(
+            self.file,
+            line_of(self.doc, node),
+            &self.element,
+            field,
+            &message.into(),
+        ))
     }
 
     /// The numbers of `node`'s text (exactly `count`), each finite.
@@ -151,7 +166,11 @@ impl At<'_> {
         let text = node.text().unwrap_or("").trim();
         let parts: Vec<&str> = text.split_whitespace().collect();
         if parts.len() != count {
-            let want = if count == 1 { "one number".to_string() } else { format!("{count} numbers") };
+            let want = if count == 1 {
+                "one number".to_string()
+            } else {
+                format!("{count} numbers")
+            };
             return Err(self.err(node, field, format!("= {text:?}: expected {want}")));
         }
         parts
@@ -290,7 +309,10 @@ impl Reader {
                     Some(p) => at.pose(p, "pose")?,
                     None => Transform::IDENTITY,
                 };
-                let base = match pose_node.and_then(|p| p.attribute("relative_to")).filter(|r| *r != "__model__") {
+                let base = match pose_node
+                    .and_then(|p| p.attribute("relative_to"))
+                    .filter(|r| *r != "__model__")
+                {
                     None => Some(Transform::IDENTITY),
                     Some(r) => poses.get(r).copied(),
                 };
@@ -361,9 +383,17 @@ impl Reader {
                 ),
             )
         })?;
-        let target_file = if target.is_dir() { model_config_sdf(&target)? } else { target };
+        let target_file = if target.is_dir() {
+            model_config_sdf(&target)?
+        } else {
+            target
+        };
         if depth + 1 > MAX_INCLUDE_DEPTH || self.stack.iter().any(|p| *p == target_file) {
-            return Err(at.err(uri_node, "uri", format!("= {uri:?}: includes itself (an include cycle)")));
+            return Err(at.err(
+                uri_node,
+                "uri",
+                format!("= {uri:?}: includes itself (an include cycle)"),
+            ));
         }
         let included = self.read_model_file(&target_file, depth + 1)?;
         let placement = match child(inc, "pose") {
@@ -374,7 +404,10 @@ impl Reader {
         let prefix = if merge {
             String::new()
         } else {
-            let name = child(inc, "name").and_then(|n| n.text()).map(str::trim).unwrap_or(&included.name);
+            let name = child(inc, "name")
+                .and_then(|n| n.text())
+                .map(str::trim)
+                .unwrap_or(&included.name);
             format!("{name}::")
         };
         let rotation = placement.rotation;
@@ -457,7 +490,10 @@ impl Reader {
         };
         let mut collisions = Vec::new();
         for (k, c) in n.children().filter(|c| c.has_tag_name("collision")).enumerate() {
-            let cname = c.attribute("name").map(str::to_string).unwrap_or_else(|| format!("{name}/collision{k}"));
+            let cname = c
+                .attribute("name")
+                .map(str::to_string)
+                .unwrap_or_else(|| format!("{name}/collision{k}"));
             let pose = match child(c, "pose") {
                 Some(p) => at.pose(p, "collision/pose")?,
                 None => Transform::IDENTITY,
@@ -588,9 +624,9 @@ impl Reader {
                 let base = match p.attribute("relative_to") {
                     None => child_pose,
                     Some("__model__") => Transform::IDENTITY,
-                    Some(r) => *poses
-                        .get(r)
-                        .ok_or_else(|| at.err(p, "pose relative_to", format!("= {r:?}: names no link of this model")))?,
+                    Some(r) => *poses.get(r).ok_or_else(|| {
+                        at.err(p, "pose relative_to", format!("= {r:?}: names no link of this model"))
+                    })?,
                 };
                 base.compose(&local)
             }
@@ -675,7 +711,13 @@ impl Reader {
             });
         }
         if top.links.is_empty() {
-            return Err(ModelError::Invalid(invalid(file, 1, &format!("<model name=\"{}\">", top.name), "", "has no <link>")));
+            return Err(ModelError::Invalid(invalid(
+                file,
+                1,
+                &format!("<model name=\"{}\">", top.name),
+                "",
+                "has no <link>",
+            )));
         }
         Ok(urdf_rs::Robot {
             name: top.name.clone(),

@@ -95,7 +95,10 @@ impl Lines {
     /// The lines of every `<link>` and `<joint>` of `doc` (and their `<inertia>`), named `file`.
     pub fn of_document(doc: &Document, file: &str) -> Lines {
         let mut lines = Lines::default();
-        for n in doc.descendants().filter(|n| n.has_tag_name("link") || n.has_tag_name("joint")) {
+        for n in doc
+            .descendants()
+            .filter(|n| n.has_tag_name("link") || n.has_tag_name("joint"))
+        {
             let Some(name) = n.attribute("name") else { continue };
             let key = (n.tag_name().name().to_string(), name.to_string());
             lines
@@ -605,7 +608,11 @@ impl<'a> Loader<'a> {
         // Gazebo's motor plugins spin the rotor link at ω / rotorVelocitySlowdownSim, so the
         // angular momentum they simulate is the link's moment about the axis / slowdown (RotorS
         // scales the rotor link's inertia up by that factor for the solver's sake).
-        let slowdown = number("rotorVelocitySlowdownSim", false, Some(plugins::DEFAULT_ROTOR_VELOCITY_SLOWDOWN))?;
+        let slowdown = number(
+            "rotorVelocitySlowdownSim",
+            false,
+            Some(plugins::DEFAULT_ROTOR_VELOCITY_SLOWDOWN),
+        )?;
         let inertia_kg_m2 = match ext.rotor_inertia {
             // Checked where it is read, with its line.
             Some(j) => j,
