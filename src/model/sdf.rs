@@ -152,12 +152,13 @@ struct At<'a> {
 
 impl At<'_> {
     fn err(&self, node: Node, field: &str, message: impl Into<String>) -> ModelError {
+        let message: String = message.into();
         ModelError::Invalid(invalid(
             self.file,
             line_of(self.doc, node),
             &self.element,
             field,
-            &message.into(),
+            message,
         ))
     }
 
@@ -388,7 +389,7 @@ impl Reader {
         } else {
             target
         };
-        if depth + 1 > MAX_INCLUDE_DEPTH || self.stack.iter().any(|p| *p == target_file) {
+        if depth + 1 > MAX_INCLUDE_DEPTH || self.stack.contains(&target_file) {
             return Err(at.err(
                 uri_node,
                 "uri",
