@@ -18,7 +18,7 @@ use crate::math::{Mat3, Transform, Vec3};
 use crate::shape::{load_mesh, Geometry, PlacedShape};
 
 /// Loads and validates a multirotor: a URDF file, or an SDF file / Gazebo model directory
-/// (`model.config`), read as [`super::sdf`] describes.
+/// (`model.config`), read as docs/sdf.md describes.
 pub fn load_vehicle(path: &Path) -> Result<VehicleModel, ModelError> {
     load(path, true)
 }
