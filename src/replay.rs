@@ -11,6 +11,7 @@
 //! after every step; base link position and velocity in world ENU, attitude quaternion
 //! body → world (w, x, y, z), body rates FLU, actual rotor speeds (rad/s). Numbers are written
 //! in Rust's shortest round-trip form, so the file is exact.
+#![warn(missing_docs)]
 
 use std::io::Write;
 use std::path::Path;
@@ -20,24 +21,52 @@ use thiserror::Error;
 use crate::sim::{Sim, SimError, StepOutcome};
 use crate::time::step_at_or_after;
 
+/// Why a replay failed.
 #[derive(Debug, Error)]
 pub enum ReplayError {
+    /// The command file could not be read.
     #[error("{file}: cannot read: {source}")]
-    Read { file: String, source: std::io::Error },
+    Read {
+        /// The command file.
+        file: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The command file is not a valid command CSV.
     #[error("{file}:{line}: {message}")]
-    Format { file: String, line: u64, message: String },
+    Format {
+        /// The command file.
+        file: String,
+        /// 1-based line of the offending row (1: the header; 0 if unknown).
+        line: u64,
+        /// What is wrong with it.
+        message: String,
+    },
+    /// The state file could not be written.
     #[error("{file}: cannot write: {source}")]
-    Write { file: String, source: std::io::Error },
+    Write {
+        /// The output file.
+        file: String,
+        /// The I/O error.
+        source: std::io::Error,
+    },
+    /// The simulation refused a step.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// The state became non-finite.
     #[error("the simulation diverged (non-finite state) at t = {t} s; rows up to there were written")]
-    Diverged { t: f64 },
+    Diverged {
+        /// Simulated time of the divergence, s.
+        t: f64,
+    },
 }
 
 /// One command row: from `tick` on, hold `speeds`.
 #[derive(Debug, Clone, PartialEq)]
 pub struct CommandRow {
+    /// First physics step the row applies at (the first at or after its `t`).
     pub tick: u64,
+    /// Rotor speed commands in motor order, rad/s (not negative).
     pub speeds: Vec<f64>,
 }
 
@@ -51,6 +80,7 @@ pub fn read_commands(path: &Path, rotors: usize, dt_ns: u64) -> Result<Vec<Comma
     parse_commands(&text, &file, rotors, dt_ns)
 }
 
+/// Parses command CSV `text` (named `file` in errors) as [`read_commands`] does.
 pub fn parse_commands(text: &str, file: &str, rotors: usize, dt_ns: u64) -> Result<Vec<CommandRow>, ReplayError> {
     let err = |line: u64, message: String| ReplayError::Format {
         file: file.to_string(),

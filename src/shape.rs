@@ -1,6 +1,7 @@
 //! Collision geometry shared by vehicles (from URDF `<collision>`) and world obstacles, plus
 //! triangle-mesh loading from OBJ (tobj) and STL (stl_io). Sizes in metres; cylinders and
 //! capsules have their axis along local z, as in URDF.
+#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 
@@ -11,11 +12,19 @@ use crate::math::{Transform, Vec3};
 pub enum GeometryError {
     /// A size (named as in the files: `size.x`, `radius`, `length`) that is not positive.
     #[error("{field} = {value}: must be finite and positive")]
-    NotPositive { field: &'static str, value: f64 },
+    NotPositive {
+        /// The size's name.
+        field: &'static str,
+        /// Its value, m.
+        value: f64,
+    },
+    /// A mesh without a single triangle.
     #[error("mesh has no triangles")]
     NoTriangles,
+    /// A mesh vertex with a NaN or infinite coordinate.
     #[error("mesh has a non-finite vertex")]
     NonFiniteVertex,
+    /// A mesh triangle whose vertex index is out of range.
     #[error("mesh triangle refers to a missing vertex")]
     MissingVertex,
 }
@@ -23,18 +32,31 @@ pub enum GeometryError {
 /// Why a mesh file could not be loaded.
 #[derive(Debug, thiserror::Error)]
 pub enum MeshError {
+    /// The file's extension is neither `.obj` nor `.stl`.
     #[error("{}: unsupported mesh format {extension:?} (use .obj or .stl)", .path.display())]
-    Format { path: PathBuf, extension: String },
+    Format {
+        /// The mesh file.
+        path: PathBuf,
+        /// Its extension as found.
+        extension: String,
+    },
+    /// The file could not be opened or parsed.
     #[error("{}: cannot read {format}: {source}", .path.display())]
     Read {
+        /// The mesh file.
         path: PathBuf,
+        /// The format it was read as (`OBJ` or `STL`).
         format: &'static str,
+        /// The reader's error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
+    /// The file was read but is not a usable collision mesh.
     #[error("{}: {source}", .path.display())]
     Invalid {
+        /// The mesh file.
         path: PathBuf,
+        /// What is wrong with the mesh.
         #[source]
         source: GeometryError,
     },
@@ -45,24 +67,33 @@ pub enum MeshError {
 pub enum Geometry {
     /// Box with half extents along x, y, z (m).
     Box {
+        /// Half extents along x, y, z, m.
         half_extents: Vec3,
     },
+    /// Sphere about the local origin.
     Sphere {
+        /// Radius, m.
         radius: f64,
     },
     /// Cylinder about local z; `half_length` is half the full length (m).
     Cylinder {
+        /// Radius, m.
         radius: f64,
+        /// Half the full length, m.
         half_length: f64,
     },
     /// Capsule about local z; `half_length` is half the length of the cylindrical part (m).
     Capsule {
+        /// Radius of the cylinder and the hemispherical caps, m.
         radius: f64,
+        /// Half the length of the cylindrical part, m.
         half_length: f64,
     },
     /// Triangle mesh (already scaled), vertices in metres.
     Mesh {
+        /// Vertex positions in the local frame, m.
         vertices: Vec<Vec3>,
+        /// Triangles as indices into `vertices`.
         triangles: Vec<[u32; 3]>,
     },
 }
@@ -70,8 +101,11 @@ pub enum Geometry {
 /// A shape placed in a parent frame (vehicle body frame, or world for obstacles).
 #[derive(Debug, Clone, PartialEq)]
 pub struct PlacedShape {
+    /// The URDF collision's name (default `link/collisionK`) or the obstacle's name.
     pub name: String,
+    /// Pose of the shape's local frame in the parent frame.
     pub pose: Transform,
+    /// The shape in its local frame.
     pub geometry: Geometry,
 }
 

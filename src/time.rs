@@ -1,17 +1,29 @@
 //! Simulation time as integer ticks of a fixed physics step (no float accumulator, so time is
 //! exact and identical in every process), and checks that other rates divide the physics rate.
+#![warn(missing_docs)]
 
 use thiserror::Error;
 
 /// Nanoseconds per second.
 pub const NS_PER_S: u64 = 1_000_000_000;
 
+/// Why a step length or a rate does not fit the integer physics clock.
 #[derive(Debug, Error, PartialEq)]
 pub enum TimeError {
+    /// A physics step that is not a positive whole number of nanoseconds.
     #[error("step {dt_s} s is not a positive whole number of nanoseconds")]
-    BadStep { dt_s: f64 },
+    BadStep {
+        /// The step as given, s.
+        dt_s: f64,
+    },
+    /// A rate whose period is not a whole number (at least 1) of physics steps.
     #[error("rate {rate_hz} Hz does not divide the physics rate {physics_hz} Hz into whole steps")]
-    NotADivisor { rate_hz: f64, physics_hz: f64 },
+    NotADivisor {
+        /// The rate as given, Hz.
+        rate_hz: f64,
+        /// The physics rate, Hz.
+        physics_hz: f64,
+    },
 }
 
 /// Converts a step length in seconds into whole nanoseconds, refusing steps that are not.

@@ -2,6 +2,7 @@
 //! the gyro-integrated attitude (no bias estimation, so it drifts), and barometric altitude
 //! replacing the integrated height. Selectable as `--estimator dead-reckoning` so the drift
 //! can be seen beside the EKF's errors; aligned like the EKF (accelerometer + magnetometer).
+#![warn(missing_docs)]
 
 use super::ekf::align::Alignment;
 use super::ekf::filter::{propagate, ImuDelta, Nominal};
@@ -11,6 +12,7 @@ use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEst
 use crate::sensors::baro::altitude_from_pressure;
 use crate::sensors::SensorConfig;
 
+/// The dead-reckoning estimator of one vehicle (module docs).
 #[derive(Debug, Clone)]
 pub struct DeadReckoning {
     gravity_w: Vec3,
@@ -22,6 +24,8 @@ pub struct DeadReckoning {
 }
 
 impl DeadReckoning {
+    /// An estimator for a vehicle with sensors `cfg` (home altitude, Earth field) under gravity
+    /// `gravity_w` (world ENU, m/s²), waiting to align.
     pub fn new(cfg: &SensorConfig, gravity_w: Vec3) -> Self {
         DeadReckoning {
             gravity_w,

@@ -1,3 +1,6 @@
+//! Errors of loading a vehicle model: I/O, XML syntax, URDF structure, a bad field.
+#![warn(missing_docs)]
+
 use std::fmt;
 
 use thiserror::Error;
@@ -7,21 +10,36 @@ use thiserror::Error;
 /// `models/x.urdf:57: <plugin name="rotor_0_model"> motorConstant = "-1": must be finite and positive`.
 #[derive(Debug, Error)]
 pub enum ModelError {
+    /// The model file could not be read.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The model file.
         file: String,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
+    /// The file is not well-formed XML.
     #[error("{file}:{line}:{col}: not well-formed XML: {message}")]
     Xml {
+        /// The model file.
         file: String,
+        /// 1-based line of the error.
         line: u32,
+        /// 1-based column of the error.
         col: u32,
+        /// The XML parser's message.
         message: String,
     },
+    /// The XML is not a URDF robot the URDF parser accepts.
     #[error("{file}: not a valid URDF: {message}")]
-    Urdf { file: String, message: String },
+    Urdf {
+        /// The model file.
+        file: String,
+        /// The URDF parser's message.
+        message: String,
+    },
+    /// A field has a bad value.
     #[error("{0}")]
     Invalid(Invalid),
 }
@@ -29,11 +47,15 @@ pub enum ModelError {
 /// A field with a bad value, located in the file.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Invalid {
+    /// The model file.
     pub file: String,
+    /// 1-based line of the element, when known.
     pub line: Option<u32>,
     /// Element, as written in the file, e.g. `<joint name="rotor_0_joint">`.
     pub element: String,
+    /// Attribute or child path within the element, e.g. `motorConstant` (may be empty).
     pub field: String,
+    /// Why the value is refused (starting `= value` when it quotes it).
     pub message: String,
 }
 

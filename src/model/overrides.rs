@@ -1,12 +1,15 @@
 //! Per-vehicle parameter overrides from a world file (`[vehicles.overrides]`), applied to a
 //! loaded model to give the world its own copy. Values replace the URDF's for every rotor;
 //! `*_scale` factors multiply (Monte-Carlo mismatch studies).
+#![warn(missing_docs)]
 
 use serde::Deserialize;
 
 use super::VehicleModel;
 use crate::math::{Mat3, Vec3};
 
+/// `[vehicles.overrides]` (and `[vehicles.mismatch]`): replacements and scale factors of a
+/// model's parameters; `None` keeps the model's value.
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ModelOverrides {
@@ -24,8 +27,9 @@ pub struct ModelOverrides {
     pub motor_constant_scale: Option<f64>,
     /// Reaction torque per thrust, m.
     pub moment_constant: Option<f64>,
-    /// Motor lag up / down, s.
+    /// Motor lag time constant while speeding up, s.
     pub time_constant_up: Option<f64>,
+    /// Motor lag time constant while slowing down, s.
     pub time_constant_down: Option<f64>,
     /// Rotor speed limit, rad/s.
     pub max_rot_velocity: Option<f64>,
@@ -39,17 +43,26 @@ pub struct ModelOverrides {
     pub linear_drag: Option<[f64; 3]>,
     /// Angular damping per body axis, N m/(rad/s)².
     pub angular_drag: Option<[f64; 3]>,
+    /// `[vehicles.overrides.effects]`: switches of the modelled physical effects.
     pub effects: Option<EffectOverrides>,
 }
 
+/// `[vehicles.overrides.effects]`: switches the model's physical effects on or off (`None`
+/// keeps the model's setting; see `Effects`).
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EffectOverrides {
+    /// First-order motor lag (off: rotor speed follows the command at once).
     pub motor_lag: Option<bool>,
+    /// Rotor drag (blade flapping / induced drag) against the hub's in-plane air velocity.
     pub rotor_drag: Option<bool>,
+    /// Rotor rolling moment from the hub's in-plane air velocity.
     pub rolling_moment: Option<bool>,
+    /// Rotor gyroscopic torque and the reaction to rotor acceleration.
     pub rotor_gyroscopic: Option<bool>,
+    /// Body linear drag against the air-relative velocity.
     pub body_drag: Option<bool>,
+    /// Body angular damping.
     pub angular_drag: Option<bool>,
     /// m/s; 0 switches the effect off.
     pub axial_thrust_loss_speed: Option<f64>,
@@ -58,7 +71,9 @@ pub struct EffectOverrides {
 /// A rejected override: the field (as written in the world file) and why.
 #[derive(Debug, Clone, PartialEq)]
 pub struct OverrideError {
+    /// Key below `overrides`, e.g. `mass` or `effects.axial_thrust_loss_speed`.
     pub field: &'static str,
+    /// Why the value is refused.
     pub message: String,
 }
 
@@ -86,6 +101,7 @@ fn check3(field: &'static str, v: [f64; 3], allow_zero: bool) -> Result<Vec3, Ov
 }
 
 impl ModelOverrides {
+    /// No override is set (the model is used as loaded).
     pub fn is_empty(&self) -> bool {
         *self == ModelOverrides::default()
     }

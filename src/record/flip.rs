@@ -18,6 +18,7 @@
 //! figure reported before hover-to-hover metrics), from 360° to back in hover (re-stabilise) and
 //! the whole flip from start to back in hover. Solve times are wall-clock figures and kept apart
 //! (`timing`): everything else is deterministic.
+#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 
@@ -36,12 +37,18 @@ pub const HOVER_HELD_S: f64 = 0.2;
 /// One full turn, rad.
 const TURN_RAD: f64 = 2.0 * std::f64::consts::PI;
 
+/// The optimiser's work during a flip's window (solve times are wall clock, not reproducible).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FlipTiming {
+    /// Ticks that carried an optimiser solve (iterations or a solve time).
     pub mpc_solves: u64,
+    /// Median iterations per solve.
     pub iterations_median: f64,
+    /// Most iterations of a solve.
     pub iterations_max: f64,
+    /// Median solve time, µs (wall clock).
     pub solve_time_median_us: f64,
+    /// Longest solve time, µs (wall clock).
     pub solve_time_max_us: f64,
 }
 
@@ -58,6 +65,7 @@ pub enum FlipFailure {
 }
 
 impl FlipFailure {
+    /// The failure in a few words, for reports.
     pub fn describe(self) -> &'static str {
         match self {
             FlipFailure::NeverTurned => "never turned 360 deg",
@@ -73,8 +81,10 @@ impl std::fmt::Display for FlipFailure {
     }
 }
 
+/// The hover-to-hover metrics of one vehicle's flip (module docs).
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct FlipReport {
+    /// Name of the vehicle.
     pub vehicle: String,
     /// The roll passed 360° and the vehicle was back in hover (held 0.2 s).
     pub completed: bool,
@@ -111,6 +121,7 @@ pub struct FlipReport {
     pub timing: FlipTiming,
 }
 
+/// Accumulates a [`FlipReport`] tick by tick from ground truth and the phase messages.
 #[derive(Debug, Clone)]
 pub struct FlipTracker {
     vehicle: String,
@@ -156,6 +167,7 @@ fn in_flip_phases(phase: u32) -> bool {
 }
 
 impl FlipTracker {
+    /// A tracker for vehicle `vehicle`, before any flip.
     pub fn new(vehicle: &str) -> Self {
         FlipTracker {
             vehicle: vehicle.into(),

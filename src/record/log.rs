@@ -7,6 +7,7 @@
 //! cmd1..cmd<n>,r1..r<n>,phase,cum_roll,adaptive_gain,iterations` (n = the most rotors of any
 //! vehicle; absent slots empty). Optimiser solve times (wall clock, so not reproducible) go to
 //! `timing.csv` beside the log: `tick,t,vehicle,solve_us`.
+#![warn(missing_docs)]
 
 use std::fs::File;
 use std::io::{BufWriter, Write};
@@ -14,6 +15,7 @@ use std::path::{Path, PathBuf};
 
 use crate::messages::{ActuatorMotors, FlightPhase, SensorFrame, VehicleStateEstimate};
 
+/// An open run log (`log.csv`) and its `timing.csv`.
 pub struct RunLog {
     out: BufWriter<File>,
     timing: Option<BufWriter<File>>,
@@ -24,6 +26,8 @@ pub struct RunLog {
 }
 
 impl RunLog {
+    /// Creates the log at `path` (and its timing file beside it) for vehicles `vehicle_names`,
+    /// with `max_rotors` command and speed columns; writes the headers.
     pub fn create(path: &Path, vehicle_names: &[String], max_rotors: usize) -> std::io::Result<RunLog> {
         let mut out = BufWriter::new(File::create(path)?);
         let mut header = String::from("tick,t,vehicle,px,py,pz,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,est_px,est_py,est_pz,est_vx,est_vy,est_vz,est_qw,est_qx,est_qy,est_qz,est_health");
@@ -49,10 +53,14 @@ impl RunLog {
         })
     }
 
+    /// The log file.
     pub fn path(&self) -> &Path {
         &self.path
     }
 
+    /// Writes the row of vehicle number `vehicle` for one control tick: truth from `frame`'s
+    /// odometry, the estimate, the motor command and the phase (and a timing row if it carries
+    /// a solve time).
     pub fn record(
         &mut self,
         vehicle: usize,
@@ -129,6 +137,7 @@ impl RunLog {
         Ok(())
     }
 
+    /// Writes out every buffered row of both files.
     pub fn flush(&mut self) -> std::io::Result<()> {
         if let Some(t) = self.timing.as_mut() {
             t.flush()?;

@@ -1,11 +1,14 @@
 //! The run directory: every `run`, `sitl` and `batch` writes `runs/<scenario>-<UTC time>/`
 //! (or a directory the user names) with `summary.json`, `log.csv`, `recording.mcap` and
 //! `plots/*.png`.
+#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 
+/// A run's output directory and the names of the files in it.
 #[derive(Debug, Clone, PartialEq)]
 pub struct RunDir {
+    /// The directory.
     pub path: PathBuf,
 }
 
@@ -33,18 +36,22 @@ impl RunDir {
         Ok(RunDir { path })
     }
 
+    /// `summary.json`: the run's figures, machine-readable.
     pub fn summary(&self) -> PathBuf {
         self.path.join("summary.json")
     }
 
+    /// `log.csv`: one row per vehicle per control tick ([`super::log`]).
     pub fn log(&self) -> PathBuf {
         self.path.join("log.csv")
     }
 
+    /// `recording.mcap`: every topic, for Foxglove.
     pub fn mcap(&self) -> PathBuf {
         self.path.join("recording.mcap")
     }
 
+    /// `plots/`: the PNG plots.
     pub fn plots(&self) -> PathBuf {
         self.path.join("plots")
     }

@@ -3,6 +3,7 @@
 //!
 //! p = p₀ (1 − h/44330)^5.255, T = 15 − 0.0065 h (°C): the SPEC.md §5 formula
 //! h = 44330 (1 − (p/p₀)^(1/5.255)) inverts it exactly ([`altitude_from_pressure`]).
+#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 
@@ -31,6 +32,7 @@ pub fn altitude_from_pressure(p_pa: f64) -> f64 {
     H_SCALE_M * (1.0 - (p_pa / P0_PA).powf(1.0 / EXPONENT))
 }
 
+/// Barometer with white noise and random-walk drift.
 #[derive(Debug, Clone)]
 pub struct Baro {
     noise_pa: f64,
@@ -50,6 +52,7 @@ impl Baro {
         }
     }
 
+    /// A reading (pressure, Pa; ISA temperature, °C) at `altitude_amsl_m` m above mean sea level.
     pub fn sample(&mut self, stamp: Stamp, timestamp_sample_ns: u64, altitude_amsl_m: f64) -> SensorBaro {
         let p = pressure_at(altitude_amsl_m) + self.drift_pa + gaussian(&mut self.rng) * self.noise_pa;
         self.drift_pa += gaussian(&mut self.rng) * self.drift_step_pa;

@@ -10,17 +10,21 @@
 //!   turn-on 0.196), GPS at 5 Hz with 120 ms delay.
 //! - `px4-x500`: PX4 gz x500 model IMU (gyro σ 1.8665e-4 rad/s and accel σ 1.86e-3 m/s² per
 //!   250 Hz sample, dynamic bias σ 3.8785e-5 / 6e-3 with τ 1000 / 300 s), baro σ 0.01 Pa.
+#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 
 use super::geo::Home;
 use super::noise::ChannelNoise;
 
+/// Accelerometer and gyroscope: publication rate, noise and range.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct ImuConfig {
     /// Publication (integration) rate, Hz; the IMU samples at the physics rate.
     pub rate_hz: f64,
+    /// Accelerometer noise and bias, m/s² (density m/s²/√Hz, random walk m/s³/√Hz).
     pub accel: ChannelNoise,
+    /// Gyroscope noise and bias, rad/s (density rad/s/√Hz, random walk rad/s²/√Hz).
     pub gyro: ChannelNoise,
     /// Measurement range, m/s² (per axis).
     pub accel_range: f64,
@@ -28,8 +32,10 @@ pub struct ImuConfig {
     pub gyro_range: f64,
 }
 
+/// Barometer: rate, white noise and drift of the ISA pressure reading.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BaroConfig {
+    /// Sample and publication rate, Hz.
     pub rate_hz: f64,
     /// White noise, Pa (1σ per sample).
     pub noise_pa: f64,
@@ -37,8 +43,10 @@ pub struct BaroConfig {
     pub drift_pa_per_sqrt_s: f64,
 }
 
+/// Magnetometer: rate, Earth field and noise.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MagConfig {
+    /// Sample and publication rate, Hz.
     pub rate_hz: f64,
     /// Earth field at home, world ENU, Gauss.
     pub field_enu_gauss: [f64; 3],
@@ -46,25 +54,33 @@ pub struct MagConfig {
     pub noise: ChannelNoise,
 }
 
+/// GNSS receiver: rate, delivery delay and white noise of position and velocity.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct GpsConfig {
     /// A receiver is fitted (false: no GPS messages at all).
     pub enabled: bool,
+    /// Measurement rate, Hz.
     pub rate_hz: f64,
     /// Time from measurement to publication, s (a whole number of physics steps).
     pub delay_s: f64,
     /// Position white noise (1σ), m.
     pub horizontal_noise_m: f64,
+    /// Altitude white noise (1σ), m.
     pub vertical_noise_m: f64,
     /// Velocity white noise (1σ), m/s.
     pub velocity_noise_m_s: f64,
 }
 
+/// Rangefinder: rate, valid range, noise and the body-fixed ray.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct RangefinderConfig {
+    /// A rangefinder is fitted (false: no range messages).
     pub enabled: bool,
+    /// Sample and publication rate, Hz.
     pub rate_hz: f64,
+    /// Shortest valid distance, m; nearer hits read as no return.
     pub min_distance_m: f64,
+    /// Longest valid distance, m; the ray is cast this far.
     pub max_distance_m: f64,
     /// White noise (1σ), m.
     pub noise_m: f64,
@@ -74,8 +90,10 @@ pub struct RangefinderConfig {
     pub direction_b: [f64; 3],
 }
 
+/// ESC telemetry: rate and noise of the reported rotor speeds.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct EscConfig {
+    /// Publication rate, Hz.
     pub rate_hz: f64,
     /// Rotor speed noise (1σ), rad/s.
     pub noise_rad_s: f64,
@@ -84,13 +102,21 @@ pub struct EscConfig {
 /// All sensors of one vehicle.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct SensorConfig {
+    /// Name of the preset the settings started from (one of [`SensorConfig::PRESETS`]).
     pub preset: String,
+    /// Geodetic position of the world origin (GPS and barometer altitude refer to it).
     pub home: Home,
+    /// Accelerometer and gyroscope.
     pub imu: ImuConfig,
+    /// Barometer.
     pub baro: BaroConfig,
+    /// Magnetometer.
     pub mag: MagConfig,
+    /// GNSS receiver.
     pub gps: GpsConfig,
+    /// Downward (by default) rangefinder.
     pub rangefinder: RangefinderConfig,
+    /// ESC rotor-speed telemetry.
     pub esc: EscConfig,
 }
 
@@ -98,8 +124,10 @@ pub struct SensorConfig {
 const ZURICH_FIELD_ENU_GAUSS: [f64; 3] = [0.0075, 0.2152, -0.4253];
 
 impl SensorConfig {
+    /// Names accepted by [`SensorConfig::preset`] (and `preset` in the world file).
     pub const PRESETS: [&'static str; 3] = ["thesis", "px4-iris-classic", "px4-x500"];
 
+    /// The named preset's settings (see the module docs); `None` for an unknown name.
     pub fn preset(name: &str) -> Option<SensorConfig> {
         let common_rangefinder = RangefinderConfig {
             enabled: true,
@@ -264,82 +292,129 @@ pub struct SensorsSection {
     pub preset: Option<String>,
     /// Latitude, longitude (deg) and altitude AMSL (m) of the world origin.
     pub home: Option<[f64; 3]>,
+    /// `[vehicles.sensors.imu]` overrides.
     #[serde(default)]
     pub imu: ImuSection,
+    /// `[vehicles.sensors.baro]` overrides.
     #[serde(default)]
     pub baro: BaroSection,
+    /// `[vehicles.sensors.mag]` overrides.
     #[serde(default)]
     pub mag: MagSection,
+    /// `[vehicles.sensors.gps]` overrides.
     #[serde(default)]
     pub gps: GpsSection,
+    /// `[vehicles.sensors.rangefinder]` overrides.
     #[serde(default)]
     pub rangefinder: RangefinderSection,
+    /// `[vehicles.sensors.esc]` overrides.
     #[serde(default)]
     pub esc: EscSection,
 }
 
+/// `[vehicles.sensors.imu]`: overrides of [`ImuConfig`] (`None`: keep the preset's).
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ImuSection {
+    /// Publication rate, Hz.
     pub rate: Option<f64>,
+    /// Accelerometer white-noise density, m/s²/√Hz.
     pub accel_noise_density: Option<f64>,
+    /// Accelerometer bias random walk, m/s³/√Hz.
     pub accel_random_walk: Option<f64>,
+    /// Accelerometer bias correlation time, s (inf: pure random walk).
     pub accel_bias_correlation_time: Option<f64>,
+    /// Accelerometer turn-on bias (1σ), m/s².
     pub accel_turn_on_bias_sigma: Option<f64>,
+    /// Accelerometer range per axis, m/s².
     pub accel_range: Option<f64>,
+    /// Gyroscope white-noise density, rad/s/√Hz.
     pub gyro_noise_density: Option<f64>,
+    /// Gyroscope bias random walk, rad/s²/√Hz.
     pub gyro_random_walk: Option<f64>,
+    /// Gyroscope bias correlation time, s (inf: pure random walk).
     pub gyro_bias_correlation_time: Option<f64>,
+    /// Gyroscope turn-on bias (1σ), rad/s.
     pub gyro_turn_on_bias_sigma: Option<f64>,
+    /// Gyroscope range per axis, rad/s.
     pub gyro_range: Option<f64>,
 }
 
+/// `[vehicles.sensors.baro]`: overrides of [`BaroConfig`].
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct BaroSection {
+    /// Rate, Hz.
     pub rate: Option<f64>,
+    /// White noise (1σ), Pa.
     pub noise: Option<f64>,
+    /// Random-walk drift, Pa/√s.
     pub drift: Option<f64>,
 }
 
+/// `[vehicles.sensors.mag]`: overrides of [`MagConfig`].
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct MagSection {
+    /// Rate, Hz.
     pub rate: Option<f64>,
+    /// Earth field, world ENU, Gauss.
     pub field: Option<[f64; 3]>,
+    /// White-noise density, Gauss/√Hz.
     pub noise_density: Option<f64>,
+    /// Bias random walk, Gauss/s/√Hz.
     pub random_walk: Option<f64>,
+    /// Bias correlation time, s (inf: pure random walk).
     pub bias_correlation_time: Option<f64>,
+    /// Turn-on bias (1σ), Gauss.
     pub turn_on_bias_sigma: Option<f64>,
 }
 
+/// `[vehicles.sensors.gps]`: overrides of [`GpsConfig`].
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GpsSection {
+    /// A receiver is fitted.
     pub enabled: Option<bool>,
+    /// Rate, Hz.
     pub rate: Option<f64>,
+    /// Measurement-to-delivery delay, s (at most 1 s).
     pub delay: Option<f64>,
+    /// Horizontal position noise (1σ), m.
     pub horizontal_noise: Option<f64>,
+    /// Vertical position noise (1σ), m.
     pub vertical_noise: Option<f64>,
+    /// Velocity noise (1σ), m/s.
     pub velocity_noise: Option<f64>,
 }
 
+/// `[vehicles.sensors.rangefinder]`: overrides of [`RangefinderConfig`].
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct RangefinderSection {
+    /// A rangefinder is fitted.
     pub enabled: Option<bool>,
+    /// Rate, Hz.
     pub rate: Option<f64>,
+    /// Shortest valid distance, m.
     pub min_distance: Option<f64>,
+    /// Longest valid distance, m.
     pub max_distance: Option<f64>,
+    /// White noise (1σ), m.
     pub noise: Option<f64>,
+    /// Ray origin, body frame, m.
     pub position: Option<[f64; 3]>,
+    /// Ray direction, body frame (any non-zero length).
     pub direction: Option<[f64; 3]>,
 }
 
+/// `[vehicles.sensors.esc]`: overrides of [`EscConfig`].
 #[derive(Debug, Clone, Default, PartialEq, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct EscSection {
+    /// Rate, Hz.
     pub rate: Option<f64>,
+    /// Rotor speed noise (1σ), rad/s.
     pub noise: Option<f64>,
 }
 

@@ -1,4 +1,5 @@
 //! ESC telemetry: the actual rotor speeds, optionally with noise.
+#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 
@@ -6,6 +7,7 @@ use super::config::EscConfig;
 use super::noise::gaussian;
 use crate::messages::{EscStatus, Stamp, MAX_ROTORS};
 
+/// ESC telemetry of every rotor of a vehicle.
 #[derive(Debug, Clone)]
 pub struct Esc {
     noise_rad_s: f64,
@@ -13,6 +15,7 @@ pub struct Esc {
 }
 
 impl Esc {
+    /// Telemetry as configured, drawing noise from `rng`.
     pub fn new(cfg: &EscConfig, rng: ChaCha8Rng) -> Self {
         Esc {
             noise_rad_s: cfg.noise_rad_s,
@@ -20,6 +23,7 @@ impl Esc {
         }
     }
 
+    /// A report of the rotor speeds (rad/s, motor order; noisy, never negative) and failed rotors.
     pub fn sample(&mut self, stamp: Stamp, speeds: &[f64], failed: &[bool]) -> EscStatus {
         let mut rotor_speed_rad_s = [0.0; MAX_ROTORS];
         let mut failed_bits = 0;

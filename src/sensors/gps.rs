@@ -1,6 +1,7 @@
 //! GNSS receiver: position (geodetic about the home point) and ENU velocity with white noise,
 //! delivered `delay` after measurement through a delay buffer — the message carries the
 //! measurement time in `timestamp_sample_ns`, as PX4's `sensor_gps` does.
+#![warn(missing_docs)]
 
 use std::collections::VecDeque;
 
@@ -12,6 +13,7 @@ use super::noise::gaussian;
 use crate::math::Vec3;
 use crate::messages::{SensorGps, Stamp};
 
+/// GNSS receiver with white noise and a delivery delay.
 #[derive(Debug, Clone)]
 pub struct Gps {
     cfg: GpsConfig,
@@ -23,6 +25,7 @@ pub struct Gps {
 }
 
 impl Gps {
+    /// A receiver reporting about `home`, delivering fixes `delay_ns` ns after measurement.
     pub fn new(cfg: &GpsConfig, home: Home, delay_ns: u64, rng: ChaCha8Rng) -> Self {
         Gps {
             cfg: cfg.clone(),

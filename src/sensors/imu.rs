@@ -5,6 +5,7 @@
 //! The true specific force of a step is f = Rᵀ(ā − g), with ā the mean acceleration of the
 //! centre of mass over the step (contact impulses included) and R the attitude at mid-step; the
 //! true rate is the mean body rate that turns q⁻ into q⁺, log(q⁻⁻¹ q⁺)/dt.
+#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 
@@ -13,6 +14,7 @@ use super::noise::NoisyChannel;
 use crate::math::{Quat, Vec3};
 use crate::messages::{Stamp, VehicleImu};
 
+/// Accelerometer and gyroscope with their noise, bias and the running integrals.
 #[derive(Debug, Clone)]
 pub struct Imu {
     accel: NoisyChannel,
@@ -32,10 +34,13 @@ pub struct Imu {
 /// The true motion of one physics step.
 #[derive(Debug, Clone, Copy)]
 pub struct StepMotion {
+    /// Attitude at the start of the step, body → world.
     pub q_before: Quat,
+    /// Attitude at the end of the step, body → world.
     pub q_after: Quat,
     /// Mean acceleration of the centre of mass over the step, world, m/s².
     pub accel_w: Vec3,
+    /// Gravity, world ENU, m/s².
     pub gravity_w: Vec3,
 }
 
@@ -64,6 +69,7 @@ fn saturate(v: &Vec3, range: f64, bit0: u32, clipping: &mut u32) -> Vec3 {
 }
 
 impl Imu {
+    /// An IMU sampled every `dt_s` s (the physics step); draws the turn-on biases from `rng`.
     pub fn new(cfg: &ImuConfig, dt_s: f64, mut rng: ChaCha8Rng) -> Self {
         Imu {
             accel: NoisyChannel::new(&cfg.accel, dt_s, &mut rng),

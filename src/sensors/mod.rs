@@ -28,17 +28,24 @@ use noise::{stream, SensorKind};
 /// What the sensors need to know about a vehicle after a physics step.
 #[derive(Debug, Clone, Copy)]
 pub struct VehicleTruth<'a> {
+    /// Base link origin, world ENU, m.
     pub position_w: Vec3,
+    /// Velocity of the base link origin, world ENU, m/s.
     pub velocity_w: Vec3,
+    /// Attitude, body (FLU) → world (ENU).
     pub q_wb: Quat,
+    /// Body rates, body FLU, rad/s.
     pub omega_b: Vec3,
     /// Mean acceleration of the centre of mass over the last step, world, m/s².
     pub accel_w: Vec3,
+    /// Actual rotor speeds in motor order, rad/s.
     pub rotor_speeds: &'a [f64],
+    /// Per rotor in motor order: failed by a `motor_failure` event.
     pub failed: &'a [bool],
 }
 
 impl VehicleTruth<'_> {
+    /// The ground-truth odometry message of this state, stamped `stamp`.
     pub fn odometry(&self, stamp: Stamp) -> VehicleOdometry {
         let q = self.q_wb;
         VehicleOdometry {
@@ -63,6 +70,8 @@ struct Periods {
     esc: u64,
 }
 
+/// Every sensor of one vehicle with its sampling schedule and the readings waiting for the
+/// next control frame.
 #[derive(Debug, Clone)]
 pub struct SensorSuite {
     dt_ns: u64,

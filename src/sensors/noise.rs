@@ -8,6 +8,7 @@
 //!
 //! Every sensor owns one seeded ChaCha stream ([`stream`]), so adding or removing a sensor never
 //! changes another's samples.
+#![warn(missing_docs)]
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;
@@ -32,18 +33,26 @@ pub fn stream(world_seed: u64, vehicle: &str, sensor: SensorKind) -> ChaCha8Rng 
 /// Stream numbers of the sensor kinds (never renumber: it would change every run).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum SensorKind {
+    /// Accelerometer and gyroscope.
     Imu = 1,
+    /// Barometer.
     Baro = 2,
+    /// Magnetometer.
     Mag = 3,
+    /// GNSS receiver.
     Gps = 4,
+    /// Rangefinder.
     Rangefinder = 5,
+    /// ESC telemetry.
     Esc = 6,
 }
 
+/// One standard normal draw.
 pub fn gaussian(rng: &mut ChaCha8Rng) -> f64 {
     StandardNormal.sample(rng)
 }
 
+/// Three independent standard normal draws (x, y, z in that order).
 pub fn gaussian3(rng: &mut ChaCha8Rng) -> Vec3 {
     Vec3::new(gaussian(rng), gaussian(rng), gaussian(rng))
 }
@@ -62,6 +71,7 @@ pub struct ChannelNoise {
 }
 
 impl ChannelNoise {
+    /// A noiseless, bias-free channel.
     pub const NONE: ChannelNoise = ChannelNoise {
         noise_density: 0.0,
         random_walk: 0.0,
@@ -73,6 +83,7 @@ impl ChannelNoise {
 /// A three-axis channel's evolving bias and its per-sample constants.
 #[derive(Debug, Clone, PartialEq)]
 pub struct NoisyChannel {
+    /// Current bias, per axis, in the channel's unit.
     pub bias: Vec3,
     sigma_white: f64,
     phi: f64,

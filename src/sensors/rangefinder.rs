@@ -1,5 +1,6 @@
 //! Rangefinder: distance along a body-fixed ray (default straight down) to the first collider
 //! of the world (the vehicle's own excluded), within [min, max] and with white noise.
+#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 
@@ -8,6 +9,7 @@ use super::noise::gaussian;
 use crate::math::{Quat, Vec3};
 use crate::messages::{SensorRange, Stamp};
 
+/// A single-ray rangefinder with white noise.
 #[derive(Debug, Clone)]
 pub struct Rangefinder {
     cfg: RangefinderConfig,
@@ -16,6 +18,7 @@ pub struct Rangefinder {
 }
 
 impl Rangefinder {
+    /// A rangefinder as configured (direction normalised), drawing noise from `rng`.
     pub fn new(cfg: &RangefinderConfig, rng: ChaCha8Rng) -> Self {
         Rangefinder {
             cfg: cfg.clone(),
@@ -32,6 +35,7 @@ impl Rangefinder {
         )
     }
 
+    /// Longest valid distance, m: how far the ray is cast.
     pub fn max_distance(&self) -> f64 {
         self.cfg.max_distance_m
     }

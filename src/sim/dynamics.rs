@@ -6,6 +6,7 @@
 //!
 //! and the integrators of one free-flight step (RK4) and of one step in contact (symplectic
 //! Euler, for rapier's contact solve).
+#![warn(missing_docs)]
 
 use nalgebra::Quaternion;
 
@@ -26,7 +27,9 @@ pub struct Accel {
 /// Everything the model needs besides the vehicle's own state.
 #[derive(Debug, Clone, Copy)]
 pub struct Surroundings {
+    /// Gravity, world ENU, m/s².
     pub gravity_w: Vec3,
+    /// Wind (velocity of the air), world ENU, m/s.
     pub wind_w: Vec3,
     /// External force at the centre of mass (scripted pushes), world, N.
     pub external_force_w: Vec3,
@@ -35,9 +38,13 @@ pub struct Surroundings {
 /// Rigid-body state of the centre of mass.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct BodyState {
+    /// Centre-of-mass position, world ENU, m.
     pub p_com_w: Vec3,
+    /// Centre-of-mass velocity, world ENU, m/s.
     pub v_com_w: Vec3,
+    /// Attitude, body (FLU) → world (ENU).
     pub q_wb: Quat,
+    /// Body rates, body FLU, rad/s.
     pub omega_b: Vec3,
 }
 

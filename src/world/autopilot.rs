@@ -11,6 +11,7 @@
 //! curve = "linear_speed"    # or "linear_thrust"
 //! bind = "127.0.0.1:9002"   # UDP address the bridge listens on
 //! ```
+#![warn(missing_docs)]
 
 use std::net::SocketAddr;
 
@@ -54,9 +55,13 @@ pub struct AutopilotSection {
 pub struct AutopilotConfig {
     /// 1-based servo output per rotor in motor order; None: derive from the rotor table.
     pub channels: Option<Vec<usize>>,
+    /// PWM at which a rotor is commanded to stop, µs.
     pub pwm_min_us: f64,
+    /// PWM at which a rotor is commanded to its speed limit, µs (above `pwm_min_us`).
     pub pwm_max_us: f64,
+    /// Throttle → rotor speed curve.
     pub curve: ThrottleCurve,
+    /// UDP address the ArduPilot bridge listens on; None: the bridge's default.
     pub bind: Option<SocketAddr>,
 }
 

@@ -1,3 +1,6 @@
+//! Errors of loading a world file: I/O, TOML syntax, a bad field, a bad vehicle model.
+#![warn(missing_docs)]
+
 use std::fmt;
 
 use thiserror::Error;
@@ -8,24 +11,36 @@ use crate::model::ModelError;
 /// known and name the field as a path (`vehicles[0].position`).
 #[derive(Debug, Error)]
 pub enum WorldError {
+    /// The world file could not be read.
     #[error("{file}: cannot read: {source}")]
     Io {
+        /// The world file.
         file: String,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
+    /// The file is not valid TOML or does not match the world file's schema.
     #[error("{file}:{line}:{col}: {message}")]
     Parse {
+        /// The world file.
         file: String,
+        /// 1-based line of the error (0: unknown).
         line: u32,
+        /// 1-based column of the error (0: unknown).
         col: u32,
+        /// The parser's message, prefixed with the field path when known.
         message: String,
     },
+    /// A field has a bad value.
     #[error("{0}")]
     Invalid(InvalidField),
+    /// A vehicle's model file (named by the field that refers to it) could not be loaded.
     #[error("{context}: {source}")]
     Model {
+        /// The world file field naming the model.
         context: InvalidField,
+        /// Why the model failed.
         #[source]
         source: Box<ModelError>,
     },
@@ -34,10 +49,13 @@ pub enum WorldError {
 /// A field of the world file with a bad value.
 #[derive(Debug, Clone, PartialEq)]
 pub struct InvalidField {
+    /// The world file.
     pub file: String,
+    /// 1-based line of the field, when known.
     pub line: Option<u32>,
     /// Path of the field, e.g. `physics.dt` or `vehicles[1].overrides.mass`.
     pub field: String,
+    /// Why the value is refused (starting `= value` when it quotes it); may be empty.
     pub message: String,
 }
 

@@ -1,6 +1,7 @@
 //! The world file as written (TOML, serde, unknown keys rejected). Units are in the field
 //! docs; `worlds/*.toml` show every section with comments. `compile` turns this into the
 //! immutable [`super::WorldModel`].
+#![warn(missing_docs)]
 
 use serde::Deserialize;
 
@@ -8,27 +9,37 @@ use crate::math::STANDARD_GRAVITY;
 use crate::model::ModelOverrides;
 use crate::sensors::SensorsSection;
 
+/// A world file as parsed, before validation: every section, each defaulted when absent.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WorldFile {
+    /// `[physics]`: step, gravity and seed.
     #[serde(default)]
     pub physics: PhysicsSection,
+    /// `[scenario]`: name, description and duration.
     #[serde(default)]
     pub scenario: ScenarioSection,
+    /// `[ground]`: the flat ground.
     #[serde(default)]
     pub ground: GroundSection,
+    /// `[wind]`: the constant wind.
     #[serde(default)]
     pub wind: WindSection,
+    /// `[[obstacles]]`: fixed (or scripted-moving) colliders.
     #[serde(default)]
     pub obstacles: Vec<ObstacleSection>,
+    /// `[[vehicles]]`: the simulated multirotors.
     #[serde(default)]
     pub vehicles: Vec<VehicleSection>,
+    /// `[[events]]`: scripted disturbances.
     #[serde(default)]
     pub events: Vec<EventSection>,
+    /// `[sitl]`: lockstep rate and command timeout.
     #[serde(default)]
     pub sitl: SitlSection,
 }
 
+/// `[sitl]`: how the world steps the estimator and controller in lockstep.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct SitlSection {
@@ -57,6 +68,7 @@ fn default_command_timeout() -> f64 {
     1.0
 }
 
+/// `[physics]`: physics step, gravity and master seed.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct PhysicsSection {
@@ -88,6 +100,7 @@ fn default_gravity() -> [f64; 3] {
     [0.0, 0.0, -STANDARD_GRAVITY]
 }
 
+/// `[scenario]`: what the run is called and how long it lasts.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ScenarioSection {
@@ -99,6 +112,7 @@ pub struct ScenarioSection {
     pub duration: Option<f64>,
 }
 
+/// `[ground]`: the flat ground half-space.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct GroundSection {
@@ -134,6 +148,7 @@ fn default_friction() -> f64 {
     0.8
 }
 
+/// `[wind]`: the constant wind before any scripted event.
 #[derive(Debug, Clone, Default, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct WindSection {
@@ -142,11 +157,13 @@ pub struct WindSection {
     pub velocity: [f64; 3],
 }
 
+/// One `[[obstacles]]` entry: a fixed collider with a shape, pose and contact material.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct ObstacleSection {
     /// Unique name; contact events and scripted events refer to it.
     pub name: String,
+    /// Geometry of the collider.
     pub shape: ShapeSection,
     /// Position of the shape's centre, world ENU, m.
     #[serde(default)]
@@ -154,8 +171,10 @@ pub struct ObstacleSection {
     /// Orientation, URDF roll-pitch-yaw, rad.
     #[serde(default)]
     pub rpy: [f64; 3],
+    /// Coulomb friction coefficient. Default 0.8.
     #[serde(default = "default_friction")]
     pub friction: f64,
+    /// Restitution 0..1. Default 0.
     #[serde(default)]
     pub restitution: f64,
 }
@@ -166,24 +185,33 @@ pub struct ObstacleSection {
 pub enum ShapeSection {
     /// Full extents x, y, z, m.
     Box {
+        /// Full extents along x, y, z, m.
         size: [f64; 3],
     },
+    /// A sphere about the obstacle's position.
     Sphere {
+        /// Radius, m.
         radius: f64,
     },
     /// Full length along z, m.
     Cylinder {
+        /// Radius, m.
         radius: f64,
+        /// Full length along z, m.
         length: f64,
     },
     /// Length of the cylindrical part along z, m.
     Capsule {
+        /// Radius of the cylinder and its hemispherical caps, m.
         radius: f64,
+        /// Length of the cylindrical part along z, m (the caps add a radius at each end).
         length: f64,
     },
     /// OBJ or STL file relative to the world file, scaled per axis.
     Mesh {
+        /// Mesh file (`.obj` or `.stl`), relative to the world file.
         file: String,
+        /// Scale per axis applied to the vertices. Default [1, 1, 1].
         #[serde(default = "unit_scale")]
         scale: [f64; 3],
     },
@@ -193,6 +221,7 @@ fn unit_scale() -> [f64; 3] {
     [1.0; 3]
 }
 
+/// One `[[vehicles]]` entry: the model file, initial state, overrides, sensors, mission and autopilot.
 #[derive(Debug, Clone, Deserialize)]
 #[serde(deny_unknown_fields)]
 pub struct VehicleSection {
@@ -217,6 +246,7 @@ pub struct VehicleSection {
     pub hover: bool,
     /// Initial rotor speeds in motor order, rad/s (instead of `hover`).
     pub rotor_speeds: Option<Vec<f64>>,
+    /// Replacements of the URDF's values for this world (`[vehicles.overrides]`).
     #[serde(default)]
     pub overrides: ModelOverrides,
     /// Differences of the flying vehicle from the model the estimator and controller are given
@@ -241,39 +271,67 @@ pub enum EventSection {
     /// Adds `velocity` (m/s, ENU) to the wind for `duration` s; `profile` "step" (default) or
     /// "one_minus_cosine" (v/2 (1 − cos 2πτ/T), the standard discrete gust).
     Gust {
+        /// Start time, s.
         t: f64,
+        /// Added wind velocity (peak, for "one_minus_cosine"), world ENU, m/s.
         velocity: [f64; 3],
+        /// Duration, s.
         duration: f64,
+        /// Shape of the gust in time.
         #[serde(default)]
         profile: GustProfile,
     },
     /// Sets the constant wind to `velocity` (m/s, ENU) from `t` on.
-    SetWind { t: f64, velocity: [f64; 3] },
+    SetWind {
+        /// Start time, s.
+        t: f64,
+        /// New constant wind, world ENU, m/s.
+        velocity: [f64; 3],
+    },
     /// External force (N, world ENU) at the vehicle's centre of mass for `duration` s.
     Push {
+        /// Start time, s.
         t: f64,
+        /// Name of the vehicle pushed.
         vehicle: String,
+        /// Force, world ENU, N.
         force: [f64; 3],
+        /// Duration, s.
         duration: f64,
     },
     /// Rotor `rotor` (motor number, 0-based) loses power: its command is forced to 0.
-    MotorFailure { t: f64, vehicle: String, rotor: usize },
+    MotorFailure {
+        /// Time of the failure, s.
+        t: f64,
+        /// Name of the vehicle.
+        vehicle: String,
+        /// Motor number of the failed rotor.
+        rotor: usize,
+    },
     /// Moves an obstacle to `position`/`rpy` over `duration` s (0: at once), linearly.
     MoveObstacle {
+        /// Start time, s.
         t: f64,
+        /// Name of the obstacle.
         obstacle: String,
+        /// Target position of the shape's centre, world ENU, m.
         position: [f64; 3],
+        /// Target orientation, URDF roll-pitch-yaw, rad (slerped on the way).
         #[serde(default)]
         rpy: [f64; 3],
+        /// Time to get there, s (0: at once).
         #[serde(default)]
         duration: f64,
     },
 }
 
+/// Time profile of a gust event.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Deserialize)]
 #[serde(rename_all = "snake_case")]
 pub enum GustProfile {
+    /// The full velocity for the whole duration (the default).
     #[default]
     Step,
+    /// v/2 (1 − cos 2πτ/T): rises from 0 to v at mid-duration and back to 0.
     OneMinusCosine,
 }

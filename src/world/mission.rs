@@ -1,5 +1,6 @@
 //! A vehicle's mission from the world file (`[vehicles.mission]`): what the controller's flight
 //! modes do — take off, hold, fly waypoints, flip, land. Distances in metres (world ENU).
+#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 
@@ -38,17 +39,26 @@ pub struct FlipSection {
 /// The compiled mission.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct MissionConfig {
+    /// Climb this far above the start first (starting on the ground), m; None: no takeoff.
     pub takeoff_altitude: Option<f64>,
+    /// Steady hover after takeoff and after each step, s.
     pub hold_s: f64,
+    /// Waypoints [x, y, z] flown in order, world ENU, m.
     pub waypoints: Vec<[f64; 3]>,
+    /// A waypoint counts as reached within this distance, m.
     pub acceptance_radius: f64,
+    /// The 360° roll after the waypoints; None: no flip.
     pub flip: Option<FlipConfig>,
+    /// Land at the end (touchdown detection, disarm).
     pub land: bool,
 }
 
+/// The compiled `[vehicles.mission.flip]`.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FlipConfig {
+    /// Altitude to climb to before flipping, world z, m; None: the current altitude + 2 m.
     pub altitude: Option<f64>,
+    /// Planned duration of the rotation, s.
     pub duration_s: f64,
 }
 

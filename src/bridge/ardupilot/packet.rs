@@ -7,11 +7,15 @@
 //! | 2 | u16 | frame_rate: physics steps per second ArduPilot wants (`SIM_RATE_HZ`) |
 //! | 4 | u32 | frame_count: +1 per reply ArduPilot accepted; 0 again after a restart |
 //! | 8 | u16 × 16 or × 32 | pwm: servo outputs 1…n, µs |
+#![warn(missing_docs)]
 
 use std::fmt;
 
+/// Magic of the 16-channel packet.
 pub const MAGIC_16: u16 = 18458;
+/// Magic of the 32-channel packet (ArduPilot built with `SERVO_32_ENABLE 1`).
 pub const MAGIC_32: u16 = 29569;
+/// Bytes before the PWM values: magic, frame rate, frame count.
 pub const HEADER_LEN: usize = 8;
 /// Bytes of the 16-channel packet.
 pub const LEN_16: usize = HEADER_LEN + 2 * 16;
@@ -21,7 +25,9 @@ pub const LEN_32: usize = HEADER_LEN + 2 * 32;
 /// One decoded servo packet.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct ServoPacket {
+    /// Physics steps per second ArduPilot wants (`SIM_RATE_HZ`), Hz; never 0.
     pub frame_rate_hz: u16,
+    /// +1 per reply ArduPilot accepted; 0 again after a restart.
     pub frame_count: u32,
     /// Servo outputs 1…16 or 1…32 (index 0 is servo 1), µs.
     pub pwm: Vec<u16>,
@@ -32,20 +38,28 @@ pub struct ServoPacket {
 pub enum PacketError {
     /// Shorter than the header, so not even the magic can be read.
     TooShort {
+        /// Bytes received.
         len: usize,
     },
+    /// The magic is neither [`MAGIC_16`] nor [`MAGIC_32`]: not ArduPilot's servo packet.
     WrongMagic {
+        /// The magic received.
         magic: u16,
+        /// Bytes received.
         len: usize,
     },
     /// The magic names a packet of `expected` bytes.
     WrongLength {
+        /// The magic received.
         magic: u16,
+        /// Bytes of the packet that magic names ([`LEN_16`] or [`LEN_32`]).
         expected: usize,
+        /// Bytes received.
         len: usize,
     },
     /// A frame rate of 0 Hz gives no time step.
     ZeroFrameRate {
+        /// The packet's frame count.
         frame_count: u32,
     },
 }

@@ -12,14 +12,18 @@
 //! - `MOT_THST_HOVER` = φ at the r that gives hover thrust (what hover learning would find);
 //! - roll/pitch rate gains: ArduPilot's defaults scaled by the ratio of a reference rate
 //!   authority to the vehicle's, so the rate loop keeps the bandwidth the defaults were tuned for.
+#![warn(missing_docs)]
 
 use super::mapping::{MappingError, MotorMap};
 use crate::model::VehicleModel;
 use crate::world::autopilot::ThrottleCurve;
 use crate::world::WorldModel;
 
+/// `MOT_SPIN_ARM`: actuator value (fraction of the PWM range) while armed and idle.
 pub const SPIN_ARM: f64 = 0.10;
+/// `MOT_SPIN_MIN`: lowest actuator value in flight (thrust demand 0).
 pub const SPIN_MIN: f64 = 0.15;
+/// `MOT_SPIN_MAX`: highest actuator value; 1, where the world's rotors saturate.
 pub const SPIN_MAX: f64 = 1.0;
 
 /// ArduCopter's default roll/pitch rate PID (AC_AttitudeControl_Multi): P, I, D.
@@ -34,19 +38,28 @@ pub const REFERENCE_RATE_AUTHORITY: f64 = 125.0;
 /// The estimates, with the figures they come from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ArduCopterParams {
+    /// `MOT_PWM_MIN`: the bridge's PWM at zero rotor speed, µs.
     pub pwm_min: f64,
+    /// `MOT_PWM_MAX`: the bridge's PWM at full rotor speed, µs.
     pub pwm_max: f64,
+    /// `MOT_SPIN_ARM` ([`SPIN_ARM`]).
     pub spin_arm: f64,
+    /// `MOT_SPIN_MIN` ([`SPIN_MIN`]).
     pub spin_min: f64,
+    /// `MOT_SPIN_MAX` ([`SPIN_MAX`]).
     pub spin_max: f64,
+    /// `MOT_THST_EXPO`: least-squares fit of ArduCopter's thrust curve to the world's (0..1).
     pub thrust_expo: f64,
+    /// `MOT_THST_HOVER`: thrust demand φ that holds hover.
     pub thrust_hover: f64,
     /// Actuator value (PWM fraction) that holds the vehicle in hover.
     pub hover_actuator: f64,
     /// Roll and pitch acceleration per unit rate-controller output, rad/s².
     pub rate_authority: [f64; 2],
-    /// Roll and pitch rate PID (P, I, D) and the input shaper's acceleration limit, cdeg/s².
+    /// Roll and pitch rate PID (P, I, D): `ATC_RAT_RLL_*`, `ATC_RAT_PIT_*`.
     pub rate_pid: [[f64; 3]; 2],
+    /// Roll and pitch input shaper's acceleration limit (`ATC_ACCEL_R_MAX`, `ATC_ACCEL_P_MAX`),
+    /// cdeg/s².
     pub accel_max_cdeg: [f64; 2],
 }
 

@@ -15,6 +15,7 @@
 //!
 //! A value that is not a number, or outside [0, 1], is a fault of the sender: the rotor gets the
 //! nearest valid command (0 for NaN) and the fault is reported (see [`ControlFault`]).
+#![warn(missing_docs)]
 
 use std::fmt;
 
@@ -30,6 +31,7 @@ pub const OUTPUTS: usize = 16;
 pub struct ControlMap {
     /// Per rotor in motor order: the 1-based PX4 output driving it.
     pub output_of_rotor: Vec<usize>,
+    /// Control value → rotor speed curve (the vehicle's `autopilot.curve`).
     pub curve: ThrottleCurve,
     /// Per rotor: its speed limit ω_max, rad/s.
     max_speed_rad_s: Vec<f64>,
@@ -39,9 +41,19 @@ pub struct ControlMap {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum ControlFault {
     /// NaN or infinite: the rotor is commanded to stop.
-    NotFinite { output: usize, value: f32 },
+    NotFinite {
+        /// The 1-based PX4 output.
+        output: usize,
+        /// The value received.
+        value: f32,
+    },
     /// Outside [0, 1]: clamped.
-    OutOfRange { output: usize, value: f32 },
+    OutOfRange {
+        /// The 1-based PX4 output.
+        output: usize,
+        /// The value received.
+        value: f32,
+    },
 }
 
 impl fmt::Display for ControlFault {

@@ -1,6 +1,7 @@
 //! MAVLink 2 over PX4's TCP connection, framed and parsed by the `mavlink` crate (common
 //! dialect). Reads are incremental: a read that times out keeps its partial frame for the next
 //! call, so the server can poll its clock and stop flag between bytes.
+#![warn(missing_docs)]
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};
@@ -40,6 +41,7 @@ impl Read for Counted {
 /// What one receive call found.
 #[derive(Debug)]
 pub enum Received {
+    /// A decoded message and the header it came with.
     Message(MavHeader, Box<MavMessage>),
     /// Nothing complete arrived within the poll time.
     Idle,
@@ -49,6 +51,7 @@ pub enum Received {
     Undecodable(String),
 }
 
+/// The MAVLink connection to one PX4 instance: incremental reader, writer, sequence numbers.
 pub struct Link {
     reader: MavlinkReader<Counted>,
     writer: TcpStream,
@@ -93,6 +96,7 @@ impl Link {
         })
     }
 
+    /// PX4's address (the remote end of the connection).
     pub fn peer(&self) -> SocketAddr {
         self.peer
     }

@@ -21,6 +21,7 @@
 //!   pitch columns scaled to an RMS of 1/√2 over the rotors that take part, yaw to a maximum of
 //!   1, as `ControlAllocationPseudoInverse` does);
 //! - `EKF2_GPS_DELAY`: the world's GPS delay.
+#![warn(missing_docs)]
 
 use nalgebra::{DMatrix, Vector3};
 
@@ -61,8 +62,11 @@ pub struct Px4Rotor {
 /// The estimates, with the figures they come from.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct Px4Params {
+    /// Control allocation geometry per PX4 motor (`CA_ROTOR*`), in PX4 motor order.
     pub rotors: Vec<Px4Rotor>,
+    /// `THR_MDL_FAC`: 1 for the `linear_speed` curve (thrust ∝ u²), 0 for `linear_thrust`.
     pub thrust_model_factor: f64,
+    /// `MPC_THR_HOVER` before clamping to PX4's range: weight / Σ kf ω_max².
     pub hover_thrust: f64,
     /// Control value u that hovers (every rotor alike).
     pub hover_control: f64,
@@ -70,6 +74,7 @@ pub struct Px4Params {
     pub authority: [f64; 3],
     /// `MC_ROLLRATE_K`, `MC_PITCHRATE_K`, `MC_YAWRATE_K`.
     pub rate_gain_factor: [f64; 3],
+    /// `EKF2_GPS_DELAY`: the world's GPS delay, ms.
     pub gps_delay_ms: f64,
 }
 

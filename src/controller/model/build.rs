@@ -1,5 +1,6 @@
 //! Building the controller model from a vehicle model (or the thesis's parameters), and its
 //! accessors.
+#![warn(missing_docs)]
 
 use super::*;
 
@@ -213,6 +214,7 @@ impl QuadModel {
         self
     }
 
+    /// How [`QuadModel::step`] integrates.
     pub fn integrator(&self) -> Integrator {
         self.integrator
     }
@@ -252,6 +254,7 @@ impl QuadModel {
         &self.torque_per_sq
     }
 
+    /// Which torque equations the model uses.
     pub fn layout(&self) -> TorqueLayout {
         self.layout
     }

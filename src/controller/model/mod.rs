@@ -58,6 +58,7 @@
 //!
 //! The analytic Jacobians are the exact derivatives of this discrete map (chain rule through
 //! every stage above; checked against central differences to ~1e-9 relative).
+#![warn(missing_docs)]
 
 mod build;
 mod euler;
@@ -108,14 +109,25 @@ type Row3Rot = SMatrix<f64, 3, 11>;
 /// Why a controller model could not be built.
 #[derive(Debug, Clone, PartialEq, Error)]
 pub enum ControllerModelError {
+    /// The vehicle does not have exactly 4 rotors.
     #[error("the controller model is for quadrotors: `{vehicle}` has {rotors} rotors, need exactly 4")]
-    RotorCount { vehicle: String, rotors: usize },
+    RotorCount {
+        /// Name of the vehicle.
+        vehicle: String,
+        /// Its number of rotors.
+        rotors: usize,
+    },
+    /// A parameter with a value the model cannot use.
     #[error("controller model parameter `{name}` = {value}: {why}")]
     BadParameter {
+        /// The parameter's name.
         name: &'static str,
+        /// Its value.
         value: f64,
+        /// What it must be.
         why: &'static str,
     },
+    /// The inertia tensor of the named vehicle has no inverse.
     #[error("inertia of `{0}` is not invertible")]
     SingularInertia(String),
 }

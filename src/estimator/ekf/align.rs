@@ -1,6 +1,7 @@
 //! Initial attitude from gravity and the Earth's field (TRIAD): the mean specific force over
 //! the first samples gives "up" in the body, the magnetometer gives north; valid at rest and in
 //! steady hover (where the accelerometer also reads +g up).
+#![warn(missing_docs)]
 
 use crate::math::{Mat3, Quat, Vec3};
 
@@ -26,19 +27,23 @@ pub struct Alignment {
     force_sum: Vec3,
     samples: usize,
     mag: Option<Vec3>,
+    /// Latest barometric altitude above home, m (world z): the filter's starting height.
     pub altitude: Option<f64>,
 }
 
 impl Alignment {
+    /// Adds one mean specific force sample (delta velocity / dt), body, m/s².
     pub fn add_imu(&mut self, specific_force_b: &Vec3) {
         self.force_sum += specific_force_b;
         self.samples += 1;
     }
 
+    /// Records the latest magnetometer reading, body, Gauss.
     pub fn add_mag(&mut self, field_b: &Vec3) {
         self.mag = Some(*field_b);
     }
 
+    /// Specific-force samples averaged so far.
     pub fn samples(&self) -> usize {
         self.samples
     }

@@ -6,37 +6,54 @@
 //! δx = [δp, δv, δθ, δb_g, δb_a] (15) with covariance P. Prediction uses IMU delta angle Δθ and
 //! delta velocity Δv over dt; updates are generic linearised measurements with a χ² gate and
 //! the Joseph-form covariance update.
+#![warn(missing_docs)]
 
 use nalgebra::{SMatrix, SVector};
 
 use crate::math::so3::{right_jacobian, skew};
 use crate::math::{Mat3, Quat, Vec3};
 
+/// Dimension of the error state δx = [δp, δv, δθ, δb_g, δb_a].
 pub const N: usize = 15;
+/// Offset of δp (world ENU, m) in the error state.
 pub const P: usize = 0;
+/// Offset of δv (world ENU, m/s) in the error state.
 pub const V: usize = 3;
+/// Offset of δθ (local attitude error, body, rad) in the error state.
 pub const TH: usize = 6;
+/// Offset of δb_g (gyro bias, body, rad/s) in the error state.
 pub const BG: usize = 9;
+/// Offset of δb_a (accelerometer bias, body, m/s²) in the error state.
 pub const BA: usize = 12;
 
+/// Error-state covariance P (N × N), in the units of the error-state blocks.
 pub type Cov = SMatrix<f64, N, N>;
 
 /// The nominal state.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Nominal {
+    /// Position, world ENU, m.
     pub p: Vec3,
+    /// Velocity, world ENU, m/s.
     pub v: Vec3,
+    /// Attitude, body → world.
     pub q: Quat,
+    /// Gyroscope bias, body, rad/s.
     pub bg: Vec3,
+    /// Accelerometer bias, body, m/s².
     pub ba: Vec3,
 }
 
 /// One IMU interval: integrals over `dt` ending at `t_end_ns`.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ImuDelta {
+    /// Simulation time at the end of the interval, ns.
     pub t_end_ns: u64,
+    /// Length of the interval, s.
     pub dt: f64,
+    /// Delta angle (integrated angular rate) over the interval, body, rad.
     pub dtheta: Vec3,
+    /// Delta velocity (integrated specific force) over the interval, body, m/s.
     pub dvel: Vec3,
     /// An axis saturated during the interval: the increments are not to be trusted fully.
     pub clipped: bool,
@@ -58,9 +75,13 @@ impl ImuDelta {
 /// Continuous noise of the IMU as the filter models it (densities, per √s).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ProcessNoise {
+    /// Accelerometer white-noise density, m/s²/√Hz (drives δv).
     pub accel_density: f64,
+    /// Gyroscope white-noise density, rad/s/√Hz (drives δθ).
     pub gyro_density: f64,
+    /// Accelerometer bias random walk, m/s³/√Hz.
     pub accel_bias_walk: f64,
+    /// Gyroscope bias random walk, rad/s²/√Hz.
     pub gyro_bias_walk: f64,
 }
 
@@ -172,18 +193,29 @@ pub const CLIPPED_VELOCITY_VAR: f64 = 0.25;
 /// Outcome of a measurement update.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Fusion {
-    Accepted { nis: f64 },
-    Rejected { nis: f64 },
+    /// The measurement passed the gate and was fused.
+    Accepted {
+        /// Normalised innovation squared yᵀ S⁻¹ y.
+        nis: f64,
+    },
+    /// The measurement failed the gate (or S was singular: `nis` infinite) and was not fused.
+    Rejected {
+        /// Normalised innovation squared yᵀ S⁻¹ y.
+        nis: f64,
+    },
 }
 
 /// The filter: nominal state and error covariance.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Filter {
+    /// Nominal state.
     pub x: Nominal,
+    /// Covariance of the error state about `x`.
     pub cov: Cov,
 }
 
 impl Filter {
+    /// Propagates state and covariance over one IMU interval (Solà §5.4); a clipped interval widens the velocity variance.
     pub fn predict(&mut self, d: &ImuDelta, gravity_w: &Vec3, noise: &ProcessNoise) {
         let f = transition(&self.x, d);
         self.x = propagate(&self.x, d, gravity_w);
