@@ -60,7 +60,9 @@ impl SitlError {
     pub fn is_bad_input(&self) -> bool {
         matches!(
             self,
-            SitlError::World(_) | SitlError::Instance(_) | SitlError::InstanceInUse { .. }
+            SitlError::World(_)
+                | SitlError::Instance(_)
+                | SitlError::InstanceInUse { .. }
                 | SitlError::TooManyVehicles { .. }
                 | SitlError::Spawn { .. }
         )
