@@ -57,8 +57,9 @@ fn check_controller(path: &Path, w: &WorldModel, kind: ControllerKind, vehicles:
 }
 
 pub fn check(file: &Path) -> Outcome {
-    match file.extension().and_then(|e| e.to_str()).unwrap_or("") {
-        "urdf" => {
+    let ext = file.extension().and_then(|e| e.to_str()).unwrap_or("");
+    match ext {
+        _ if ext == "urdf" || rotorsim::model::is_sdf(file) => {
             let m = load_vehicle(file).map_err(|e| Failure::BadInput(e.to_string()))?;
             print!("{}", vehicle_summary(&m, STANDARD_GRAVITY));
         }
@@ -68,7 +69,7 @@ pub fn check(file: &Path) -> Outcome {
         }
         _ => {
             return Err(Failure::BadInput(format!(
-                "{}: expected a .urdf model or a .toml world file",
+                "{}: expected a .urdf or .sdf model, a Gazebo model directory or a .toml world file",
                 file.display()
             )))
         }
@@ -501,32 +502,22 @@ pub struct BatchArgs {
 fn batch_condition(a: &BatchArgs) -> Result<rotorsim::run::batch::BatchCondition, Failure> {
     use rotorsim::run::batch::{standard_condition, standard_conditions};
     let base = a.condition.as_deref().unwrap_or("default");
-    let mut c = standard_condition(base).ok_or_else(|| {
+    let c = standard_condition(base).ok_or_else(|| {
         let names: Vec<String> = standard_conditions().into_iter().map(|c| c.name).collect();
         Failure::BadInput(format!("--condition {base:?}: not one of {}", names.join(", ")))
     })?;
-    let changed = a.mismatch.is_some() || a.gust.is_some() || a.wind.is_some() || a.vehicle.is_some();
-    if let Some(m) = a.mismatch {
-        c.mismatch = m;
-    }
-    if let Some(g) = a.gust {
-        c.gust_m_s = g;
-    }
-    if let Some(w) = a.wind {
-        c.wind_m_s = w;
-    }
     if let Some(v) = &a.vehicle {
         if !v.is_file() {
             return Err(Failure::BadInput(format!("--vehicle {}: no such file", v.display())));
         }
         load_vehicle(v).map_err(|e| Failure::BadInput(format!("--vehicle: {e}")))?;
-        c.vehicle = Some(v.clone());
     }
-    if changed {
-        // Not the standard condition any more: its target does not apply.
-        c.target_within = None;
-        c.name = format!("{}-custom", c.name);
-    }
+    let mut c = c.changed(&rotorsim::run::batch::ConditionChanges {
+        mismatch: a.mismatch,
+        gust_m_s: a.gust,
+        wind_m_s: a.wind,
+        vehicle: a.vehicle.clone(),
+    });
     if let Some(n) = &a.name {
         c.name = n.clone();
     }
