@@ -50,6 +50,23 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     assert!(median(&ilqr.over_rotation_deg) < median(&clover.over_rotation_deg));
     assert!(median(&ilqr.max_horizontal_deviation_m) < median(&clover.max_horizontal_deviation_m));
     assert!(ilqr.success_rate >= clover.success_rate);
+    // Every run outside the limits is counted under the kinds of its violations, and the table
+    // says so.
+    let outside = report
+        .runs
+        .iter()
+        .filter(|r| r.controller == "mission" && !r.within_acceptance)
+        .count();
+    let counted: usize = ilqr.violations.values().sum();
+    assert!(counted >= outside, "{:?}", ilqr.violations);
+    assert!(
+        ilqr.violations.values().all(|n| (1..=10).contains(n)),
+        "{:?}",
+        ilqr.violations
+    );
+    if outside > 0 {
+        assert!(rotorsim::run::batch::table(&report).contains("mission runs outside a limit: "));
+    }
     // The re-plan on the identified roll effectiveness keeps a mismatched vehicle from swinging
     // past 360° (without it: median 10°, up to 17°).
     let max = |d: &Option<rotorsim::run::batch::Distribution>| d.as_ref().expect("flip figures").max;

@@ -271,6 +271,35 @@ pub struct ControllerStats {
     pub duration_s: Option<Distribution>,
     pub peak_rate_rad_s: Option<Distribution>,
     pub saturated_fraction: Option<Distribution>,
+    /// How many runs broke each limit or failed for each reason, by [`violation_kind`] (a run
+    /// can count under several kinds, once under each).
+    pub violations: std::collections::BTreeMap<String, usize>,
+}
+
+/// What a violation (a line of [`BatchRun::violations`]) is about: its text before the first
+/// figure or colon — a limit's name ("altitude loss", "climb", "deviation", "over-rotation",
+/// "re-stabilise"), a flip failure ("never turned", "handed over before back in hover", "not
+/// back in hover when the run ended"), "no flip" or "run failed". [`ControllerStats::violations`]
+/// counts runs by it.
+pub fn violation_kind(v: &str) -> String {
+    v.split(|c: char| c.is_ascii_digit() || c == ':')
+        .next()
+        .unwrap_or(v)
+        .trim()
+        .to_string()
+}
+
+/// How many of `runs` broke each kind of limit or failed for each reason ([`violation_kind`]);
+/// a run counts once per kind.
+fn violation_counts(runs: &[&BatchRun]) -> std::collections::BTreeMap<String, usize> {
+    let mut counts = std::collections::BTreeMap::new();
+    for r in runs {
+        let kinds: std::collections::BTreeSet<String> = r.violations.iter().map(|v| violation_kind(v)).collect();
+        for k in kinds {
+            *counts.entry(k).or_insert(0) += 1;
+        }
+    }
+    counts
 }
 
 #[derive(Debug, Clone, Serialize)]
@@ -487,6 +516,7 @@ pub fn report(source: String, opts: &BatchOptions, vars: Vec<Variation>, mut run
                 duration_s: metric(&|f| f.duration_s.unwrap_or(f64::NAN)),
                 peak_rate_rad_s: metric(&|f| f.peak_rate_rad_s),
                 saturated_fraction: metric(&|f| f.saturated_fraction),
+                violations: violation_counts(&mine),
             }
         })
         .collect();
@@ -577,6 +607,12 @@ pub fn table(r: &BatchReport) -> String {
         }
         s.push('\n');
     }
+    for c in &r.stats {
+        let why: Vec<String> = c.violations.iter().map(|(k, n)| format!("{k} {n}")).collect();
+        if !why.is_empty() {
+            let _ = writeln!(s, "{} runs outside a limit: {}", c.controller, why.join(", "));
+        }
+    }
     s
 }
 
@@ -602,7 +638,7 @@ pub fn suite_table(batches: &[SuiteBatch]) -> String {
     }
     let _ = writeln!(
         s,
-        "{:<8} {:<12} {:<8} {:>6} {:>7} {:>5} | {:>13} | {:>11} | {:>13} | {:>11} | {:>13} | {:>14}",
+        "{:<8} {:<12} {:<8} {:>6} {:>7} {:>5} | {:>13} | {:>11} | {:>13} | {:>11} | {:>13} | {:>14} | runs outside a limit",
         "vehicle",
         "condition",
         "flip",
@@ -631,9 +667,10 @@ pub fn suite_table(batches: &[SuiteBatch]) -> String {
                 ),
                 None => ("-".into(), "-"),
             };
+            let why: Vec<String> = st.violations.iter().map(|(k, n)| format!("{k} {n}")).collect();
             let _ = writeln!(
                 s,
-                "{:<8} {:<12} {:<8} {:>5.0}% {:>7} {:>5} | {:>13} | {:>11} | {:>13} | {:>11} | {:>13} | {:>14}",
+                "{:<8} {:<12} {:<8} {:>5.0}% {:>7} {:>5} | {:>13} | {:>11} | {:>13} | {:>11} | {:>13} | {:>14} | {}",
                 b.vehicle,
                 c.name,
                 st.controller,
@@ -645,9 +682,87 @@ pub fn suite_table(batches: &[SuiteBatch]) -> String {
                 d(&st.max_horizontal_deviation_m, 3),
                 d(&st.over_rotation_deg, 1),
                 d(&st.time_to_restabilise_s, 2),
-                d(&st.duration_s, 2)
+                d(&st.duration_s, 2),
+                why.join(", ")
             );
         }
     }
     s
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::record::flip::{FlipFailure, FlipTiming};
+
+    fn flip(failure: Option<FlipFailure>) -> FlipReport {
+        FlipReport {
+            vehicle: "quad".into(),
+            completed: failure.is_none(),
+            failure,
+            altitude_loss_m: 0.45,
+            max_climb_m: 1.2,
+            max_horizontal_deviation_m: 0.2,
+            over_rotation_deg: 12.0,
+            time_to_upright_s: Some(0.1),
+            time_to_restabilise_s: Some(0.7),
+            peak_rate_rad_s: 8.0,
+            saturated_fraction: 0.5,
+            start_s: 4.0,
+            rotation_s: Some(1.0),
+            duration_s: Some(1.7),
+            window_s: 1.9,
+            total_roll_deg: 372.0,
+            timing: FlipTiming {
+                mpc_solves: 0,
+                iterations_median: 0.0,
+                iterations_max: 0.0,
+                solve_time_median_us: 0.0,
+                solve_time_max_us: 0.0,
+            },
+        }
+    }
+
+    fn run(violations: Vec<String>) -> BatchRun {
+        BatchRun {
+            variation: 0,
+            controller: "mission".into(),
+            flip: None,
+            completed: false,
+            within_acceptance: violations.is_empty(),
+            violations,
+            error: None,
+        }
+    }
+
+    /// Every violation the limits can produce has its kind, and a run counts once per kind.
+    #[test]
+    fn violations_are_counted_by_kind_once_per_run() {
+        let limits = FlipLimits::default();
+        let all = limits.violations(&flip(None));
+        let kinds: Vec<String> = all.iter().map(|v| violation_kind(v)).collect();
+        assert_eq!(
+            kinds,
+            ["altitude loss", "climb", "deviation", "over-rotation", "re-stabilise"]
+        );
+        let handed = limits.violations(&flip(Some(FlipFailure::HandedOver)));
+        assert_eq!(violation_kind(&handed[0]), "handed over before back in hover");
+        assert_eq!(
+            violation_kind(&limits.violations(&flip(Some(FlipFailure::NeverTurned)))[0]),
+            "never turned"
+        );
+        assert_eq!(violation_kind("run failed: controller died"), "run failed");
+        let runs = [
+            run(all.clone()),
+            run(vec!["deviation 0.200 > 0.15".into(), "deviation 0.300 > 0.15".into()]),
+            run(Vec::new()),
+            run(handed),
+        ];
+        let counts = violation_counts(&runs.iter().collect::<Vec<_>>());
+        assert_eq!(counts["deviation"], 3, "{counts:?}");
+        assert_eq!(counts["climb"], 2, "{counts:?}");
+        assert_eq!(counts["re-stabilise"], 1, "{counts:?}");
+        assert_eq!(counts["handed over before back in hover"], 1, "{counts:?}");
+        assert!(!counts.contains_key("never turned"));
+    }
 }
