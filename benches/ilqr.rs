@@ -1,5 +1,5 @@
-//! iLQR benchmarks: time per iteration and per full flip solve at N = 50 and N = 100,
-//! plus the model step and its Jacobians. The flip is `FlipSetup::default()` (pre-climb, 360°
+//! iLQR benchmarks (issue 5): time per iteration and per full flip solve at N = 50 and N = 100,
+//! plus the model step and its Jacobians. The flip is `FlipSetup::gentle()` (pre-climb, 360°
 //! roll in 1.1 s, recovery: 2.3 s) at dt = 46 ms (N = 50) and 23 ms (N = 100), solved from its
 //! inverse-dynamics warm start; the thesis reproduction problem (N = 50) for comparison.
 //! Targets: ≤ 0.05 ms per iteration at N = 50, full solve ≤ 1 ms. Also: a plan as the flip
@@ -20,9 +20,9 @@ use rotorsim::controller::model::{Control, InputJacobian, QuadState, StateJacobi
 use rotorsim::math::{Quat, Vec3, STANDARD_GRAVITY};
 use rotorsim::model::load_vehicle;
 
-/// Step length that gives the default flip (2.3 s) exactly `n` stages.
+/// Step length that gives the gentle flip (2.3 s) exactly `n` stages.
 fn dt_for(n: usize) -> f64 {
-    let f = FlipSetup::default();
+    let f = FlipSetup::gentle();
     (f.climb_s + f.flip_s + f.recovery_s) / n as f64
 }
 
@@ -30,7 +30,7 @@ fn flip(dt_s: f64) -> FlipProblem {
     let v = load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad loads");
     FlipSetup {
         dt_s,
-        ..FlipSetup::default()
+        ..FlipSetup::gentle()
     }
     .build(&v, STANDARD_GRAVITY)
     .expect("flip problem")
@@ -106,7 +106,7 @@ fn bench(c: &mut Criterion) {
         let here = FlipSetup {
             dt_s: dt_for(n),
             start_p_w: start,
-            ..FlipSetup::default()
+            ..FlipSetup::gentle()
         }
         .build(
             &load_vehicle(Path::new(concat!(env!("CARGO_MANIFEST_DIR"), "/models/x_quad.urdf"))).expect("x_quad"),

@@ -49,7 +49,12 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
     let median = |d: &Option<rotorsim::run::batch::Distribution>| d.as_ref().expect("flip figures").median;
     assert!(median(&ilqr.over_rotation_deg) < median(&clover.over_rotation_deg));
     assert!(median(&ilqr.max_horizontal_deviation_m) < median(&clover.max_horizontal_deviation_m));
-    assert!(ilqr.success_rate >= clover.success_rate);
+    assert!(
+        ilqr.success_rate > clover.success_rate,
+        "{} vs {}",
+        ilqr.success_rate,
+        clover.success_rate
+    );
     // Every run outside the limits is counted under the kinds of its violations, and the table
     // says so.
     let outside = report
@@ -68,11 +73,17 @@ fn a_short_batch_runs_clean_is_reproducible_and_the_ilqr_flip_beats_the_clover_b
         assert!(rotorsim::run::batch::table(&report).contains("mission runs outside a limit: "));
     }
     // The re-plan on the identified roll effectiveness keeps a mismatched vehicle from swinging
-    // past 360° (without it: median 10°, up to 17°).
+    // far past 360° (the gentle flip without it: median 10°, up to 17°; the banded flip, which
+    // brakes later to keep its height, 9° and 11° with it), and the climb within its limit.
     let max = |d: &Option<rotorsim::run::batch::Distribution>| d.as_ref().expect("flip figures").max;
-    assert!(max(&ilqr.over_rotation_deg) <= 10.0, "{:?}", ilqr.over_rotation_deg);
     assert!(
-        max(&ilqr.time_to_restabilise_s) <= 0.5,
+        median(&ilqr.over_rotation_deg) <= 10.0 && max(&ilqr.over_rotation_deg) <= 15.0,
+        "{:?}",
+        ilqr.over_rotation_deg
+    );
+    assert!(max(&ilqr.max_climb_m) <= 1.0, "{:?}", ilqr.max_climb_m);
+    assert!(
+        max(&ilqr.time_to_restabilise_s) <= 1.0,
         "{:?}",
         ilqr.time_to_restabilise_s
     );

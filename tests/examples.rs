@@ -167,3 +167,18 @@ fn px4_client_climbs_and_lands_through_the_mavlink_bridge() {
         .unwrap();
     assert!((z + 9.81).abs() < 0.05, "{out}");
 }
+
+#[test]
+fn the_flip_tradeoff_shows_deviation_bought_with_height() {
+    let out = run("flip_tradeoff", &[]);
+    assert!(
+        out.contains("default") && out.contains("drift free") && out.contains("banded"),
+        "{out}"
+    );
+}
+
+#[test]
+fn the_flip_tuning_tool_plans_a_setup() {
+    let out = run("flip_explore", &["climb=0.6", "flip=1.1", "rec=0.6"]);
+    assert!(out.starts_with("plan 0.60+1.10+0.60:") && out.contains("loss"), "{out}");
+}

@@ -76,13 +76,9 @@ fn the_default_flip_in_lockstep_sitl_on_the_ekf_meets_acceptance_and_lands() {
     assert_eq!(s.mode, "sitl");
     let f = s.flip.first().expect("a flip report");
     assert!(f.completed, "{f:?}");
-    // Hover to hover (record::flip): the batch limits, the climb as flown before the
-    // planner flies closer to the limit.
-    let limits = FlipLimits {
-        climb_m: 2.0,
-        ..FlipLimits::default()
-    };
-    assert_eq!(limits.violations(f), Vec::<String>::new(), "{f:?}");
+    // Hover to hover (record::flip): within every issue-17 limit (loss 0.3 m, climb 1.0 m,
+    // deviation 0.15 m, over-rotation 10°, re-stabilised 0.5 s after 360°).
+    assert_eq!(FlipLimits::default().violations(f), Vec::<String>::new(), "{f:?}");
     // Then it lands: at rest on its legs at the end.
     let v = &s.vehicles[0];
     let speed = v.final_velocity_m_s.iter().map(|x| x * x).sum::<f64>().sqrt();

@@ -435,7 +435,7 @@ fn flip_plan_rolls_a_full_turn_and_ends_upright_at_rest_near_the_start() {
     for dt in [0.02, 0.04] {
         let setup = FlipSetup {
             dt_s: dt,
-            ..FlipSetup::default()
+            ..FlipSetup::gentle()
         };
         let p = setup.build(&v, STANDARD_GRAVITY).unwrap();
         let plan = setup.plan(&v, STANDARD_GRAVITY, IlqrSettings::default()).unwrap();
@@ -487,10 +487,36 @@ fn flip_plan_flown_in_the_world_dynamics_open_loop_stays_close() {
     assert!(dp < 0.05 && datt < 1.0, "{dp} m, {datt}°");
 }
 
+/// The banded flip (the default): a full turn, upright at rest at the end, and inside the
+/// acceptance limits of a flip (loss 0.3, climb 1.0, deviation 0.15 m), using the room its band
+/// gives (0.2 m below, 0.85 m above, 0.03 m sideways) and more: the three cannot all be kept.
+#[test]
+fn the_banded_flip_plan_turns_and_stays_inside_the_flip_limits() {
+    let v = vehicle("x_quad.urdf");
+    let setup = FlipSetup::default();
+    let plan = setup.plan(&v, STANDARD_GRAVITY, IlqrSettings::default()).unwrap();
+    println!(
+        "banded flip: roll {:.1}° (peak {:.1}°), loss {:.3} m, gain {:.3} m, deviation {:.3} m, final |v| {:.2} m/s",
+        plan.total_roll_deg,
+        plan.max_roll_deg,
+        plan.altitude_loss_m,
+        plan.altitude_gain_m,
+        plan.max_horizontal_deviation_m,
+        plan.final_speed_m_s
+    );
+    assert!(plan.report.status.converged(), "{:?}", plan.report.status);
+    assert!(plan.max_roll_deg >= FLIP_MIN_ROLL_DEG && plan.max_roll_deg < 370.0);
+    assert!(plan.final_tilt_deg < FLIP_MAX_FINAL_TILT_DEG && plan.final_speed_m_s < FLIP_MAX_FINAL_SPEED_M_S);
+    assert!(plan.altitude_loss_m < 0.3 && plan.altitude_gain_m < 1.0, "{plan:?}");
+    assert!(plan.max_horizontal_deviation_m < 0.15, "{plan:?}");
+    // It does not stay inside its band: the limits are a real trade-off (examples/flip_tradeoff).
+    assert!(plan.altitude_loss_m > 0.2 || plan.max_horizontal_deviation_m > 0.03);
+}
+
 #[test]
 fn warm_started_resolve_after_a_shift_converges_in_a_few_iterations() {
     let v = vehicle("x_quad.urdf");
-    let setup = FlipSetup::default();
+    let setup = FlipSetup::gentle();
     let p = setup.build(&v, STANDARD_GRAVITY).unwrap();
     let mut solver = Ilqr::new(p.model.clone(), p.horizon, IlqrSettings::default()).unwrap();
     p.solve(&mut solver, &p.x0).unwrap();

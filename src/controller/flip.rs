@@ -25,6 +25,10 @@ pub struct FlipStep {
 }
 
 pub trait FlipExecutor: Send {
+    /// What the vehicle needed to hover just before the flip: the mean over the rotors of the
+    /// commanded speed squared, (rad/s)², averaged over the steady hold (the cascade's integral
+    /// action makes it the real vehicle's, not the model's). Called before [`Self::begin`].
+    fn hover_command(&mut self, _mean_speed_sq: f64) {}
     /// The flip starts now (t in s since the mission began).
     fn begin(&mut self, s: &FlightState, t: f64);
     /// One control tick; `rolled` is the unwrapped roll since `begin`, rad.

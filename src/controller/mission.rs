@@ -22,6 +22,8 @@ const UPRIGHT_RATE_RAD_S: f64 = 0.5;
 const LAND_SPEED_M_S: f64 = 0.5;
 /// Touchdown: no vertical motion for this long while commanding descent, s.
 const TOUCHDOWN_S: f64 = 0.4;
+/// Time constant of the hover command's low-pass before a flip, s.
+const HOVER_COMMAND_TAU_S: f64 = 0.2;
 /// Failsafe: a flip that has not finished after its planned duration plus this hands over.
 const FLIP_TIMEOUT_MARGIN_S: f64 = 1.5;
 
@@ -63,6 +65,11 @@ pub struct Mission {
     rotors: usize,
     max_speed: f64,
     ground_z: Option<f64>,
+    /// Low-passed mean commanded ω² while steady before a flip, (rad/s)².
+    hover_w2: Option<f64>,
+    /// "Slow" for [`Self::stable`], m/s: [`SLOW_M_S`], or after a flip the flip report's hover
+    /// speed, so the mission moves on only once the flip is over by the report's definition.
+    slow_m_s: f64,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -124,11 +131,14 @@ impl Mission {
                 .map(|r| r.max_speed_rad_s)
                 .fold(f64::INFINITY, f64::min),
             ground_z: cfg.takeoff_altitude.map(|_| start.z),
+            hover_w2: None,
+            slow_m_s: SLOW_M_S,
         }
     }
 
     fn next_step(&mut self, s: &FlightState) {
         self.stable_for = 0.0;
+        self.slow_m_s = SLOW_M_S;
         self.phase = match self.plan.pop() {
             Some(Step::Waypoint(i)) => {
                 self.target = Vec3::from(self.cfg.waypoints[i]);
@@ -159,7 +169,7 @@ impl Mission {
     }
 
     fn stable(&self, s: &FlightState) -> bool {
-        s.velocity_w.norm() < SLOW_M_S
+        s.velocity_w.norm() < self.slow_m_s
             && s.omega_b.norm() < STILL_RAD_S
             && (s.position_w - self.target).norm() < self.cfg.acceptance_radius.max(ALTITUDE_TOLERANCE_M)
     }
@@ -249,14 +259,25 @@ impl Controller for Mission {
                 } else {
                     0.0
                 };
+                let mix = self.hold(&s);
+                // What hovering takes, over the steady hold (the flip plans on it).
+                let w2 = mix.speeds.iter().map(|w| w * w).sum::<f64>() / mix.speeds.len().max(1) as f64;
+                self.hover_w2 = match (self.stable_for > 0.0, self.hover_w2) {
+                    (true, Some(prev)) => Some(prev + (w2 - prev) * (self.dt / HOVER_COMMAND_TAU_S).min(1.0)),
+                    (true, None) => Some(w2),
+                    (false, _) => None,
+                };
                 if self.stable_for >= 0.5 {
                     if let Some(f) = self.flip.as_mut() {
+                        if let Some(w2) = self.hover_w2 {
+                            f.hover_command(w2);
+                        }
                         f.begin(&s, self.t);
                     }
                     self.roll.reset(&s.q_wb);
                     self.phase = Phase::Flip { started: self.t };
                 }
-                self.hold(&s)
+                mix
             }
             Phase::Flip { started } => {
                 let f = self.flip.as_mut().expect("a flip step has an executor");
@@ -269,6 +290,7 @@ impl Controller for Mission {
                 }
                 let timed_out = self.t - started > self.flip_duration + FLIP_TIMEOUT_MARGIN_S;
                 if step.rotation_complete || timed_out {
+                    self.slow_m_s = crate::record::flip::HOVER_SPEED_M_S;
                     self.phase = Phase::Recovery {
                         flying: !step.done && !timed_out,
                     };

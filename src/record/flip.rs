@@ -296,6 +296,45 @@ impl FlipTracker {
     }
 }
 
+/// The report of a planned trajectory, measured like a flight: `states` are `dt_s` apart from
+/// the first tick of the flip, and the vehicle is held at rest at the last one for `hold_s`
+/// afterwards (so a plan that ends in hover is back in hover). For plans (open loop, on the
+/// controller's model): examples/flip_tradeoff.
+pub fn report_of_trajectory(
+    vehicle: &str,
+    states: &[crate::controller::model::QuadState],
+    dt_s: f64,
+    hold_s: f64,
+) -> Option<FlipReport> {
+    let last = *states.last()?;
+    let mut tracker = FlipTracker::new(vehicle);
+    let extra = (hold_s / dt_s).ceil() as usize;
+    for k in 0..states.len() + extra {
+        let (x, moving) = match states.get(k) {
+            Some(x) => (*x, true),
+            None => (last, false),
+        };
+        let still = |v: Vec3| if moving { v.into() } else { [0.0; 3] };
+        let truth = VehicleOdometry {
+            stamp: crate::messages::Stamp {
+                time_ns: (k as f64 * dt_s * 1e9).round() as u64,
+                ..Default::default()
+            },
+            position_m: x.p_w.into(),
+            velocity_m_s: still(x.v_w),
+            q_wxyz: [x.q_wb.w, x.q_wb.i, x.q_wb.j, x.q_wb.k],
+            angular_velocity_rad_s: still(x.omega_b),
+            ..Default::default()
+        };
+        let phase = FlightPhase {
+            phase: phase_ids::FLIP,
+            ..Default::default()
+        };
+        tracker.observe(&truth, &phase);
+    }
+    tracker.report()
+}
+
 #[cfg(test)]
 mod tests {
     //! The metric against trajectories written down here (not the controller's output).

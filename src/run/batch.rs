@@ -408,6 +408,23 @@ pub fn batch(
     opts: &BatchOptions,
     progress: &(dyn Fn(usize, usize) + Sync),
 ) -> Result<BatchReport, RunError> {
+    batch_with(world, opts, progress, &|w, kind| {
+        Components::built_in(w, opts.estimator, kind)
+    })
+}
+
+/// How a batch builds the estimator and controller of a run: from its varied world and the
+/// controller kind the run is reported under.
+pub type MakeComponents<'a> = dyn Fn(&WorldModel, ControllerKind) -> Result<Components, RunError> + Sync + 'a;
+
+/// [`batch`] with components of your own: `make` builds the estimator and controller of each
+/// run (e.g. a mission with a flip executor configured otherwise, reported as `mission`).
+pub fn batch_with(
+    world: &WorldModel,
+    opts: &BatchOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    make: &MakeComponents<'_>,
+) -> Result<BatchReport, RunError> {
     let source = world.source().display().to_string();
     let world = &condition_world(world, &opts.condition)?;
     let vars = variations(world, opts);
@@ -426,7 +443,7 @@ pub fn batch(
                 let Some(&(i, controller)) = jobs.get(k) else {
                     break;
                 };
-                let run = run_variation(world, opts, &vars[i], controller);
+                let run = run_variation_with(world, opts, &vars[i], controller, make);
                 results.lock().expect("no poisoned runs").push(run);
                 progress(done.fetch_add(1, Ordering::SeqCst) + 1, jobs.len());
             });
@@ -446,6 +463,19 @@ pub fn batch(
 /// controller) pair, so a run computed alone (e.g. in a Ray task of the Python package) is
 /// bit-identical to the same run inside `rotorsim batch`.
 pub fn run_variation(world: &WorldModel, opts: &BatchOptions, v: &Variation, controller: ControllerKind) -> BatchRun {
+    run_variation_with(world, opts, v, controller, &|w, kind| {
+        Components::built_in(w, opts.estimator, kind)
+    })
+}
+
+/// [`run_variation`] with components of your own ([`batch_with`]).
+pub fn run_variation_with(
+    world: &WorldModel,
+    opts: &BatchOptions,
+    v: &Variation,
+    controller: ControllerKind,
+    make: &MakeComponents<'_>,
+) -> BatchRun {
     let i = v.index;
     let paths = RecordPaths {
         log: opts
@@ -455,7 +485,7 @@ pub fn run_variation(world: &WorldModel, opts: &BatchOptions, v: &Variation, con
         ..Default::default()
     };
     let outcome = varied_world(world, v).and_then(|w| {
-        let components = Components::built_in(&w, opts.estimator, controller)?;
+        let components = make(&w, controller)?;
         run_in_process(w, components, &paths)
     });
     match outcome {

@@ -130,6 +130,63 @@ pub struct TrackingCost {
     q_scale: Vec<ErrorState>,
     weights: TrackingWeights,
     offset: usize,
+    band: Option<PositionBand>,
+}
+
+/// One-sided penalties on position outside a box about a centre (world, m) at every stage and
+/// the terminal one: w·(z − hi)² above, w·(lo − z)² below, w·(ρ − r)² beyond a horizontal
+/// distance ρ > r from the centre, nothing inside. Lets a plan use the room it may (a flip's
+/// climb, loss and deviation limits) without pulling it toward one point.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct PositionBand {
+    /// The centre (the flip's start), world, m.
+    pub center_w: Vec3,
+    /// Lowest altitude without penalty, relative to the centre, m (≤ 0).
+    pub below_m: f64,
+    /// Highest altitude without penalty, relative to the centre, m (≥ 0).
+    pub above_m: f64,
+    /// Horizontal distance from the centre without penalty, m (infinite: none).
+    pub radius_m: f64,
+    /// Weight per stage, 1/m² (the stage weights' convention: no ½).
+    pub weight: f64,
+}
+
+impl PositionBand {
+    /// The penalty at `p` and, with `d`, its (Gauss–Newton) derivatives added to ∂ℓ/∂δp, ∂²ℓ/∂δp².
+    #[inline]
+    fn add(&self, p: &Vec3, mut d: Option<(&mut ErrorState, &mut StateJacobian)>) -> f64 {
+        let e = p - self.center_w;
+        let mut j = 0.0;
+        let over = if e.z > self.above_m {
+            e.z - self.above_m
+        } else if e.z < self.below_m {
+            e.z - self.below_m
+        } else {
+            0.0
+        };
+        if over != 0.0 {
+            if let Some((lx, lxx)) = d.as_mut() {
+                lx[2] += 2.0 * self.weight * over;
+                lxx[(2, 2)] += 2.0 * self.weight;
+            }
+            j += self.weight * over * over;
+        }
+        let rho = e.xy().norm();
+        if rho > self.radius_m {
+            let out = rho - self.radius_m;
+            let n = e.xy() / rho;
+            if let Some((lx, lxx)) = d.as_mut() {
+                for a in 0..2 {
+                    lx[a] += 2.0 * self.weight * out * n[a];
+                    for b in 0..2 {
+                        lxx[(a, b)] += 2.0 * self.weight * n[a] * n[b];
+                    }
+                }
+            }
+            j += self.weight * out * out;
+        }
+        j
+    }
 }
 
 impl TrackingCost {
@@ -154,7 +211,29 @@ impl TrackingCost {
             q_scale: vec![ErrorState::repeat(1.0)],
             weights,
             offset: 0,
+            band: None,
         })
+    }
+
+    /// Add a [`PositionBand`] penalty (or remove it with None).
+    pub fn with_position_band(mut self, band: Option<PositionBand>) -> Result<Self, CostError> {
+        if let Some(b) = &band {
+            let ok =
+                b.center_w.iter().all(|x| x.is_finite()) && b.below_m <= 0.0 && b.above_m >= 0.0 && b.radius_m >= 0.0;
+            if !ok {
+                return Err(CostError::NonFiniteReference(0));
+            }
+            if !(b.weight.is_finite() && b.weight >= 0.0) {
+                return Err(CostError::BadWeight("position band"));
+            }
+        }
+        self.band = band;
+        Ok(self)
+    }
+
+    /// The position band, if any.
+    pub fn position_band(&self) -> Option<&PositionBand> {
+        self.band.as_ref()
     }
 
     /// Per-stage multipliers of the stage weights Q (component-wise), indexed like the reference.
@@ -256,25 +335,29 @@ impl Cost for TrackingCost {
     fn stage(&self, k: usize, x: &QuadState, u: &Control) -> f64 {
         self.state_term(x, self.reference_state(k), &self.stage_q(k), None)
             + control_term(u, self.reference_control(k), &self.weights.r, None)
+            + self.band.map_or(0.0, |b| b.add(&x.p_w, None))
     }
 
     fn stage_derivatives(&self, k: usize, x: &QuadState, u: &Control, d: &mut StageDerivatives) -> f64 {
         let q = self.stage_q(k);
         let s = self.state_term(x, self.reference_state(k), &q, Some((&mut d.lx, &mut d.lxx)));
-        s + control_term(u, self.reference_control(k), &self.weights.r, Some(d))
+        let b = self.band.map_or(0.0, |b| b.add(&x.p_w, Some((&mut d.lx, &mut d.lxx))));
+        s + b + control_term(u, self.reference_control(k), &self.weights.r, Some(d))
     }
 
     fn terminal(&self, n: usize, x: &QuadState) -> f64 {
         self.state_term(x, self.reference_state(n), &self.weights.q_terminal, None)
+            + self.band.map_or(0.0, |b| b.add(&x.p_w, None))
     }
 
     fn terminal_derivatives(&self, n: usize, x: &QuadState, d: &mut TerminalDerivatives) -> f64 {
-        self.state_term(
+        let s = self.state_term(
             x,
             self.reference_state(n),
             &self.weights.q_terminal,
             Some((&mut d.lx, &mut d.lxx)),
-        )
+        );
+        s + self.band.map_or(0.0, |b| b.add(&x.p_w, Some((&mut d.lx, &mut d.lxx))))
     }
 }
 
@@ -398,5 +481,70 @@ impl Cost for RawQuaternionCost {
             &self.weights.q_terminal,
             Some((&mut d.lx, &mut d.lxx)),
         )
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::controller::model::Control;
+
+    fn band() -> PositionBand {
+        PositionBand {
+            center_w: Vec3::new(1.0, 2.0, 5.0),
+            below_m: -0.2,
+            above_m: 0.8,
+            radius_m: 0.1,
+            weight: 50.0,
+        }
+    }
+
+    /// Nothing inside the box; outside, w·(distance out)² with the gradient of that.
+    #[test]
+    fn the_position_band_costs_only_outside_and_its_gradient_matches_differences() {
+        let b = band();
+        assert_eq!(b.add(&Vec3::new(1.05, 2.05, 5.5), None), 0.0);
+        for p in [
+            Vec3::new(1.0, 2.0, 5.9),
+            Vec3::new(1.0, 2.0, 4.6),
+            Vec3::new(1.2, 1.9, 5.0),
+            Vec3::new(0.7, 2.3, 6.1),
+        ] {
+            let (mut lx, mut lxx) = (ErrorState::zeros(), StateJacobian::zeros());
+            let j = b.add(&p, Some((&mut lx, &mut lxx)));
+            assert!(j > 0.0, "{p}");
+            for i in 0..3 {
+                let h = 1e-6;
+                let mut e = Vec3::zeros();
+                e[i] = h;
+                let fd = (b.add(&(p + e), None) - b.add(&(p - e), None)) / (2.0 * h);
+                assert!(
+                    (fd - lx[i]).abs() < 1e-5 * (1.0 + fd.abs()),
+                    "{p} d/dp{i}: {fd} vs {}",
+                    lx[i]
+                );
+                assert!(lxx[(i, i)] >= 0.0);
+            }
+        }
+    }
+
+    /// The band adds to a tracking cost's stage and terminal terms, and is checked when given.
+    #[test]
+    fn a_tracking_cost_with_a_band_adds_it() {
+        let x = QuadState::at_rest(Vec3::new(1.0, 2.0, 6.0), 1000.0);
+        let weights = TrackingWeights {
+            q: ErrorState::zeros(),
+            r: Control::zeros(),
+            q_terminal: ErrorState::zeros(),
+        };
+        let reference = QuadState::at_rest(Vec3::new(1.0, 2.0, 6.0), 1000.0);
+        let plain = TrackingCost::new(vec![reference], vec![Control::repeat(1000.0)], weights).unwrap();
+        let banded = plain.clone().with_position_band(Some(band())).unwrap();
+        let u = Control::repeat(1000.0);
+        assert_eq!(plain.stage(0, &x, &u), 0.0);
+        assert!((banded.stage(0, &x, &u) - 50.0 * 0.2 * 0.2).abs() < 1e-12);
+        assert!((banded.terminal(1, &x) - 50.0 * 0.2 * 0.2).abs() < 1e-12);
+        let bad = PositionBand { below_m: 0.1, ..band() };
+        assert!(plain.with_position_band(Some(bad)).is_err());
     }
 }

@@ -77,7 +77,7 @@ use crate::controller::model::{
 };
 use crate::math::Vec3;
 pub use cost::{
-    Cost, CostError, RawQuaternionCost, RawWeights, StageDerivatives, TerminalDerivatives, TrackingCost,
+    Cost, CostError, PositionBand, RawQuaternionCost, RawWeights, StageDerivatives, TerminalDerivatives, TrackingCost,
     TrackingWeights,
 };
 

@@ -3,6 +3,7 @@
 
 use std::f64::consts::TAU;
 
+use super::cost::PositionBand;
 use super::{Ilqr, IlqrError, IlqrSettings, RawQuaternionCost, RawWeights, SolveReport, TrackingCost, TrackingWeights};
 use crate::controller::model::{Control, ErrorState, Integrator, QuadModel, QuadState, ThesisParams};
 use crate::math::{attitude, so3, Quat, Vec3};
@@ -210,6 +211,23 @@ pub struct FlipSetup {
     /// geometrically over `continuation_steps` solves before the final one (0: solve once).
     pub continuation_steps: usize,
     pub continuation_ratio: f64,
+    /// Where in the flip this problem starts, s after the start of the pre-climb (0: the whole
+    /// flip; a re-plan in flight starts where the vehicle is, on the same reference timeline).
+    pub from_s: f64,
+    /// The MPC's stage weights on the deviation from the plan per 20 ms step, [δp, δv, δθ, δω, δw]
+    /// ([`Self::tracking_cost`]; default [`MPC_Q`]).
+    pub mpc_q: ErrorState,
+    /// The MPC's terminal weights (default [`MPC_Q_TERMINAL`]).
+    pub mpc_q_terminal: ErrorState,
+    /// Altitudes relative to the start the plan may use without penalty, [below, above], m
+    /// ([`PositionBand`]; used with a positive `band_weight`).
+    pub height_band_m: [f64; 2],
+    /// Horizontal distance from the start the plan may use without penalty, m.
+    pub lateral_band_m: f64,
+    /// Weight of the position band per 20 ms step, 1/m² (0: none).
+    pub band_weight: f64,
+    /// The same band in the MPC's cost, weight per 20 ms step, 1/m² (0: none).
+    pub mpc_band_weight: f64,
 }
 
 impl Default for FlipSetup {
@@ -231,12 +249,18 @@ impl Default for FlipSetup {
         let mut roll_q_scale = ErrorState::repeat(1.0);
         roll_q_scale[7] = 10.0;
         roll_q_scale[8] = 10.0;
-        // Recovery: height ×20, attitude ×300 and rates ×1000: stop the rotation at 360°, upright.
-        // Weak rate weights let the plan brake late and swing past 360° (×20 each: 7.8° of
-        // over-rotation in the plan itself); the heavy rate weight brakes early. Chosen by
-        // Monte-Carlo batches (`rotorsim batch`, 5 seeds × 20 runs).
+        // Recovery: height ×20, velocity ×100, attitude ×300 and rates ×1000: stop the rotation
+        // at 360°, upright, and the motion with it. Weak rate weights let the plan brake late and
+        // swing past 360° (×20 each: 7.8° of over-rotation in the plan itself); the heavy rate
+        // weight brakes early. Without the velocity weight the plan ends its recovery still
+        // drifting sideways at 0.2–0.4 m/s (from the braking about 270°–360°, where the thrust
+        // pushes sideways) and bouncing vertically, 0.44 s from 360° to back in hover; with it
+        // 0.26 s. Chosen by Monte-Carlo batches (`rotorsim batch` and examples/flip_tradeoff).
         let mut recovery_q_scale = ErrorState::repeat(1.0);
         recovery_q_scale[2] = 20.0;
+        for i in 3..6 {
+            recovery_q_scale[i] = 100.0;
+        }
         for i in 6..9 {
             recovery_q_scale[i] = 300.0;
         }
@@ -245,9 +269,9 @@ impl Default for FlipSetup {
         }
         FlipSetup {
             dt_s: 0.02,
-            climb_s: 0.6,
-            flip_s: 1.1,
-            recovery_s: 0.6,
+            climb_s: 0.45,
+            flip_s: 1.2,
+            recovery_s: 0.4,
             start_p_w: Vec3::new(0.0, 0.0, 5.0),
             q,
             q_terminal: qf,
@@ -257,6 +281,36 @@ impl Default for FlipSetup {
             recovery_q_scale,
             continuation_steps: 3,
             continuation_ratio: 300.0,
+            from_s: 0.0,
+            mpc_q: ErrorState::from_column_slice(&MPC_Q),
+            mpc_q_terminal: ErrorState::from_column_slice(&MPC_Q_TERMINAL),
+            // The room the flip may use without penalty: 0.2 m below the start, 0.85 m above,
+            // 0.03 m sideways — inside the acceptance limits (loss 0.3, climb 1.0, deviation
+            // 0.15 m) by some of what the closed loop adds (README: the trade-off). The plan
+            // cannot stay inside all three: it ends up 0.23 m low, 0.90 m high and 0.10 m aside.
+            height_band_m: [-0.2, 0.85],
+            lateral_band_m: 0.03,
+            band_weight: 1e4,
+            mpc_band_weight: 1e3,
+        }
+    }
+}
+
+impl FlipSetup {
+    /// The gentle flip (the default before issue 17's limits): a 0.6 s pre-climb, a 1.1 s roll
+    /// and a 0.6 s recovery with no position band — the height left free, so it climbs as much
+    /// as the ballistic arc needs (1.66 m on the reference quad, 0.91 m on the x500, whose
+    /// thrust/weight is 1.69 against 3.25). With little thrust to spare the longer pre-climb is
+    /// the more robust to a heavy or weak vehicle; the flip executor flies it where its plan stays
+    /// within the limits and the banded [`FlipSetup::default`] elsewhere.
+    pub fn gentle() -> Self {
+        FlipSetup {
+            climb_s: 0.6,
+            flip_s: 1.1,
+            recovery_s: 0.6,
+            band_weight: 0.0,
+            mpc_band_weight: 0.0,
+            ..FlipSetup::default()
         }
     }
 }
@@ -290,9 +344,14 @@ impl FlipProblem {
 }
 
 impl FlipSetup {
-    /// N = (climb + flip + recovery)/dt, rounded.
+    /// N = (climb + flip + recovery − from)/dt, rounded.
     pub fn horizon(&self) -> usize {
-        ((self.climb_s + self.flip_s + self.recovery_s) / self.dt_s).round() as usize
+        ((self.total_s() - self.from_s) / self.dt_s).round() as usize
+    }
+
+    /// The whole flip, pre-climb + roll + recovery, s.
+    pub fn total_s(&self) -> f64 {
+        self.climb_s + self.flip_s + self.recovery_s
     }
 
     /// Roll reference (φ, φ̇, φ̈) at time t (rad, rad/s, rad/s²): constant acceleration
@@ -329,6 +388,18 @@ impl FlipSetup {
         if !(self.dt_s > 0.0 && self.dt_s.is_finite() && ok(self.climb_s) && self.flip_s > 0.0 && ok(self.recovery_s)) {
             return Err(IlqrError::BadSettings("flip durations"));
         }
+        if !(ok(self.from_s) && self.from_s < self.total_s()) {
+            return Err(IlqrError::BadSettings("from_s: must be in [0, the flip's duration)"));
+        }
+        let [below, above] = self.height_band_m;
+        if !(below <= 0.0
+            && above >= 0.0
+            && ok(self.lateral_band_m)
+            && ok(self.band_weight)
+            && ok(self.mpc_band_weight))
+        {
+            return Err(IlqrError::BadSettings("position band"));
+        }
         if !self.start_p_w.iter().all(|x| x.is_finite()) {
             return Err(IlqrError::BadSettings("start_p_w"));
         }
@@ -357,8 +428,9 @@ impl FlipSetup {
         let weight = model.mass_kg() * model.gravity_w().norm();
         let inertia = *model.inertia_b();
         let hover = model.hover_control();
+        // Stage k is at t = from + k dt on the flip's timeline.
         let reference = |t: f64| -> (QuadState, Vec3) {
-            let (phi, rate, acc) = self.roll_reference(t);
+            let (phi, rate, acc) = self.roll_reference(self.from_s + t);
             let x = QuadState {
                 p_w: self.start_p_w,
                 v_w: Vec3::zeros(),
@@ -404,13 +476,15 @@ impl FlipSetup {
             q_terminal: self.q_terminal,
         };
         let scales: Vec<ErrorState> = (0..=n)
-            .map(|k| match self.segment(k as f64 * self.dt_s) {
+            .map(|k| match self.segment(self.from_s + k as f64 * self.dt_s) {
                 0 => self.climb_q_scale,
                 1 => self.roll_q_scale,
                 _ => self.recovery_q_scale,
             })
             .collect();
-        let cost = TrackingCost::new(states, u_ref, weights)?.with_stage_scale(scales)?;
+        let cost = TrackingCost::new(states, u_ref, weights)?
+            .with_stage_scale(scales)?
+            .with_position_band(self.position_band(self.band_weight * scale))?;
         let steps = self.continuation_steps;
         let continuation = (0..steps)
             .map(|i| {
@@ -448,7 +522,7 @@ impl FlipSetup {
 impl FlipSetup {
     /// The MPC's cost for flying a plan (`states` x₀ … x_N, `controls` u₀ … u_{N−1}): track the
     /// plan itself, and past its end hover (`hover`) at rest, upright, where it ended. Weights per 20 ms
-    /// ([`MPC_Q`], [`MPC_Q_TERMINAL`]): y (the roll's plane) firmly, x (along the roll axis) and
+    /// (`mpc_q`, `mpc_q_terminal`, by default [`MPC_Q`], [`MPC_Q_TERMINAL`]): y (the roll's plane) firmly, x (along the roll axis) and
     /// the height moderately, and the x velocity firmly — a gust along the roll axis, or a start
     /// velocity the estimator got wrong, otherwise drifts on through the saturated roll (weights
     /// chosen on 5 × 100 Monte-Carlo runs: with the odometry frame, x / vx 10 / 3 → 50 / 100 took
@@ -476,11 +550,23 @@ impl FlipSetup {
         controls.push(hover);
         let scale = self.dt_s / WEIGHT_STEP_S;
         let weights = TrackingWeights {
-            q: ErrorState::from_column_slice(&MPC_Q) * scale,
+            q: self.mpc_q * scale,
             r: Control::repeat(self.r * scale),
-            q_terminal: ErrorState::from_column_slice(&MPC_Q_TERMINAL),
+            q_terminal: self.mpc_q_terminal,
         };
-        Ok(TrackingCost::new(states, controls, weights)?)
+        Ok(TrackingCost::new(states, controls, weights)?
+            .with_position_band(self.position_band(self.mpc_band_weight * scale))?)
+    }
+
+    /// The position band about `start_p_w` with weight `weight` per step (None for 0).
+    fn position_band(&self, weight: f64) -> Option<PositionBand> {
+        (weight > 0.0).then_some(PositionBand {
+            center_w: self.start_p_w,
+            below_m: self.height_band_m[0],
+            above_m: self.height_band_m[1],
+            radius_m: self.lateral_band_m,
+            weight,
+        })
     }
 }
 
@@ -630,5 +716,41 @@ impl Allocator {
             fit(lo).unwrap_or(s_t)
         });
         Control::from_fn(|i, _| sigma[i].clamp(0.0, self.max_sq[i]).sqrt())
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn vehicle() -> VehicleModel {
+        crate::model::load_vehicle(&std::path::Path::new(env!("CARGO_MANIFEST_DIR")).join("models/x_quad.urdf"))
+            .expect("bundled model")
+    }
+
+    /// A problem from part-way through the flip is the whole flip's tail: the same reference
+    /// states, controls and weights, stage for stage.
+    #[test]
+    fn a_problem_from_part_way_is_the_tail_of_the_whole_flip() {
+        let v = vehicle();
+        let whole = FlipSetup::default().build(&v, 9.80665).unwrap();
+        let skip = 17;
+        let from = FlipSetup {
+            from_s: skip as f64 * 0.02,
+            ..FlipSetup::default()
+        };
+        let tail = from.build(&v, 9.80665).unwrap();
+        assert_eq!(tail.horizon, whole.horizon - skip);
+        for k in 0..tail.horizon {
+            let (a, b) = (tail.cost.reference_state(k), whole.cost.reference_state(k + skip));
+            assert!(a.local(b).norm() < 1e-9, "stage {k}");
+            assert!((tail.cost.reference_control(k) - whole.cost.reference_control(k + skip)).norm() < 1e-6);
+        }
+        assert!(FlipSetup {
+            from_s: FlipSetup::default().total_s(),
+            ..FlipSetup::default()
+        }
+        .build(&v, 9.80665)
+        .is_err());
     }
 }
