@@ -175,3 +175,18 @@ fn swarm_takes_off_flies_and_lands_every_vehicle() {
     assert!(out.contains("every vehicle climbed above 2.5 m and landed"), "{out}");
     assert!(number_after(&out, "fast path:") > 0.0, "{out}");
 }
+
+#[test]
+fn the_flip_tradeoff_shows_deviation_bought_with_height() {
+    let out = run("flip_tradeoff", &[]);
+    assert!(
+        out.contains("default") && out.contains("drift free") && out.contains("banded"),
+        "{out}"
+    );
+}
+
+#[test]
+fn the_flip_tuning_tool_plans_a_setup() {
+    let out = run("flip_explore", &["climb=0.6", "flip=1.1", "rec=0.6"]);
+    assert!(out.starts_with("plan 0.60+1.10+0.60:") && out.contains("loss"), "{out}");
+}
