@@ -444,3 +444,42 @@ fn log_and_summary_may_point_into_the_run_directory_the_run_creates() {
     let _ = std::fs::remove_dir_all(&base);
     assert!(ok, "{:?}: {}", out.status, String::from_utf8_lossy(&out.stderr));
 }
+
+/// `check` plans each mission flip as `run` will: a flip the iLQR planner cannot fly (here a
+/// hexa: the planner's model is a quad X/+) fails `check` in one line naming the field, as `run`
+/// would, and a flip it can fly is reported.
+#[test]
+fn check_reports_a_flip_the_planner_refuses_and_accepts_one_it_can_fly() {
+    let rotorsim = env!("CARGO_BIN_EXE_rotorsim");
+    let ok = std::process::Command::new(rotorsim)
+        .args(["check", repo_path("worlds/default.toml").to_str().unwrap()])
+        .output()
+        .unwrap();
+    let out = String::from_utf8_lossy(&ok.stdout);
+    assert!(ok.status.success(), "{out}");
+    assert!(
+        out.contains("flip: the iLQR planner accepts a 1.1 s roll (4 rotors)"),
+        "{out}"
+    );
+
+    let dir = procs::TempDir::new("check-hexa-flip");
+    let text = std::fs::read_to_string(repo_path("worlds/hexa_x.toml")).unwrap();
+    let model = repo_path("models/hexa_x");
+    let text = text.replace(
+        "model = \"../models/hexa_x\"",
+        &format!("model = {:?}", model.to_str().unwrap()),
+    ) + "\n[vehicles.mission.flip]\naltitude = 4.0\nduration = 1.1\n";
+    let world = dir.join("hexa_flip.toml");
+    std::fs::write(&world, text).unwrap();
+    let refused = std::process::Command::new(rotorsim)
+        .args(["check", world.to_str().unwrap()])
+        .output()
+        .unwrap();
+    assert_eq!(refused.status.code(), Some(2));
+    let err = String::from_utf8_lossy(&refused.stderr);
+    assert_eq!(err.lines().count(), 1, "one line: {err}");
+    assert!(
+        err.contains("hexa_flip.toml: vehicles[0].mission.flip:") && err.contains("refuse it too"),
+        "{err}"
+    );
+}

@@ -23,7 +23,10 @@ struct Flight {
 }
 
 fn fly(world_file: &str) -> Flight {
-    let world = WorldModel::load(&repo_path(world_file)).unwrap_or_else(|e| panic!("{e}"));
+    fly_world(WorldModel::load(&repo_path(world_file)).unwrap_or_else(|e| panic!("{e}")))
+}
+
+fn fly_world(world: WorldModel) -> Flight {
     let start = world.vehicles()[0].pose.translation;
     let hold_point = start
         + Vec3::new(
@@ -75,7 +78,10 @@ fn fly(world_file: &str) -> Flight {
 }
 
 fn check(world_file: &str) {
-    let f = fly(world_file);
+    check_flight(world_file, fly(world_file));
+}
+
+fn check_flight(world_file: &str, f: Flight) {
     println!("{world_file}: {f:?}");
     assert!(f.max_z_m > 2.8, "{world_file}: never climbed to 3 m ({f:?})");
     assert!(f.held_s > 0.5, "{world_file}: no steady hold after takeoff ({f:?})");
@@ -89,6 +95,24 @@ fn check(world_file: &str) {
     }
     assert!(f.disarmed, "{world_file}: did not land and disarm ({f:?})");
     assert!(f.final_z_m < 0.2, "{world_file}: ended at z = {:.3} m", f.final_z_m);
+}
+
+/// A vehicle placed a few centimetres above its feet falls onto them at t = 0 (as a user's world
+/// or a third-party file easily does): the EKF must align once it is at rest, not on the free
+/// fall (which left it up to 180° wrong and the vehicle flipped over on take-off).
+#[test]
+fn a_vehicle_dropped_onto_its_feet_at_the_start_still_flies_the_mission_on_the_ekf() {
+    for (file, rest_z, drop_m) in [
+        ("worlds/quad_plus.toml", 0.05, 0.03),
+        ("worlds/hexa_x.toml", 0.04, 0.015),
+    ] {
+        let text = std::fs::read_to_string(repo_path(file)).unwrap();
+        let resting = format!("position = [0.0, 0.0, {rest_z:.2}]");
+        assert!(text.contains(&resting), "{file}: {resting}");
+        let raised = text.replace(&resting, &format!("position = [0.0, 0.0, {:.3}]", rest_z + drop_m));
+        let world = WorldModel::from_str(&raised, &repo_path(file)).unwrap_or_else(|e| panic!("{e}"));
+        check_flight(&format!("{file} raised {drop_m} m"), fly_world(world));
+    }
 }
 
 #[test]

@@ -56,10 +56,13 @@ fn start_sitl(world: &Path, inst: &TestInstance, log: &Path, extra: &[&str], gro
     cmd.spawn().unwrap()
 }
 
-/// The complete rows of a run log (header first), asserting every flushed row is whole.
+/// The complete rows of a run log (header first), asserting every flushed row is whole. While
+/// the run writes, the file may end inside a row (its buffer is flushed in blocks): only rows
+/// ended by a newline count.
 fn log_rows(log: &Path) -> Vec<String> {
     let text = std::fs::read_to_string(log).unwrap_or_default();
-    let mut lines = text.lines();
+    let complete = &text[..text.rfind('\n').map_or(0, |i| i + 1)];
+    let mut lines = complete.lines();
     let Some(header) = lines.next() else { return Vec::new() };
     let columns = header.split(',').count();
     let rows: Vec<String> = lines.map(str::to_string).collect();
@@ -303,6 +306,8 @@ fn run_stopped_by(sig: i32, tag: &str) {
     assert_eq!(status.code(), Some(1), "{err}");
     assert_eq!(err.lines().count(), 1, "one line: {err:?}");
     assert!(err.contains("interrupted at t = "), "{err:?}");
+    let text = std::fs::read_to_string(&log).unwrap();
+    assert!(text.ends_with('\n'), "the stopped run's log ends with a whole row");
     let rows = log_rows(&log);
     let messages = rotorsim::record::mcap::read_messages(&run_dir.join("recording.mcap")).unwrap();
     let clocks = messages.iter().filter(|(t, _, _)| t == "/quad/clock").count();

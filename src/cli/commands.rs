@@ -66,6 +66,7 @@ pub fn check(file: &Path) -> Outcome {
         "toml" => {
             let w = load_world(file)?;
             print!("{}", world_summary(&w));
+            check_flips(file, &w)?;
         }
         _ => {
             return Err(Failure::BadInput(format!(
@@ -75,6 +76,30 @@ pub fn check(file: &Path) -> Outcome {
         }
     }
     println!("ok");
+    Ok(())
+}
+
+/// Plans each vehicle's mission flip as `run` and `sitl` will (the iLQR controller's nominal
+/// plan from hover), so that a flip its planner refuses — a geometry it does not support, a
+/// vehicle too weak — is reported by `check` with the same line, not only when the run starts.
+fn check_flips(file: &Path, w: &WorldModel) -> Outcome {
+    for (i, v) in w.vehicles().iter().enumerate() {
+        let Some(flip) = &v.mission.flip else { continue };
+        match rotorsim::run::components::make_controller(ControllerKind::Mission, w, i) {
+            Ok(_) => println!(
+                "  vehicle {:?} flip: the iLQR planner accepts a {} s roll ({} rotors)",
+                v.name,
+                flip.duration_s,
+                v.nominal.rotors.len()
+            ),
+            Err(e) => {
+                return Err(Failure::BadInput(format!(
+                    "{}: vehicles[{i}].mission.flip: {e} (`run` and `sitl` refuse it too: remove [vehicles.mission.flip] or fly `--controller hold`)",
+                    file.display()
+                )))
+            }
+        }
+    }
     Ok(())
 }
 

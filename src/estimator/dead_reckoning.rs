@@ -67,7 +67,7 @@ impl Estimator for DeadReckoning {
             self.last_gyro = Vec3::from(imu.gyro_rad_s);
             match &mut self.state {
                 None => {
-                    self.alignment.add_imu(&(d.dvel / d.dt));
+                    self.alignment.add_imu(&(d.dvel / d.dt), self.gravity_w.norm());
                     if let Some(q) = self.alignment.attitude(10, &self.mag_w) {
                         let z = self.alignment.altitude.unwrap_or(0.0);
                         self.state = Some(Nominal {

@@ -1,6 +1,9 @@
 //! Initial attitude from gravity and the Earth's field (TRIAD): the mean specific force over
 //! the first samples gives "up" in the body, the magnetometer gives north; valid at rest and in
-//! steady hover (where the accelerometer also reads +g up).
+//! steady hover (where the accelerometer also reads +g up). Only samples in which the force
+//! holding the vehicle up dominates count: a vehicle placed a few centimetres above its feet falls for the first tens of
+//! milliseconds (the accelerometer reads ~0, so "up" is noise) and then hits the ground (a spike),
+//! and a mean over either gives an attitude up to 180° wrong that the filter never recovers from.
 #![warn(missing_docs)]
 
 use crate::math::{Mat3, Quat, Vec3};
@@ -21,6 +24,14 @@ pub fn triad(up_b: &Vec3, mag_b: &Vec3, up_w: &Vec3, mag_w: &Vec3) -> Option<Qua
     )))
 }
 
+/// The band of specific-force magnitudes, as fractions of gravity's, in which a sample counts
+/// towards alignment. "Up" is the direction of the force holding the vehicle against gravity
+/// (the ground, or thrust along the body z axis in hover and climb): below half of g the vehicle
+/// is falling and the direction is noise; above twice g it is an impact or a crash spike. A
+/// vehicle handed over in flight, climbing or turning gently, stays inside and aligns in its
+/// first samples as before.
+pub const ALIGN_FORCE_BAND_G: (f64, f64) = (0.5, 2.0);
+
 /// Running means of specific force and field while the filter waits to align.
 #[derive(Debug, Clone, Default)]
 pub struct Alignment {
@@ -32,10 +43,18 @@ pub struct Alignment {
 }
 
 impl Alignment {
-    /// Adds one mean specific force sample (delta velocity / dt), body, m/s².
-    pub fn add_imu(&mut self, specific_force_b: &Vec3) {
-        self.force_sum += specific_force_b;
-        self.samples += 1;
+    /// Adds one IMU interval's mean specific force (delta velocity / dt, body, m/s²) in gravity
+    /// of magnitude `gravity_m_s2`. A sample outside [`ALIGN_FORCE_BAND_G`] (free fall, an
+    /// impact) restarts the average: alignment needs its samples in a row.
+    pub fn add_imu(&mut self, specific_force_b: &Vec3, gravity_m_s2: f64) {
+        let ratio = specific_force_b.norm() / gravity_m_s2;
+        if (ALIGN_FORCE_BAND_G.0..=ALIGN_FORCE_BAND_G.1).contains(&ratio) {
+            self.force_sum += specific_force_b;
+            self.samples += 1;
+        } else {
+            self.force_sum = Vec3::zeros();
+            self.samples = 0;
+        }
     }
 
     /// Records the latest magnetometer reading, body, Gauss.
@@ -70,5 +89,28 @@ mod tests {
         let mag_b = q.inverse() * mag_w;
         let got = triad(&up_b, &mag_b, &Vec3::z(), &mag_w).unwrap();
         assert!(got.angle_to(&q) < 1e-9);
+    }
+
+    #[test]
+    fn free_fall_and_an_impact_restart_the_average() {
+        let g = 9.80665;
+        let mag_w = Vec3::new(0.0075, 0.2152, -0.4253);
+        let mut a = Alignment::default();
+        a.add_mag(&mag_w);
+        // Falling: specific force ~0 with noise pointing anywhere.
+        for k in 0..10 {
+            a.add_imu(&Vec3::new(0.03 * k as f64, -0.02, 0.01), g);
+        }
+        assert_eq!(a.samples(), 0, "free fall is not rest");
+        // The impact: several g.
+        a.add_imu(&Vec3::new(0.0, 0.0, g), g);
+        a.add_imu(&Vec3::new(0.0, 0.0, 40.0), g);
+        assert_eq!(a.samples(), 0, "an impact restarts the average");
+        // At rest, level.
+        for _ in 0..10 {
+            a.add_imu(&Vec3::new(0.0, 0.0, g + 0.02), g);
+        }
+        let q = a.attitude(10, &mag_w).expect("aligned after 10 samples at rest");
+        assert!(q.angle_to(&Quat::identity()) < 1e-3, "{q:?}");
     }
 }

@@ -293,7 +293,7 @@ impl Estimator for Ekf {
         if let Some(d) = delta {
             match &mut self.stage {
                 Stage::Aligning(a) => {
-                    a.add_imu(&(d.dvel / d.dt));
+                    a.add_imu(&(d.dvel / d.dt), self.cfg.gravity_w.norm());
                     if let Some(q) = a.attitude(self.cfg.align_samples, &self.cfg.mag_field_w) {
                         let running = Running::start(&self.cfg, q, d.t_end_ns, a.altitude);
                         self.stage = Stage::Running(Box::new(running));
