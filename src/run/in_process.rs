@@ -15,6 +15,9 @@ use crate::messages::{SensorFrame, VehicleStateEstimate};
 use crate::record::RunSummary;
 use crate::world::WorldModel;
 
+/// One vehicle's estimator and controller, borrowed for a control tick.
+type ComponentPair<'a> = (&'a mut Box<dyn Estimator>, &'a mut Box<dyn Controller>);
+
 /// What happened to one vehicle in one control tick, for an observer of a run.
 pub struct TickView<'a> {
     /// The world after the tick's sensors were sampled and before its commands apply.
@@ -82,10 +85,7 @@ fn drive(
             // state, so they run in parallel (from PARALLEL_VEHICLES vehicles on) with the same
             // results; recording, observing and applying the commands stay in vehicle order.
             let frames = runner.frames();
-            let answer = |(frame, (estimator, controller)): (
-                SensorFrame,
-                (&mut Box<dyn Estimator>, &mut Box<dyn Controller>),
-            )| {
+            let answer = |(frame, (estimator, controller)): (SensorFrame, ComponentPair)| {
                 let est = estimator.update(&frame);
                 let out = controller.update(&est);
                 (frame, est, out)

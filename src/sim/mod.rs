@@ -123,14 +123,17 @@ const START_OVERLAP_TOLERANCE_M: f64 = 1e-3;
 const SETTLED_SPEED_M_S: f64 = 0.05;
 const SETTLED_RATE_RAD_S: f64 = 0.1;
 
-/// A vehicle in contact falls asleep after resting this long (s) below these speeds (m/s,
-/// rad/s) with its rotors below lift-off; see the module docs for what wakes it.
-const SLEEP_AFTER_S: f64 = 0.2;
-const SLEEP_SPEED_M_S: f64 = 1e-6;
-const SLEEP_RATE_RAD_S: f64 = 1e-5;
+/// A vehicle in contact falls asleep after resting this long, s, below [`SLEEP_SPEED_M_S`]
+/// and [`SLEEP_RATE_RAD_S`] with its rotors below lift-off; see the module docs for what wakes
+/// it.
+pub const SLEEP_AFTER_S: f64 = 0.2;
+/// The linear speed below which a vehicle in contact may fall asleep, m/s.
+pub const SLEEP_SPEED_M_S: f64 = 1e-6;
+/// The angular rate below which a vehicle in contact may fall asleep, rad/s.
+pub const SLEEP_RATE_RAD_S: f64 = 1e-5;
 /// "Below lift-off": the rotors' thrust, at their speeds and at their commands, is at most
 /// this fraction of the vehicle's weight.
-const SLEEP_THRUST_FRACTION: f64 = 0.25;
+pub const SLEEP_THRUST_FRACTION: f64 = 0.25;
 
 /// How a step ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
