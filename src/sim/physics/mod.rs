@@ -9,8 +9,24 @@
 //! collisions. In contact rotorsim applies a symplectic-Euler velocity kick and rapier's solver
 //! corrects it. One solver substep per step (`num_solver_iterations = 1`) keeps the drift
 //! exactly one dt long; at 1 kHz that is still four times rapier's default substep rate.
+//!
+//! # The free-flight fast path
+//! A step in which no vehicle can reach anything ([`PhysicsState::plan_free_step`]) skips
+//! rapier's pipeline: each body gets the pose rapier's solver would give it, computed with
+//! the same floating-point operations (`free_drift`), and its colliders and broad-phase leaf
+//! follow so ray casts see it where it is. "Cannot reach anything" is decided on bounds of
+//! rapier's own broad phase, so that on a step taken this way rapier would have had no
+//! collider pair for the vehicle either: nothing rapier keeps for contacts (pairs, manifolds,
+//! warm-start impulses) can differ from a run that never took the fast path, and the first
+//! step near something is rapier's as before.
 
+mod free_flight;
+
+use rapier3d::parry::partitioning::{Bvh, BvhBuildStrategy};
 use rapier3d::prelude::*;
+
+use free_flight::{LeafReach, Mover, BROAD_PHASE_SKIN_M, CLEARANCE_SLACK_M};
+pub use free_flight::{Motion, Plan};
 
 use super::contact::Body;
 use crate::math::{Quat, Transform, Vec3};
@@ -57,12 +73,16 @@ pub struct VehicleBody {
     colliders: Vec<ColliderHandle>,
     /// Centre of mass in the body frame (rapier integrates about it).
     com_b: Vec3,
+    /// Where its broad-phase leaf can be, whatever its history (free-flight test).
+    reach: LeafReach,
 }
 
 /// Handle of an obstacle body.
 #[derive(Debug, Clone, Copy)]
 pub struct ObstacleBody {
     body: RigidBodyHandle,
+    collider: ColliderHandle,
+    reach: LeafReach,
 }
 
 /// Everything rapier keeps between steps. Cloning it is an exact snapshot.
@@ -78,17 +98,39 @@ pub struct PhysicsState {
     multibody_joints: MultibodyJointSet,
     soft_bodies: SoftBodySet,
     ccd: CCDSolver,
+    /// The leaves of the fixed colliders (ground, obstacles no event moves), as rapier's
+    /// broad phase has them plus slack: the free-flight test's static world.
+    fixed_leaves: Bvh,
+    /// Obstacles a scripted event may move (kinematic bodies).
+    kinematic: Vec<ObstacleBody>,
+    /// Vehicles asleep: body, colliders and the pose they sleep at.
+    sleepers: Vec<(RigidBodyHandle, Vec<ColliderHandle>, Pose)>,
 }
 
-/// rapier's pipeline: scratch memory only, rebuilt freely.
+/// rapier's pipeline and the free-flight path's buffers: scratch memory only, rebuilt freely.
 pub struct PhysicsScratch {
     pipeline: PhysicsPipeline,
+    /// Free-flight step: each vehicle's pose at the end of the step, and the box its leaf
+    /// can reach during it.
+    poses: Vec<Pose>,
+    regions: Vec<Aabb>,
+    /// What each region belongs to (vehicles in order, then the kinematic obstacles).
+    movers: Vec<Mover>,
+    /// Region indices sorted by their lower x (sweep and prune).
+    order: Vec<usize>,
+    /// Per vehicle: its region met one of a vehicle that is not settled or a moving obstacle.
+    near: Vec<bool>,
 }
 
 impl Default for PhysicsScratch {
     fn default() -> Self {
         PhysicsScratch {
             pipeline: PhysicsPipeline::new(),
+            poses: Vec::new(),
+            regions: Vec::new(),
+            movers: Vec::new(),
+            order: Vec::new(),
+            near: Vec::new(),
         }
     }
 }
@@ -170,6 +212,9 @@ impl PhysicsState {
             multibody_joints: MultibodyJointSet::new(),
             soft_bodies: SoftBodySet::new(),
             ccd: CCDSolver::new(),
+            fixed_leaves: Bvh::new(),
+            kinematic: Vec::new(),
+            sleepers: Vec::new(),
         }
     }
 
@@ -204,13 +249,22 @@ impl PhysicsState {
         };
         let body = self.bodies.insert(builder.pose(pose(&s.pose)));
         let (sh, offset) = shape(&s.geometry, false)?;
+        let local = sh.compute_aabb(&offset);
         let c = ColliderBuilder::new(sh)
             .position(offset)
             .friction(friction)
             .restitution(restitution)
             .user_data(encode(Body::Obstacle(index)));
-        self.colliders.insert_with_parent(c, body, &mut self.bodies);
-        Ok(ObstacleBody { body })
+        let collider = self.colliders.insert_with_parent(c, body, &mut self.bodies);
+        let ob = ObstacleBody {
+            body,
+            collider,
+            reach: LeafReach::of(&local, self.params.prediction_distance()),
+        };
+        if movable {
+            self.kinematic.push(ob);
+        }
+        Ok(ob)
     }
 
     /// Adds a vehicle as one dynamic body: mass and full inertia from the model, colliders
@@ -246,8 +300,11 @@ impl PhysicsState {
             parts.push((pose(&s.pose) * offset, sh));
         }
         let mut colliders = Vec::new();
+        let mut local = Aabb::new(Vector::ZERO, Vector::ZERO);
         if !parts.is_empty() {
-            let c = ColliderBuilder::new(SharedShape::compound(parts))
+            let compound = SharedShape::compound(parts);
+            local = compound.compute_local_aabb();
+            let c = ColliderBuilder::new(compound)
                 .density(0.0)
                 .friction(0.8)
                 .user_data(encode(Body::Vehicle(index)));
@@ -257,6 +314,7 @@ impl PhysicsState {
             body,
             colliders,
             com_b: *com_b,
+            reach: LeafReach::of(&local, self.params.prediction_distance()),
         })
     }
 
@@ -301,8 +359,20 @@ impl PhysicsState {
     }
 
     /// Builds the broad and narrow phase for the bodies as placed, so ray casts work before
-    /// the first step (a rangefinder's sample at t = 0).
+    /// the first step (a rangefinder's sample at t = 0), and the free-flight test's static
+    /// world. Call once, after every body was added.
     pub fn prepare_queries(&mut self) {
+        let half_prediction = self.params.prediction_distance() / 2.0;
+        let fixed: Vec<Aabb> = self
+            .colliders
+            .iter()
+            .filter(|(_, co)| co.parent().is_some_and(|b| self.bodies[b].is_fixed()))
+            .map(|(_, co)| {
+                co.compute_collision_aabb(half_prediction)
+                    .loosened(BROAD_PHASE_SKIN_M + CLEARANCE_SLACK_M)
+            })
+            .collect();
+        self.fixed_leaves = Bvh::from_leaves(BvhBuildStrategy::default(), &fixed);
         let mut pipeline = CollisionPipeline::new();
         pipeline.step(
             self.params.prediction_distance(),
@@ -339,6 +409,7 @@ impl PhysicsState {
             &(),
             &(),
         );
+        self.hold_sleepers();
     }
 
     /// Contacts of a vehicle's colliders that carried impulse in the last step, in a stable
