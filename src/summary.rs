@@ -155,6 +155,8 @@ fn vehicle_summary_at(m: &VehicleModel, gravity: f64, timing: &LoopTiming) -> St
     s
 }
 
+/// The `rotorsim check` text for a world file: physics step, gravity, seed, duration, ground, wind,
+/// obstacles, scripted events (flagging any after the scenario ends) and each vehicle's summary.
 pub fn world_summary(w: &WorldModel) -> String {
     let mut s = String::new();
     let _ = writeln!(s, "world {:?} ({})", w.name(), w.source().display());

@@ -15,7 +15,10 @@ pub struct MotorLag {
 /// The exact speed profile of one motor over one step: ω and dω/dt at t = 0, dt/2, dt.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 pub struct MotorStep {
+    /// Speed ω at t = 0, dt/2 and dt of the step, rad/s.
     pub speed: [f64; 3],
+    /// Angular acceleration dω/dt at the same three instants, rad/s² (zero for a motor without
+    /// lag).
     pub accel: [f64; 3],
 }
 
@@ -27,6 +30,9 @@ impl MotorStep {
 }
 
 impl MotorLag {
+    /// The lag of a motor with time constants `tau_up_s` (speeding up) and `tau_down_s` (slowing
+    /// down), in seconds, for steps of `dt_s` seconds. A time constant of 0 makes that direction
+    /// follow its command at once, as in [`MotorLag::instant`].
     pub fn new(tau_up_s: f64, tau_down_s: f64, dt_s: f64) -> Self {
         let consts = |tau: f64| (tau, (-0.5 * dt_s / tau).exp(), (-dt_s / tau).exp());
         MotorLag {

@@ -18,7 +18,9 @@ use crate::model::{Effects, Rotor};
 /// Force applied at the rotor hub and pure moment, body frame.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RotorWrench {
+    /// Force applied at the rotor hub (thrust plus rotor drag), N, body frame.
     pub force_b: Vec3,
+    /// Pure moment (reaction torque plus rolling moment), N m, body frame.
     pub moment_b: Vec3,
 }
 

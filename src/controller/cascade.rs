@@ -18,15 +18,20 @@ pub struct CascadeGains {
     pub rate_bandwidth_axes: [f64; 3],
     /// Attitude bandwidth per body axis: a quarter of that axis's rate bandwidth.
     pub attitude_bandwidth_axes: [f64; 3],
+    /// Attitude bandwidth of the tilt axes: a quarter of the slower of the roll and pitch rate
+    /// bandwidths.
     pub attitude_bandwidth: f64,
+    /// Velocity loop bandwidth: a third of `attitude_bandwidth`.
     pub velocity_bandwidth: f64,
+    /// Position loop bandwidth: a third of `velocity_bandwidth`.
     pub position_bandwidth: f64,
     /// Tilt limit, rad.
     pub max_tilt: f64,
     /// Body rate limit, rad/s.
     pub max_rate: f64,
-    /// Horizontal and vertical speed limits, m/s.
+    /// Horizontal speed limit of the position loop, m/s.
     pub max_speed_xy: f64,
+    /// Vertical speed limit of the position loop (up and down), m/s.
     pub max_speed_z: f64,
 }
 
@@ -67,22 +72,32 @@ impl CascadeGains {
 /// What the position loop should achieve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct PositionSetpoint {
+    /// Target position, world ENU, m.
     pub position_w: Vec3,
+    /// Velocity feed-forward added to the position loop's demand, world ENU, m/s.
     pub velocity_ff_w: Vec3,
+    /// Target heading, rad (from +x towards +y about world z).
     pub yaw: f64,
 }
 
 /// The estimated state the controller flies on.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct FlightState {
+    /// Base link origin, world ENU, m.
     pub position_w: Vec3,
+    /// Velocity, world ENU, m/s.
     pub velocity_w: Vec3,
+    /// Attitude, body → world.
     pub q_wb: Quat,
+    /// Body rates, FLU, rad/s.
     pub omega_b: Vec3,
 }
 
+/// The cascade with its integrator states: call one of [`Cascade::position`],
+/// [`Cascade::velocity`], … once per control tick; each returns the mixed rotor speeds.
 #[derive(Debug, Clone)]
 pub struct Cascade {
+    /// The gains derived from the model (the Clover flip takes its roll rate from them).
     pub gains: CascadeGains,
     mixer: Mixer,
     mass: f64,
@@ -94,6 +109,8 @@ pub struct Cascade {
 }
 
 impl Cascade {
+    /// The cascade for `model` under `gravity` (m/s²) at a control period of `dt` seconds, gains
+    /// from [`CascadeGains::from_model`], integrators zero.
     pub fn new(model: &VehicleModel, gravity: f64, dt: f64) -> Self {
         Cascade {
             gains: CascadeGains::from_model(model, gravity, dt),
@@ -107,6 +124,8 @@ impl Cascade {
         }
     }
 
+    /// Zeroes the velocity and rate integrators, so that what they gathered while the cascade
+    /// was not in charge (a flip, ticks without a valid estimate) does not kick when it is again.
     pub fn reset(&mut self) {
         self.velocity_integral = Vec3::zeros();
         self.rate_integral = Vec3::zeros();

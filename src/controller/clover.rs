@@ -11,6 +11,8 @@ use super::flip::{FlipExecutor, FlipStep};
 use crate::math::Vec3;
 use crate::model::VehicleModel;
 
+/// The `clover` flip executor: the timed open-loop ACCELERATE / ROTATE / BRAKE sequence, with the
+/// cascade's rate loop tracking the commanded body rates.
 #[derive(Debug, Clone)]
 pub struct CloverFlip {
     cascade: Cascade,
@@ -37,6 +39,9 @@ pub fn peak_roll_acceleration(model: &VehicleModel) -> f64 {
 }
 
 impl CloverFlip {
+    /// The sequence for `model` under `gravity` (m/s²) at a control period of `dt` seconds: a 0.25
+    /// s climb at 90 % of maximum thrust, then ROTATE and BRAKE each lasting the time to roll 180°
+    /// at the vehicle's peak roll acceleration, at the cascade's maximum rate and 30 % thrust.
     pub fn new(model: &VehicleModel, gravity: f64, dt: f64) -> Self {
         let max_thrust: f64 = model
             .rotors

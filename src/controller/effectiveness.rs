@@ -22,6 +22,8 @@ const MIN_EXCITATION: f64 = 2.5;
 /// The estimate is clamped to this range: a larger discrepancy is not a parameter error.
 const RANGE: (f64, f64) = (0.7, 1.4);
 
+/// The running least-squares estimate ε of the roll effectiveness (observed over predicted roll
+/// acceleration), fed one control tick at a time by the flip executor.
 #[derive(Debug, Clone)]
 pub struct RollEffectiveness {
     /// The controller's model over one control tick.
@@ -41,6 +43,8 @@ impl RollEffectiveness {
         }
     }
 
+    /// Forgets the accumulated sums and the previous tick, so the next flip identifies from
+    /// scratch.
     pub fn reset(&mut self) {
         self.previous = None;
         self.sums = (0.0, 0.0);

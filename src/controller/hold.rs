@@ -8,6 +8,8 @@ use crate::math::Vec3;
 use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
 use crate::model::VehicleModel;
 
+/// The `hold` controller: the cascade held on one position setpoint and yaw for the whole run; it
+/// never leaves its hold phase.
 #[derive(Debug, Clone)]
 pub struct PositionHold {
     cascade: Cascade,
@@ -27,6 +29,8 @@ pub fn flight_state(e: &VehicleStateEstimate) -> FlightState {
 }
 
 impl PositionHold {
+    /// Holds `target_w` (world ENU, m) at heading `yaw` (rad, from +x towards +y) with the cascade
+    /// tuned for `model` under `gravity` (m/s²) at a control period of `control_dt` seconds.
     pub fn new(model: &VehicleModel, gravity: f64, control_dt: f64, target_w: Vec3, yaw: f64) -> Self {
         PositionHold {
             cascade: Cascade::new(model, gravity, control_dt),

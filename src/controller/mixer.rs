@@ -10,6 +10,9 @@ use nalgebra::{DMatrix, DVector};
 use crate::math::Vec3;
 use crate::model::VehicleModel;
 
+/// The allocation inverted once per vehicle: [`Mixer::mix`] turns a collective thrust (N) and body
+/// torques (N m, FLU) into rotor speeds within [0, ω_max], cutting the demand in PX4's priority
+/// order when the rotors saturate.
 #[derive(Debug, Clone)]
 pub struct Mixer {
     /// n × 4: ω² per unit of [thrust, τx, τy, τz].
@@ -20,12 +23,15 @@ pub struct Mixer {
 /// Rotor speeds and whether the demand had to be cut.
 #[derive(Debug, Clone, PartialEq)]
 pub struct Mix {
+    /// Rotor speed commands, rad/s, in motor order.
     pub speeds: Vec<f64>,
     /// Roll/pitch or yaw authority was reduced.
     pub saturated: bool,
 }
 
 impl Mixer {
+    /// The mixer of `model`: the pseudo-inverse of its allocation's thrust and torque rows and its
+    /// rotors' speed limits.
     pub fn new(model: &VehicleModel) -> Self {
         let a = model.allocation().thrust_and_torques();
         let pinv = a.clone().pseudo_inverse(1e-12).expect("SVD of a 4×n matrix");

@@ -11,24 +11,37 @@ use crate::messages::{health_bits, VehicleOdometry, VehicleStateEstimate};
 /// RMS and maximum of one error quantity.
 #[derive(Debug, Clone, Copy, Default, PartialEq, Serialize, Deserialize)]
 pub struct ErrorStats {
+    /// Root mean square over the valid ticks, in the quantity's unit (0 with no valid tick).
     pub rms: f64,
+    /// Largest absolute value over the valid ticks.
     pub max: f64,
 }
 
+/// One vehicle's estimator against ground truth over a run (the `estimator` section of
+/// `summary.json`). Errors are magnitudes of truth − estimate, over valid ticks only.
 #[derive(Debug, Clone, PartialEq, Serialize, Deserialize)]
 pub struct EstimatorReport {
+    /// The vehicle's name.
     pub vehicle: String,
+    /// Which estimator: `ekf`, `dead-reckoning`, `ground-truth` or `custom`.
     pub estimator: String,
-    /// Ticks with a valid estimate / all ticks.
+    /// Ticks with a valid estimate ([`health_bits::VALID`]).
     pub valid_ticks: u64,
+    /// All ticks observed.
     pub ticks: u64,
+    /// 3-D position error, m, world.
     pub position_m: ErrorStats,
     /// Horizontal position error at the end of the run, m (drift without GPS).
     pub final_horizontal_error_m: f64,
+    /// Vertical position error, m (its RMS and largest magnitude).
     pub altitude_m: ErrorStats,
+    /// Velocity error magnitude, m/s, world.
     pub velocity_m_s: ErrorStats,
+    /// Attitude error: the angle of the rotation from estimate to truth, deg.
     pub attitude_deg: ErrorStats,
+    /// Gyro bias error magnitude, rad/s, against the IMU model's true bias.
     pub gyro_bias_rad_s: ErrorStats,
+    /// Accelerometer bias error magnitude, m/s², against the IMU model's true bias.
     pub accel_bias_m_s2: ErrorStats,
     /// Mean normalised estimation error squared over the 15 error states (diagonal covariance);
     /// 15 for a consistent filter; NaN (`null` in JSON) for an estimator without a covariance.
@@ -66,6 +79,8 @@ impl Acc {
     }
 }
 
+/// Accumulates one vehicle's estimation errors tick by tick into an [`EstimatorReport`], in
+/// constant memory.
 #[derive(Debug, Clone)]
 pub struct Evaluator {
     vehicle: String,
@@ -102,6 +117,7 @@ pub fn error_state(truth: &VehicleOdometry, est: &VehicleStateEstimate, true_bia
 }
 
 impl Evaluator {
+    /// An evaluator of `estimator` (its name for the report) on `vehicle`, with nothing observed.
     pub fn new(vehicle: &str, estimator: &str) -> Self {
         Evaluator {
             vehicle: vehicle.into(),
@@ -140,6 +156,7 @@ impl Evaluator {
         }
     }
 
+    /// The figures so far (NEES NaN if no valid tick had all 15 variances positive).
     pub fn report(&self) -> EstimatorReport {
         EstimatorReport {
             vehicle: self.vehicle.clone(),

@@ -5,6 +5,8 @@
 use super::Estimator;
 use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 
+/// The `ground-truth` estimator: the world's odometry (true state) returned as the estimate, with
+/// zero biases and variances, flagged valid, aligned and position-aided. Carries no state.
 #[derive(Debug, Default, Clone)]
 pub struct GroundTruth;
 

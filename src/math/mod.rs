@@ -41,16 +41,21 @@ pub fn quat_from_wxyz(wxyz: [f64; 4]) -> Quat {
 /// Rigid transform (rotation then translation) used while walking the URDF tree.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Transform {
+    /// Rotation from the child frame to the parent frame.
     pub rotation: Quat,
+    /// Origin of the child frame in the parent frame, m.
     pub translation: Vec3,
 }
 
 impl Transform {
+    /// No rotation, no translation.
     pub const IDENTITY: Transform = Transform {
         rotation: UnitQuaternion::new_unchecked(nalgebra::Quaternion::new(1.0, 0.0, 0.0, 0.0)),
         translation: Vector3::new(0.0, 0.0, 0.0),
     };
 
+    /// The URDF `<origin xyz="…" rpy="…"/>`: translation `xyz` (m) and fixed-axis roll, pitch, yaw
+    /// `rpy` (rad, applied about x, then y, then z).
     pub fn from_xyz_rpy(xyz: [f64; 3], rpy: [f64; 3]) -> Self {
         Transform {
             rotation: quat_from_rpy(rpy),
@@ -66,6 +71,8 @@ impl Transform {
         }
     }
 
+    /// The point `p` given in the child frame, expressed in the parent frame (rotated, then
+    /// translated).
     pub fn apply_point(&self, p: &Vec3) -> Vec3 {
         self.translation + self.rotation * p
     }

@@ -27,12 +27,19 @@ pub struct Stamp {
 
 /// Bits of [`Clock::sensors`]: which sensor messages were published for this tick.
 pub mod sensor_bits {
+    /// A [`VehicleImu`](super::VehicleImu) was published.
     pub const IMU: u32 = 1;
+    /// A [`SensorBaro`](super::SensorBaro) was published.
     pub const BARO: u32 = 2;
+    /// A [`SensorMag`](super::SensorMag) was published.
     pub const MAG: u32 = 4;
+    /// A [`SensorGps`](super::SensorGps) was published (a fix became due after its delay).
     pub const GPS: u32 = 8;
+    /// A [`SensorRange`](super::SensorRange) was published.
     pub const RANGE: u32 = 16;
+    /// An [`EscStatus`](super::EscStatus) was published.
     pub const ESC: u32 = 32;
+    /// The [`VehicleOdometry`](super::VehicleOdometry) (ground truth) was published: every tick.
     pub const ODOMETRY: u32 = 64;
 }
 
@@ -48,6 +55,7 @@ pub mod clock_flags {
 #[type_name("rotorsim::Clock")]
 #[repr(C)]
 pub struct Clock {
+    /// The tick now published: every other message of this tick carries the same stamp.
     pub stamp: Stamp,
     /// Physics step, ns.
     pub physics_dt_ns: u64,
@@ -64,6 +72,7 @@ pub struct Clock {
 #[type_name("rotorsim::VehicleImu")]
 #[repr(C)]
 pub struct VehicleImu {
+    /// The control tick whose interval these integrals cover (ending at its time).
     pub stamp: Stamp,
     /// Time of the last sample integrated, ns.
     pub timestamp_sample_ns: u64,
@@ -88,7 +97,9 @@ pub struct VehicleImu {
 #[type_name("rotorsim::SensorBaro")]
 #[repr(C)]
 pub struct SensorBaro {
+    /// The control tick at which it was published.
     pub stamp: Stamp,
+    /// When the pressure was sampled, simulation time, ns.
     pub timestamp_sample_ns: u64,
     /// Static pressure, Pa.
     pub pressure_pa: f64,
@@ -101,7 +112,9 @@ pub struct SensorBaro {
 #[type_name("rotorsim::SensorMag")]
 #[repr(C)]
 pub struct SensorMag {
+    /// The control tick at which it was published.
     pub stamp: Stamp,
+    /// When the field was sampled, simulation time, ns.
     pub timestamp_sample_ns: u64,
     /// Magnetic field, body FLU, Gauss.
     pub field_gauss: [f64; 3],
@@ -112,6 +125,7 @@ pub struct SensorMag {
 #[type_name("rotorsim::SensorGps")]
 #[repr(C)]
 pub struct SensorGps {
+    /// The control tick at which it was published (its delay after `timestamp_sample_ns`).
     pub stamp: Stamp,
     /// When the fix was measured (the message arrives `delay` later), ns.
     pub timestamp_sample_ns: u64,
@@ -123,13 +137,16 @@ pub struct SensorGps {
     pub altitude_m: f64,
     /// Velocity, world ENU, m/s.
     pub velocity_enu_m_s: [f64; 3],
-    /// Horizontal / vertical position accuracy (1σ), m.
+    /// Horizontal position accuracy (1σ), m.
     pub eph_m: f64,
+    /// Vertical position accuracy (1σ), m.
     pub epv_m: f64,
     /// Speed accuracy (1σ), m/s.
     pub speed_accuracy_m_s: f64,
     /// 3 = 3D fix.
     pub fix_type: u32,
+    /// Satellites used in the fix (reported, not modelled: estimators should gate on the
+    /// accuracies).
     pub satellites_used: u32,
 }
 
@@ -138,14 +155,19 @@ pub struct SensorGps {
 #[type_name("rotorsim::SensorRange")]
 #[repr(C)]
 pub struct SensorRange {
+    /// The control tick at which it was published.
     pub stamp: Stamp,
+    /// When the distance was measured, simulation time, ns.
     pub timestamp_sample_ns: u64,
     /// Measured distance along the sensor's ray, m (meaningful when `signal_quality` > 0).
     pub distance_m: f64,
+    /// Shortest distance the sensor reports, m.
     pub min_distance_m: f64,
+    /// Longest distance the sensor reports, m; beyond it `signal_quality` is 0.
     pub max_distance_m: f64,
     /// 0: nothing within range; 100: valid.
     pub signal_quality: i32,
+    /// Padding to a multiple of 8 bytes, always 0.
     pub _reserved: u32,
 }
 
@@ -154,9 +176,11 @@ pub struct SensorRange {
 #[type_name("rotorsim::EscStatus")]
 #[repr(C)]
 pub struct EscStatus {
+    /// The control tick at which the speeds were read.
     pub stamp: Stamp,
     /// Rotor speeds, rad/s, motor order; slots past `count` are 0.
     pub rotor_speed_rad_s: [f64; MAX_ROTORS],
+    /// Rotors of the vehicle (valid slots of `rotor_speed_rad_s`).
     pub count: u32,
     /// Bit i: rotor i has failed.
     pub failed: u32,
@@ -167,6 +191,7 @@ pub struct EscStatus {
 #[type_name("rotorsim::VehicleOdometry")]
 #[repr(C)]
 pub struct VehicleOdometry {
+    /// The control tick whose state this is (the true state at its time).
     pub stamp: Stamp,
     /// Base link origin, world ENU, m.
     pub position_m: [f64; 3],
@@ -196,8 +221,11 @@ pub mod health_bits {
 
 /// Which estimator produced a [`VehicleStateEstimate`].
 pub mod estimate_source {
+    /// The world's ground truth passed through (`--estimator ground-truth`).
     pub const GROUND_TRUTH: u32 = 0;
+    /// rotorsim's error-state EKF (`--estimator ekf`).
     pub const EKF: u32 = 1;
+    /// The IMU + barometer dead-reckoning baseline (`--estimator dead-reckoning`).
     pub const DEAD_RECKONING: u32 = 2;
     /// Any other value: an estimator of your own (evaluated against ground truth as "custom").
     pub const CUSTOM: u32 = 3;
@@ -208,6 +236,7 @@ pub mod estimate_source {
 #[type_name("rotorsim::VehicleStateEstimate")]
 #[repr(C)]
 pub struct VehicleStateEstimate {
+    /// The tick of the sensor frame this estimate answers.
     pub stamp: Stamp,
     /// Base link origin, world ENU, m.
     pub position_m: [f64; 3],
@@ -217,7 +246,9 @@ pub struct VehicleStateEstimate {
     pub q_wxyz: [f64; 4],
     /// Bias-corrected body rates, FLU, rad/s.
     pub angular_velocity_rad_s: [f64; 3],
+    /// Estimated gyro bias (already removed from `angular_velocity_rad_s`), body FLU, rad/s.
     pub gyro_bias_rad_s: [f64; 3],
+    /// Estimated accelerometer bias, body FLU, m/s².
     pub accel_bias_m_s2: [f64; 3],
     /// Error-state variances: position (3), velocity (3), attitude (3, rad²), gyro bias (3),
     /// accel bias (3).
@@ -230,6 +261,8 @@ pub struct VehicleStateEstimate {
 
 /// Bits of [`ActuatorMotors::flags`].
 pub mod motor_flags {
+    /// The motors are armed; without it the world commands every rotor to zero, whatever the
+    /// commands say.
     pub const ARMED: u32 = 1;
 }
 
@@ -238,9 +271,11 @@ pub mod motor_flags {
 #[type_name("rotorsim::ActuatorMotors")]
 #[repr(C)]
 pub struct ActuatorMotors {
+    /// The tick this command answers (the world waits for exactly this stamp).
     pub stamp: Stamp,
     /// Rotor speed commands, rad/s, motor order; slots past `count` are ignored.
     pub control_rad_s: [f64; MAX_ROTORS],
+    /// Rotors commanded (valid slots of `control_rad_s`).
     pub count: u32,
     /// [`motor_flags`].
     pub flags: u32,
@@ -248,16 +283,27 @@ pub struct ActuatorMotors {
 
 /// Phases of [`FlightPhase::phase`].
 pub mod phase_ids {
+    /// No rotorsim flight phase: a controller without phases, or an autopilot on a bridge.
     pub const IDLE: u32 = 0;
+    /// Climbing to the mission's first altitude.
     pub const TAKEOFF: u32 = 1;
+    /// Holding a position until settled (or, for `--controller hold`, for the whole run).
     pub const HOLD: u32 = 2;
+    /// Flying to a waypoint ([`FlightPhase::waypoint`](super::FlightPhase::waypoint) says which).
     pub const WAYPOINT: u32 = 3;
+    /// Holding upright and still for 0.5 s before a flip begins.
     pub const FLIP_PREPARE: u32 = 4;
+    /// Rotating through the 360° roll.
     pub const FLIP: u32 = 5;
+    /// After the rotation, until the vehicle is upright and holding again.
     pub const RECOVERY: u32 = 6;
+    /// Descending to touchdown.
     pub const LAND: u32 = 7;
+    /// On the ground with the motors off, for the rest of the run.
     pub const DISARMED: u32 = 8;
 
+    /// The phase's name as the log and summary write it (`flip-prepare`, …; `unknown` for an id
+    /// not listed here).
     pub fn name(id: u32) -> &'static str {
         match id {
             IDLE => "idle",
@@ -279,6 +325,7 @@ pub mod phase_ids {
 #[type_name("rotorsim::FlightPhase")]
 #[repr(C)]
 pub struct FlightPhase {
+    /// The tick of the command it accompanies.
     pub stamp: Stamp,
     /// Unwrapped roll accumulated since the flip began (estimate), rad.
     pub cumulative_roll_rad: f64,
@@ -308,19 +355,29 @@ pub struct ObserverAck {
     pub stamp: Stamp,
     /// The observer's process id: the world counts each observer once per tick.
     pub pid: u32,
+    /// Padding to a multiple of 8 bytes, always 0.
     pub _reserved: u32,
 }
 
 /// Everything the world publishes for one vehicle at one tick (at most one of each sensor).
 #[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
 pub struct SensorFrame {
+    /// The tick's clock ([`Clock::sensors`] says which of the options below are present).
     pub clock: Clock,
+    /// The IMU interval ending at this tick, if the IMU published.
     pub imu: Option<VehicleImu>,
+    /// A barometer sample, if one was due this tick.
     pub baro: Option<SensorBaro>,
+    /// A magnetometer sample, if one was due this tick.
     pub mag: Option<SensorMag>,
+    /// A GPS fix, if one arrived this tick (measured its delay earlier).
     pub gps: Option<SensorGps>,
+    /// A rangefinder sample, if one was due this tick.
     pub range: Option<SensorRange>,
+    /// The ESCs' rotor speeds, if reported this tick.
     pub esc: Option<EscStatus>,
+    /// Ground truth at this tick (always present; estimators other than ground-truth must not
+    /// use it).
     pub odometry: VehicleOdometry,
 }
 
@@ -400,6 +457,8 @@ impl ActuatorMotors {
         &self.control_rad_s[..(self.count as usize).min(MAX_ROTORS)]
     }
 
+    /// The command for tick `stamp`: `commands` (rad/s, motor order, at most [`MAX_ROTORS`];
+    /// panics on more) with the [`motor_flags::ARMED`] bit set if `armed`.
     pub fn new(stamp: Stamp, commands: &[f64], armed: bool) -> Self {
         let mut control_rad_s = [0.0; MAX_ROTORS];
         control_rad_s[..commands.len()].copy_from_slice(commands);

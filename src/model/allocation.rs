@@ -9,10 +9,13 @@ use super::VehicleModel;
 /// of mass (N m) in FLU. Column i is kf_i [a_i; (r_i − c) × a_i − d_i m_i a_i].
 #[derive(Debug, Clone, PartialEq)]
 pub struct AllocationMatrix {
+    /// The 6×n matrix: rows [F_x, F_y, F_z, τ_x, τ_y, τ_z] (N, N m, body FLU), one column per rotor
+    /// in motor order, per unit of ω² ((rad/s)²).
     pub matrix: DMatrix<f64>,
 }
 
 impl AllocationMatrix {
+    /// The allocation of `model`'s rotor table about its centre of mass.
     pub fn from_model(model: &VehicleModel) -> Self {
         let n = model.rotors.len();
         let mut m = DMatrix::zeros(6, n);

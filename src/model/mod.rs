@@ -63,6 +63,8 @@ pub struct Rotor {
     pub position_b: Vec3,
     /// Unit thrust axis in the base link frame.
     pub axis_b: Vec3,
+    /// Spin direction seen from above the rotor (along +axis): sets the sign of the reaction
+    /// torque, rolling moment and rotor angular momentum.
     pub spin: Spin,
     /// kf: thrust = kf ω², N/(rad/s)² (Gazebo `motorConstant`).
     pub motor_constant: f64,
@@ -97,11 +99,15 @@ pub struct BodyAero {
 pub struct Effects {
     /// First-order motor lag; off: rotor speed equals the (clamped) command at once.
     pub motor_lag: bool,
+    /// Rotor drag on the hub's air-relative velocity perpendicular to the axis.
     pub rotor_drag: bool,
+    /// Rolling moment on the hub's air-relative velocity perpendicular to the axis.
     pub rolling_moment: bool,
     /// Rotor gyroscopic torque −ω × h and reaction to rotor acceleration −dh/dt.
     pub rotor_gyroscopic: bool,
+    /// Linear body drag ([`BodyAero::linear_drag_b`]).
     pub body_drag: bool,
+    /// Angular damping ([`BodyAero::angular_drag_b`]).
     pub angular_drag: bool,
     /// Gazebo's thrust reduction with axial inflow: thrust × clamp(1 − v∥/v0, 0, 1); None = off.
     pub axial_thrust_loss_speed: Option<f64>,
@@ -124,6 +130,7 @@ impl Default for Effects {
 /// A multirotor, compiled from its URDF.
 #[derive(Debug, Clone, PartialEq)]
 pub struct VehicleModel {
+    /// The URDF `<robot name="…">`.
     pub name: String,
     /// File it was loaded from (for messages).
     pub source: PathBuf,
@@ -135,7 +142,9 @@ pub struct VehicleModel {
     pub inertia_b: Mat3,
     /// Rotors sorted by `motor_number`.
     pub rotors: Vec<Rotor>,
+    /// Body drag and angular damping coefficients.
     pub aero: BodyAero,
+    /// Which effects the world computes for this vehicle.
     pub effects: Effects,
     /// Collision shapes in the base link frame.
     pub collision: Vec<PlacedShape>,
@@ -173,10 +182,18 @@ impl VehicleModel {
 /// Why an inertia tensor is not one a real body can have.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum InertiaError {
+    /// A principal moment is not positive (or is NaN, or negligible next to the largest).
     #[error("not positive definite (principal moments {:.4e} {:.4e} {:.4e})", .moments[0], .moments[1], .moments[2])]
-    NotPositiveDefinite { moments: [f64; 3] },
+    NotPositiveDefinite {
+        /// The principal moments (eigenvalues of the tensor), kg m², in no particular order.
+        moments: [f64; 3],
+    },
+    /// A principal moment exceeds the sum of the other two.
     #[error("principal moments {:.4e} {:.4e} {:.4e} violate the triangle inequality (no real body has them)", .moments[0], .moments[1], .moments[2])]
-    TriangleInequality { moments: [f64; 3] },
+    TriangleInequality {
+        /// The principal moments (eigenvalues of the tensor), kg m², in no particular order.
+        moments: [f64; 3],
+    },
 }
 
 /// A physical inertia tensor: positive definite, principal moments within the triangle

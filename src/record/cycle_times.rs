@@ -52,6 +52,7 @@ fn representative(i: usize) -> f64 {
 }
 
 impl CycleTimes {
+    /// An empty histogram (30 kB of buckets, allocated once).
     pub fn new() -> Self {
         CycleTimes {
             counts: vec![0; BUCKETS].into_boxed_slice(),

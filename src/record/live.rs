@@ -40,6 +40,8 @@ const OBSTACLE_COLOR: Option<Color> = Some(Color {
     a: 0.9,
 });
 
+/// A running Foxglove WebSocket server for one world: created by [`LiveView::start`], fed poses as
+/// the run goes, stopped when dropped. Throttled to wall time so it never slows the run.
 pub struct LiveView {
     server: Option<WebSocketServerHandle>,
     /// The SDK context of this view's channels (the server holds it only weakly).

@@ -44,6 +44,8 @@ pub fn schema_of(example: &Value) -> Value {
     }
 }
 
+/// An MCAP file being written: one channel per topic (created on the topic's first message, with a
+/// JSON schema derived from it), messages JSON-encoded, log time the simulation time in ns.
 pub struct McapRecorder {
     writer: mcap::Writer<BufWriter<File>>,
     channels: BTreeMap<String, u16>,
@@ -57,6 +59,8 @@ fn err(path: &Path, e: impl Into<Box<dyn std::error::Error + Send + Sync>>) -> R
 }
 
 impl McapRecorder {
+    /// Creates (truncates) the file at `path` with the `rotorsim` profile; nothing is written until
+    /// the first message.
     pub fn create(path: &Path) -> Result<Self, RecordError> {
         let file = File::create(path).map_err(|e| err(path, e))?;
         let writer = mcap::WriteOptions::new()
@@ -168,6 +172,8 @@ impl McapRecorder {
         )
     }
 
+    /// Writes the summary section and footer and flushes the file, reporting the I/O error a drop
+    /// could only swallow. Call it once, at the end of the run.
     pub fn finish(&mut self) -> Result<(), RecordError> {
         self.writer.finish().map(|_| ()).map_err(|e| err(&self.path, e))
     }

@@ -19,21 +19,30 @@ pub use log::RunLog;
 /// (or address) and the underlying error.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
+    /// Writing or reading `path` failed (I/O, CSV, MCAP or image encoding).
     #[error("{}: {source}", .path.display())]
     File {
+        /// The file concerned.
         path: std::path::PathBuf,
+        /// The underlying error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
     /// The file is readable but not what it should be (a log without a vehicle column).
     #[error("{}: {reason}", .path.display())]
     Content {
+        /// The file concerned.
         path: std::path::PathBuf,
+        /// What is wrong with it.
         reason: &'static str,
     },
+    /// The Foxglove WebSocket server could not start on `address` (already in use, not a local
+    /// address…).
     #[error("foxglove live view on {address}: {source}")]
     Live {
+        /// The address the server was asked to bind.
         address: std::net::SocketAddr,
+        /// The underlying error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },

@@ -3,31 +3,44 @@
 
 use serde::Serialize;
 
+/// How one vehicle's flight ended and the envelope it flew, from ground truth.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct VehicleSummary {
+    /// The vehicle's name in the world file.
     pub name: String,
     /// Final base link position, world ENU, m.
     pub final_position_m: [f64; 3],
+    /// Final base link velocity, world ENU, m/s.
     pub final_velocity_m_s: [f64; 3],
     /// Final attitude, w x y z.
     pub final_q_wxyz: [f64; 4],
-    /// Lowest and highest altitude reached, m.
+    /// Lowest altitude (base link z, world) reached, m.
     pub min_altitude_m: f64,
+    /// Highest altitude (base link z, world) reached, m.
     pub max_altitude_m: f64,
     /// Largest horizontal distance from the start, m.
     pub max_horizontal_excursion_m: f64,
 }
 
+/// Everything a run reports (`summary.json`): what ran, how long, each vehicle's flight, and
+/// the estimator and flip sections. Deterministic except the wall-clock fields.
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct RunSummary {
+    /// Path of the world file, as given.
     pub world: String,
+    /// The world's `name`.
     pub scenario: String,
-    /// `run` (one process) or `sitl` (separate processes).
+    /// `run` (one process), `sitl` (separate processes), `ardupilot` or `px4` (a bridge).
     pub mode: String,
+    /// Control ticks run, the first (tick 0) included.
     pub ticks: u64,
+    /// Simulated time at the end, s.
     pub sim_time_s: f64,
+    /// Wall time of the run, s (not reproducible).
     pub wall_time_s: f64,
+    /// `sim_time_s / wall_time_s`.
     pub real_time_factor: f64,
+    /// One per vehicle, in world order.
     pub vehicles: Vec<VehicleSummary>,
     /// Wall time of one lockstep cycle (world notifies the estimators → every command is in),
     /// for `sitl` runs.
@@ -44,9 +57,13 @@ pub struct RunSummary {
 /// Percentiles of a wall-clock cycle time (from [`super::cycle_times::CycleTimes`]).
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct LockstepStats {
+    /// Cycles measured.
     pub cycles: u64,
+    /// Median, µs (within 1.6 %: a histogram bucket).
     pub cycle_p50_us: f64,
+    /// 99th percentile, µs (within 1.6 %).
     pub cycle_p99_us: f64,
+    /// Longest, µs (exact).
     pub cycle_max_us: f64,
 }
 
@@ -64,6 +81,7 @@ impl RunSummary {
             })
     }
 
+    /// Writes the summary to `path` as pretty-printed JSON (floats round-trip exactly).
     pub fn write(&self, path: &std::path::Path) -> std::io::Result<()> {
         let text = serde_json::to_string_pretty(self).expect("summary serialises");
         std::fs::write(path, text + "\n")
@@ -166,6 +184,8 @@ pub struct VehicleTracker {
 }
 
 impl VehicleTracker {
+    /// A tracker for vehicle `name` starting at `start` (base link, world ENU, m), the point
+    /// horizontal excursions are measured from.
     pub fn new(name: &str, start: [f64; 3]) -> Self {
         VehicleTracker {
             name: name.into(),
@@ -177,6 +197,7 @@ impl VehicleTracker {
         }
     }
 
+    /// One tick's ground truth.
     pub fn observe(&mut self, o: &crate::messages::VehicleOdometry) {
         let p = o.position_m;
         self.min_z = self.min_z.min(p[2]);
@@ -187,6 +208,7 @@ impl VehicleTracker {
         self.last = Some(*o);
     }
 
+    /// The figures so far (final state all zero and altitudes infinite if nothing was observed).
     pub fn summary(&self) -> VehicleSummary {
         let o = self.last.unwrap_or_default();
         VehicleSummary {

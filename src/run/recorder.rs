@@ -20,7 +20,9 @@ use crate::world::WorldModel;
 /// Where a run's records go.
 #[derive(Debug, Clone, Default)]
 pub struct RecordPaths {
+    /// Write `log.csv` (one row per recorded control tick and vehicle) here.
     pub log: Option<std::path::PathBuf>,
+    /// Write the MCAP recording of every topic here (feature `mcap`; ignored without it).
     pub mcap: Option<std::path::PathBuf>,
     /// Serve a Foxglove live view here (`record::live`).
     pub live: Option<std::net::SocketAddr>,
@@ -44,6 +46,9 @@ pub fn every_ticks_for(world: &WorldModel, log_rate_hz: f64) -> Result<u64, Stri
     Ok(n as u64)
 }
 
+/// The recording side of a run, fed every control tick by the runner: the CSV log and MCAP file (at
+/// [`RecordPaths::every_ticks`]), the Foxglove live view, and the per-vehicle trackers behind the
+/// summary (flight envelope, estimator error against truth, flip metrics), which see every tick.
 pub struct Recorder {
     log: Option<RunLog>,
     #[cfg(feature = "mcap")]
@@ -69,6 +74,8 @@ fn estimator_name(source: u32) -> &'static str {
 }
 
 impl Recorder {
+    /// Opens every record `paths` asks for, for the vehicles of `world`. A file that cannot be
+    /// created or a live-view address that cannot be bound is an error naming it.
     pub fn new(world: &WorldModel, paths: &RecordPaths) -> Result<Self, RunError> {
         let log_path: Option<&Path> = paths.log.as_deref();
         let names: Vec<String> = world.vehicles().iter().map(|v| v.name.clone()).collect();

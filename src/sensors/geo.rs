@@ -11,8 +11,11 @@ const WGS84_E2: f64 = 6.694_379_990_14e-3;
 /// origin.
 #[derive(Debug, Clone, Copy, PartialEq, serde::Serialize, serde::Deserialize)]
 pub struct Home {
+    /// Geodetic latitude of the world origin, degrees north (WGS84).
     pub latitude_deg: f64,
+    /// Longitude of the world origin, degrees east (WGS84).
     pub longitude_deg: f64,
+    /// Altitude of the world origin above mean sea level, m.
     pub altitude_m: f64,
 }
 

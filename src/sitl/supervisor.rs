@@ -23,33 +23,63 @@ use crate::world::WorldModel;
 /// [`SitlError::InstanceInUse`] are the user's input; the others are failures of the run.
 #[derive(Debug, Error)]
 pub enum SitlError {
+    /// The world file could not be loaded (its own error names file, line and field).
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
+    /// The `--instance` id is not a valid one.
     #[error("--instance {0}")]
     Instance(#[from] crate::transport::names::InstanceIdError),
+    /// Processes of another run are alive on the requested instance.
     #[error("--instance {id}: in use by running processes ({}); pick another id", .alive.join(", "))]
-    InstanceInUse { id: String, alive: Vec<String> },
+    InstanceInUse {
+        /// The instance id asked for.
+        id: String,
+        /// Node names of the living processes found on it.
+        alive: Vec<String>,
+    },
     /// More vehicles than the SITL services are sized for.
     #[error("{}: {vehicles} vehicles, but `sitl` runs at most {max} (the world's wake-up service has one notifier per controller; `run` flies any number)", .path.display())]
-    TooManyVehicles { path: PathBuf, vehicles: usize, max: usize },
+    TooManyVehicles {
+        /// The world file.
+        path: PathBuf,
+        /// Vehicles it declares.
+        vehicles: usize,
+        /// [`MAX_SITL_VEHICLES`].
+        max: usize,
+    },
     /// A process could not be started.
     #[error("cannot start {process} ({}): {source}", .exe.display())]
     Spawn {
+        /// Its label (`world`, `estimator:<vehicle>`, `controller:<vehicle>`).
         process: String,
+        /// The executable run (this binary).
         exe: PathBuf,
+        /// Why the spawn failed.
         #[source]
         source: std::io::Error,
     },
+    /// The path of the running executable, which the processes are started from, is unknown.
     #[error("cannot find the rotorsim executable: {0}")]
     Executable(#[source] std::io::Error),
+    /// A process exited unsuccessfully or was killed before the run completed.
     #[error("{process} (pid {pid}) {how}")]
-    ProcessFailed { process: String, pid: u32, how: String },
+    ProcessFailed {
+        /// Its label (`world`, `estimator:<vehicle>`, `controller:<vehicle>`).
+        process: String,
+        /// Its process id.
+        pid: u32,
+        /// How it ended (exit status or signal), followed by the last line it wrote to stderr.
+        how: String,
+    },
+    /// [`SitlOptions::stop`] was set (Ctrl-C, SIGTERM, a test): the processes were stopped.
     #[error("interrupted")]
     Interrupted,
     /// The world's summary could not be read back.
     #[error("{}: {source}", .path.display())]
     Summary {
+        /// The summary file the world wrote.
         path: PathBuf,
+        /// The I/O or JSON error.
         #[source]
         source: Box<dyn std::error::Error + Send + Sync>,
     },
@@ -69,15 +99,24 @@ impl SitlError {
     }
 }
 
+/// What [`sitl`] runs and how: the `rotorsim sitl` flags as a value.
 #[derive(Debug, Clone)]
 pub struct SitlOptions {
+    /// The world file; every process loads it itself.
     pub world: PathBuf,
+    /// The instance id (`--instance`); `None`: a fresh one ([`Instance::unique`]).
     pub instance: Option<String>,
+    /// The built-in estimator each vehicle's estimator process runs.
     pub estimator: EstimatorKind,
+    /// The built-in controller each vehicle's controller process runs.
     pub controller: ControllerKind,
+    /// The world process writes `log.csv` here.
     pub log: Option<PathBuf>,
+    /// The world process writes the MCAP recording here.
     pub mcap: Option<PathBuf>,
+    /// Keep the world's summary JSON here (`None`: a temporary file, removed after reading).
     pub summary: Option<PathBuf>,
+    /// Pace the world to this multiple of real time (`None`: as fast as lockstep allows).
     pub speed: Option<f64>,
     /// The world process serves a Foxglove live view here.
     pub foxglove: Option<std::net::SocketAddr>,

@@ -26,89 +26,131 @@ pub enum TransportError {
     /// The instance's root directory could not be made.
     #[error("iceoryx2: instance root {path}: {source}")]
     Root {
+        /// The directory ([`Instance::root`]).
         path: std::path::PathBuf,
+        /// Why it could not be made.
         #[source]
         source: std::io::Error,
     },
     /// A name iceoryx2 does not accept (too long, bad characters).
     #[error("iceoryx2: invalid {what} {value:?} ({reason})")]
     InvalidName {
+        /// Which name: `prefix`, `root`, `node name` or `service name`.
         what: &'static str,
+        /// The name as given.
         value: String,
         /// iceoryx2's reason, as it prints it (its name errors do not implement `Error`).
         reason: String,
     },
+    /// The process could not join the instance as a node.
     #[error("iceoryx2: node {name}: {source}")]
     Node {
+        /// The node name ([`Instance::node_name`]).
         name: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::node::NodeCreationFailure,
     },
+    /// A publish-subscribe service could not be opened or created (for example its settings
+    /// differ from those of the process that created it, or it has no room for another node).
     #[error("iceoryx2: service {service}: {source}")]
     Service {
+        /// The full service name (`rotorsim/<instance>/<vehicle>/<topic>`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::service::builder::publish_subscribe::PublishSubscribeOpenOrCreateError,
     },
+    /// An event (wake-up) service could not be opened or created.
     #[error("iceoryx2: event {service}: {source}")]
     Event {
+        /// The full event service name (`rotorsim/<instance>/<vehicle>/wake_…`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::service::builder::event::EventOpenOrCreateError,
     },
+    /// No publisher could be added to the service (all its publisher ports are taken).
     #[error("iceoryx2: publisher of {service}: {source}")]
     Publisher {
+        /// The full service name (`rotorsim/<instance>/<vehicle>/<topic>`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::publisher::PublisherCreateError,
     },
+    /// No subscriber could be added to the service (all its subscriber ports are taken).
     #[error("iceoryx2: subscriber of {service}: {source}")]
     Subscriber {
+        /// The full service name (`rotorsim/<instance>/<vehicle>/<topic>`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::subscriber::SubscriberCreateError,
     },
+    /// No notifier could be added to the event service.
     #[error("iceoryx2: notifier of {service}: {source}")]
     Notifier {
+        /// The full event service name (`rotorsim/<instance>/<vehicle>/wake_…`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::notifier::NotifierCreateError,
     },
+    /// No listener could be added to the event service.
     #[error("iceoryx2: listener of {service}: {source}")]
     Listener {
+        /// The full event service name (`rotorsim/<instance>/<vehicle>/wake_…`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::listener::ListenerCreateError,
     },
+    /// The wait set behind a [`Waiter`] could not be created (iceoryx2's error).
     #[error("iceoryx2: wait set: {0}")]
     WaitSet(#[source] iceoryx2::waitset::WaitSetCreateError),
+    /// A listener could not be attached to its wait set (iceoryx2's error).
     #[error("iceoryx2: wait set attachment: {0}")]
     Attach(#[source] iceoryx2::waitset::WaitSetAttachmentError),
+    /// Waiting on the wait set failed (iceoryx2's error).
     #[error("iceoryx2: wait: {0}")]
     Wait(#[source] iceoryx2::waitset::WaitSetRunError),
+    /// Taking the pending notifications of a listener failed (iceoryx2's error).
     #[error("iceoryx2: listener wait: {0}")]
     ListenerWait(#[source] iceoryx2::port::listener::ListenerWaitError),
+    /// No sample could be loaned from the publisher's shared memory to write the message into.
     #[error("iceoryx2: loan on {service}: {source}")]
     Loan {
+        /// The full service name (`rotorsim/<instance>/<vehicle>/<topic>`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::LoanError,
     },
+    /// A loaned sample could not be delivered.
     #[error("iceoryx2: send on {service}: {source}")]
     Send {
+        /// The full service name (`rotorsim/<instance>/<vehicle>/<topic>`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::SendError,
     },
+    /// Receiving a sample failed.
     #[error("iceoryx2: receive on {service}: {source}")]
     Receive {
+        /// The full service name (`rotorsim/<instance>/<vehicle>/<topic>`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::ReceiveError,
     },
+    /// A wake-up notification could not be sent.
     #[error("iceoryx2: notify {service}: {source}")]
     Notify {
+        /// The full event service name (`rotorsim/<instance>/<vehicle>/wake_…`).
         service: String,
+        /// iceoryx2's error.
         #[source]
         source: iceoryx2::port::notifier::NotifierNotifyError,
     },
@@ -182,7 +224,9 @@ pub struct Bus {
 /// A node of the instance that died without cleaning up.
 #[derive(Debug, Clone, PartialEq)]
 pub struct DeadNode {
+    /// Its node name ([`Instance::node_name`]).
     pub name: String,
+    /// The process id it had.
     pub pid: u32,
 }
 
@@ -216,6 +260,7 @@ impl Bus {
         })
     }
 
+    /// The instance this bus belongs to.
     pub fn instance(&self) -> &Instance {
         &self.instance
     }
@@ -264,6 +309,9 @@ impl Bus {
             })
     }
 
+    /// A publisher of `T` on `vehicle`'s `topic` (`vehicle` may be
+    /// [`WORLD_SCOPE`](super::names::WORLD_SCOPE)), opening or creating the service with the
+    /// instance-wide settings. Every process must use the same `T` for a topic.
     pub fn publisher<T: Message>(&self, vehicle: &str, topic: Topic) -> Result<Pub<T>, TransportError> {
         let service = self.pubsub::<T>(vehicle, topic)?;
         let port = service
@@ -276,6 +324,9 @@ impl Bus {
         Ok(Pub { port, service })
     }
 
+    /// A subscriber of `T` on `vehicle`'s `topic`, holding up to [`BUFFER`] unread samples (the
+    /// oldest is overwritten when a reader falls behind). It sees only samples sent after it
+    /// connected (history 0).
     pub fn subscriber<T: Message>(&self, vehicle: &str, topic: Topic) -> Result<Sub<T>, TransportError> {
         let service = self.pubsub::<T>(vehicle, topic)?;
         let port = service
@@ -289,6 +340,8 @@ impl Bus {
         Ok(Sub { port, service })
     }
 
+    /// A notifier on `vehicle`'s wake-up event `wake`: how a process tells the next one in the
+    /// lockstep chain that its message is out.
     pub fn notifier(&self, vehicle: &str, wake: Wake) -> Result<Notify, TransportError> {
         let service = self.event(vehicle, wake)?;
         let port = service
@@ -301,6 +354,8 @@ impl Bus {
         Ok(Notify { port, service })
     }
 
+    /// A listener on `vehicle`'s wake-up event `wake` with its own wait set, so that
+    /// [`Waiter::wait`] blocks without spinning and follows this bus's signal handling.
     pub fn waiter(&self, vehicle: &str, wake: Wake) -> Result<Waiter, TransportError> {
         let service = self.event(vehicle, wake)?;
         let listener = service
@@ -357,12 +412,16 @@ impl Bus {
     }
 }
 
+/// A typed publisher of one service ([`Bus::publisher`]). Every send copies the value into shared
+/// memory once; subscribers read it there.
 pub struct Pub<T: Message> {
     port: Publisher<ipc::Service, T, ()>,
     service: publish_subscribe::PortFactory<ipc::Service, T, ()>,
 }
 
 impl<T: Message> Pub<T> {
+    /// Publishes a copy of `value` to every connected subscriber. Nobody connected is not an
+    /// error: the sample is dropped.
     pub fn send(&self, value: &T) -> Result<(), TransportError> {
         let sample = self.port.loan_uninit().map_err(|source| TransportError::Loan {
             service: self.service.name().to_string(),
@@ -378,11 +437,13 @@ impl<T: Message> Pub<T> {
         Ok(())
     }
 
+    /// Subscribers now connected to the service (of any process).
     pub fn subscribers(&self) -> usize {
         self.service.dynamic_config().number_of_subscribers()
     }
 }
 
+/// A typed subscriber of one service ([`Bus::subscriber`]).
 pub struct Sub<T: Message> {
     port: Subscriber<ipc::Service, T, ()>,
     service: publish_subscribe::PortFactory<ipc::Service, T, ()>,
@@ -401,17 +462,21 @@ impl<T: Message> Sub<T> {
             .map(|s| *s.payload()))
     }
 
+    /// Publishers now connected to the service (of any process).
     pub fn publishers(&self) -> usize {
         self.service.dynamic_config().number_of_publishers()
     }
 }
 
+/// The sending side of a wake-up event ([`Bus::notifier`]).
 pub struct Notify {
     port: Notifier<ipc::Service>,
     service: event::PortFactory<ipc::Service>,
 }
 
 impl Notify {
+    /// Wakes every listener of the event (a listener not waiting finds it pending at its next
+    /// wait).
     pub fn notify(&self) -> Result<(), TransportError> {
         self.port.notify().map(|_| ()).map_err(|source| TransportError::Notify {
             service: self.service.name().to_string(),
@@ -419,6 +484,7 @@ impl Notify {
         })
     }
 
+    /// Listeners now connected to the event (of any process).
     pub fn listeners(&self) -> usize {
         self.service.dynamic_config().number_of_listeners()
     }
@@ -427,12 +493,15 @@ impl Notify {
 /// How a wait ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Woke {
+    /// A notification arrived (possibly before the wait began).
     Notified,
+    /// The timeout passed with no notification.
     TimedOut,
     /// SIGINT/SIGTERM/SIGHUP arrived (with signal handling on: [`super::signals::requested`]).
     Interrupted,
 }
 
+/// The receiving side of a wake-up event ([`Bus::waiter`]): blocks until notified.
 pub struct Waiter {
     listener: Listener<ipc::Service>,
     waitset: WaitSet<ipc::Service>,
@@ -485,6 +554,8 @@ impl Waiter {
         }
     }
 
+    /// Notifiers now connected to the event (of any process): 0 means nobody can wake this
+    /// waiter any more.
     pub fn notifiers(&self) -> usize {
         self.service.dynamic_config().number_of_notifiers()
     }
@@ -536,7 +607,9 @@ pub fn remove_instance_when_unused(instance: &Instance, wait: Duration) {
 /// A living node of an instance: its name and process.
 #[derive(Debug, Clone, PartialEq)]
 pub struct AliveNode {
+    /// Its node name ([`Instance::node_name`]).
     pub name: String,
+    /// Its process id.
     pub pid: u32,
 }
 

@@ -14,22 +14,42 @@ pub const WORLD_SCOPE: &str = "_world";
 /// Topics of one vehicle (pub/sub services).
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum Topic {
+    /// `clock`: the world's [`Clock`](crate::messages::Clock), the tick a lockstep step is at.
     Clock,
+    /// `vehicle_imu`: the IMU interval ([`VehicleImu`](crate::messages::VehicleImu)), world →
+    /// estimator.
     Imu,
+    /// `sensor_baro`: barometer ([`SensorBaro`](crate::messages::SensorBaro)), world → estimator.
     Baro,
+    /// `sensor_mag`: magnetometer ([`SensorMag`](crate::messages::SensorMag)), world → estimator.
     Mag,
+    /// `sensor_gps`: GPS fix ([`SensorGps`](crate::messages::SensorGps)), world → estimator.
     Gps,
+    /// `distance_sensor`: rangefinder ([`SensorRange`](crate::messages::SensorRange)), world →
+    /// estimator.
     Range,
+    /// `esc_status`: measured rotor speeds ([`EscStatus`](crate::messages::EscStatus)), world →
+    /// estimator.
     Esc,
+    /// `vehicle_odometry`: ground truth ([`VehicleOdometry`](crate::messages::VehicleOdometry)),
+    /// world → estimator (for the ground-truth estimator) and observers.
     Odometry,
+    /// `vehicle_state_estimate`: the estimate
+    /// ([`VehicleStateEstimate`](crate::messages::VehicleStateEstimate)), estimator → controller
+    /// and world (which records it).
     Estimate,
+    /// `actuator_motors`: rotor speed commands
+    /// ([`ActuatorMotors`](crate::messages::ActuatorMotors)), controller → world.
     Motors,
+    /// `flight_phase`: the controller's phase ([`FlightPhase`](crate::messages::FlightPhase)),
+    /// controller → world (for the log).
     Phase,
     /// Lossless observers' acknowledgements (world scope: `_world/observer_ack`).
     ObserverAck,
 }
 
 impl Topic {
+    /// The leaf of the service name, `rotorsim/<instance>/<vehicle>/<leaf>`; also the MCAP topic.
     pub fn name(self) -> &'static str {
         match self {
             Topic::Clock => "clock",
@@ -60,6 +80,7 @@ pub enum Wake {
 }
 
 impl Wake {
+    /// The leaf of the event service's name, `rotorsim/<instance>/<vehicle>/<leaf>`.
     pub fn name(self) -> &'static str {
         match self {
             Wake::Estimator => "wake_estimator",
@@ -77,6 +98,7 @@ pub struct InstanceIdError(pub String);
 /// Which run a process belongs to.
 #[derive(Debug, Clone, PartialEq, Eq)]
 pub struct Instance {
+    /// The id: 1–24 ASCII letters, digits, '-' or '_' (checked by [`Instance::new`]).
     pub id: String,
 }
 
@@ -108,6 +130,8 @@ impl Instance {
         }
     }
 
+    /// The full service name `rotorsim/<instance>/<vehicle>/<leaf>` (`vehicle` may be
+    /// [`WORLD_SCOPE`]).
     pub fn service(&self, vehicle: &str, leaf: &str) -> String {
         format!("rotorsim/{}/{}/{}", self.id, vehicle, leaf)
     }
@@ -122,6 +146,9 @@ impl Instance {
         std::env::temp_dir().join("rotorsim-iox2").join(&self.id)
     }
 
+    /// The iceoryx2 node name of a process: `role` (`world`, `estimator`, `controller`, …),
+    /// followed by `-<vehicle>` for a per-vehicle process. A stalled peer's pid is looked up by
+    /// it and a dead one is reported under it.
     pub fn node_name(role: &str, vehicle: Option<&str>) -> String {
         match vehicle {
             Some(v) => format!("{role}-{v}"),

@@ -97,24 +97,42 @@ pub struct ScheduledEvent {
 pub enum EventKind {
     /// A gust: the wind changes by `delta_w` (m/s, world) following `profile` until `end_tick`.
     Gust {
+        /// Peak wind added on top of the constant wind, m/s, world ENU.
         delta_w: Vec3,
+        /// Physics step at which the gust is over (exclusive).
         end_tick: u64,
+        /// How the added wind varies between the event's tick and `end_tick`.
         profile: GustProfile,
     },
     /// The constant wind becomes `wind_w` (m/s, world).
-    SetWind { wind_w: Vec3 },
+    SetWind {
+        /// The new constant wind, m/s, world ENU.
+        wind_w: Vec3,
+    },
     /// A force `force_w` (N, world) on a vehicle's centre of mass until `end_tick`.
     Push {
+        /// Index of the pushed vehicle in [`WorldModel::vehicles`].
         vehicle: usize,
+        /// The force, N, world ENU, constant while the push lasts.
         force_w: Vec3,
+        /// Physics step at which the push stops (exclusive).
         end_tick: u64,
     },
     /// A rotor stops for good.
-    MotorFailure { vehicle: usize, rotor: usize },
+    MotorFailure {
+        /// Index of the vehicle in [`WorldModel::vehicles`].
+        vehicle: usize,
+        /// Index of the rotor in that vehicle's motor order.
+        rotor: usize,
+    },
     /// An obstacle moves to `target`, arriving at `end_tick`.
     MoveObstacle {
+        /// Index of the obstacle in [`WorldModel::obstacles`] (one declared movable).
         obstacle: usize,
+        /// Pose it arrives at, world frame; the way there is linear in position and
+        /// spherical-linear in attitude from where it is when the event fires.
         target: Transform,
+        /// Physics step at which it arrives.
         end_tick: u64,
     },
 }

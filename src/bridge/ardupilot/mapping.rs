@@ -35,8 +35,11 @@ const MATCH_TOLERANCE_DEG: f64 = 30.0;
 pub struct MotorMap {
     /// Per rotor in motor order: the 1-based servo output driving it.
     pub servo_of_rotor: Vec<usize>,
+    /// PWM at which a rotor is commanded to stop, µs (`pwm_min` of `[vehicles.autopilot]`).
     pub pwm_min_us: f64,
+    /// PWM at which a rotor is commanded to its speed limit, µs (`pwm_max`).
     pub pwm_max_us: f64,
+    /// How the normalised throttle between the two becomes a rotor speed.
     pub curve: ThrottleCurve,
     /// Per rotor: its speed limit ω_max, rad/s.
     max_speed_rad_s: Vec<f64>,

@@ -46,6 +46,7 @@ const REJECTIONS_SHOWN: u64 = 20;
 /// Messages kept in the report.
 const MESSAGES_KEPT: usize = 200;
 
+/// How the ArduPilot bridge listens and runs (the `rotorsim ardupilot` flags as a value).
 #[derive(Debug, Clone)]
 pub struct BridgeOptions {
     /// Address to listen on; None: the vehicle's `autopilot.bind`, else [`DEFAULT_BIND`].
@@ -75,13 +76,17 @@ impl Default for BridgeOptions {
     }
 }
 
+/// Why the ArduPilot bridge could not start or did not finish; each message is one line for the
+/// user.
 #[derive(Debug, Error)]
 pub enum BridgeError {
     /// The world, vehicle or options cannot be served (user input).
     #[error("{0}")]
     Config(String),
+    /// The UDP socket could not be bound or set up, or receiving on it failed.
     #[error("{0}")]
     Socket(String),
+    /// The world side of the run failed (records, numerical divergence).
     #[error(transparent)]
     Run(#[from] RunError),
 }
@@ -89,12 +94,15 @@ pub enum BridgeError {
 /// What happened on the link, for the user and for `ardupilot.json` in the run directory.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct BridgeReport {
+    /// Name of the vehicle ArduPilot flies.
     pub vehicle: String,
+    /// The UDP address the bridge listened on.
     pub address: String,
     /// Last address servo packets came from.
     pub peer: Option<String>,
     /// New frames served (each stepped the world).
     pub frames: u64,
+    /// Physics steps taken in all ([`steps_per_frame`] per new frame).
     pub physics_steps: u64,
     /// Repeated frame_counts answered with the previous reply, without stepping.
     pub resent: u64,
@@ -106,6 +114,7 @@ pub struct BridgeReport {
     pub rejected: u64,
     /// Last frame rate ArduPilot asked for, Hz.
     pub frame_rate_hz: Option<u16>,
+    /// Simulated time at the end, s.
     pub sim_time_s: f64,
     /// Why the bridge stopped.
     pub stop: String,
@@ -115,8 +124,11 @@ pub struct BridgeReport {
     pub messages: Vec<String>,
 }
 
+/// A bridge run that ended (stop requested, duration reached, ArduPilot gone).
 pub struct BridgeOutcome {
+    /// The world's run summary, as `rotorsim run` writes it.
     pub summary: RunSummary,
+    /// What happened on the link.
     pub report: BridgeReport,
 }
 
@@ -175,6 +187,8 @@ fn merge_frame(a: SensorFrame, b: SensorFrame) -> SensorFrame {
     f
 }
 
+/// An ArduPilot bridge bound to its UDP port with the world loaded ([`Bridge::new`]), ready to
+/// [`Bridge::run`].
 pub struct Bridge {
     socket: UdpSocket,
     addr: SocketAddr,

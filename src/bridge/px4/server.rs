@@ -61,6 +61,7 @@ const DEFAULT_STATE_INTERVAL_US: f64 = 5_000.0;
 /// would leave HIL_SENSOR messages unanswered, which in lockstep is a deadlock.
 pub const MAX_IMU_RATE_HZ: f64 = 800.0;
 
+/// How the PX4 bridge listens and runs (the `rotorsim px4` flags as a value).
 #[derive(Debug, Clone)]
 pub struct BridgeOptions {
     /// Address to listen on; None: 127.0.0.1:(4560 + instance).
@@ -100,16 +101,19 @@ impl Default for BridgeOptions {
     }
 }
 
+/// Why the PX4 bridge could not start or did not finish; each message is one line for the user.
 #[derive(Debug, Error)]
 pub enum BridgeError {
     /// The world, vehicle or options cannot be served (user input).
     #[error("{0}")]
     Config(String),
+    /// The TCP listener could not be bound or set up, or accepting a connection failed.
     #[error("{0}")]
     Socket(String),
     /// PX4 stopped answering in lockstep.
     #[error("{0}")]
     Stalled(String),
+    /// The world side of the run failed (records, numerical divergence).
     #[error(transparent)]
     Run(#[from] RunError),
 }
@@ -117,20 +121,27 @@ pub enum BridgeError {
 /// What happened on the link, for the user and for `px4.json` in the run directory.
 #[derive(Debug, Clone, Default, serde::Serialize)]
 pub struct BridgeReport {
+    /// Name of the vehicle PX4 flies.
     pub vehicle: String,
+    /// The TCP address the bridge listened on.
     pub address: String,
+    /// The MAVLink system id accepted from PX4.
     pub system_id: u8,
     /// Last address PX4 connected from.
     pub peer: Option<String>,
     /// PX4 connections served; every one after the first is a restarted PX4.
     pub connections: u64,
+    /// Connections after the first (`connections` − 1 once PX4 has connected).
     pub restarts: u64,
     /// Connections closed before serving (wrong system id, not MAVLink, silent).
     pub refused: u64,
     /// World steps (one IMU period each) and the physics steps in them.
     pub steps: u64,
+    /// Physics steps taken in all (`steps` × physics steps per IMU period).
     pub physics_steps: u64,
+    /// World steps taken free-running (before PX4's first answer on each connection).
     pub free_run_steps: u64,
+    /// World steps taken in lockstep (each waited for its answer).
     pub lockstep_steps: u64,
     /// HIL_ACTUATOR_CONTROLS received.
     pub replies: u64,
@@ -142,17 +153,23 @@ pub struct BridgeReport {
     /// unless PX4's clock disagrees with the bridge's (the bridge waits for every answer, or
     /// fails as stalled).
     pub missed_steps: u64,
+    /// HIL_GPS messages sent (one per fix the GPS model delivered).
     pub gps_messages: u64,
+    /// HIL_STATE_QUATERNION messages sent (ground truth, at the interval PX4 asked for).
     pub state_messages: u64,
     /// Controls outside 0..1 or not numbers.
     pub control_faults: u64,
     /// Messages from another system id, and frames the common dialect cannot decode.
     pub ignored_messages: u64,
+    /// Frames that were MAVLink but could not be decoded (the second half of the line above).
     pub undecodable_messages: u64,
+    /// Simulated time at the end, s.
     pub sim_time_s: f64,
     /// Simulated and wall time spent in lockstep, and their ratio.
     pub lockstep_sim_s: f64,
+    /// Wall time spent in lockstep, s.
     pub lockstep_wall_s: f64,
+    /// `lockstep_sim_s / lockstep_wall_s`; `None` if the bridge never reached lockstep.
     pub real_time_factor: Option<f64>,
     /// Why the bridge stopped.
     pub stop: String,
@@ -165,16 +182,23 @@ pub struct BridgeReport {
     pub messages: Vec<String>,
 }
 
+/// A bridge run that ended cleanly (stop requested, duration reached, PX4 gone for good).
 pub struct BridgeOutcome {
+    /// The world's run summary (the vehicle PX4 flew among the others), as `rotorsim run`
+    /// writes it.
     pub summary: RunSummary,
+    /// What happened on the link.
     pub report: BridgeReport,
 }
 
 /// A run that failed: the error, with what the link and the (finished) recording had.
 #[derive(Debug)]
 pub struct BridgeFailed {
+    /// Why it failed.
     pub error: BridgeError,
+    /// What happened on the link up to the failure.
     pub report: BridgeReport,
+    /// The summary of the recording, finished on the way out (`None` if it could not be).
     pub summary: Option<RunSummary>,
 }
 
@@ -194,6 +218,8 @@ enum Ended {
     Disconnected,
 }
 
+/// A PX4 bridge bound to its TCP port with the world loaded ([`Bridge::new`]), ready to
+/// [`Bridge::run`].
 pub struct Bridge {
     listener: TcpListener,
     addr: SocketAddr,

@@ -21,14 +21,19 @@ pub fn imu_ok(m: &VehicleImu, expected_dt_ns: u64) -> bool {
         && m.delta_angle_rad.iter().all(|d| d.abs() / (dt * 1e-9) < 200.0)
 }
 
+/// A barometer message is usable: a finite pressure between 1 kPa and 200 kPa.
 pub fn baro_ok(m: &SensorBaro) -> bool {
     m.pressure_pa.is_finite() && (1_000.0..200_000.0).contains(&m.pressure_pa)
 }
 
+/// A magnetometer message is usable: a finite field under 10 gauss in magnitude (Earth's is about
+/// 0.5).
 pub fn mag_ok(m: &SensorMag) -> bool {
     finite(&m.field_gauss) && m.field_gauss.iter().map(|x| x * x).sum::<f64>().sqrt() < 10.0
 }
 
+/// A GPS fix is usable: finite position, accuracies and velocity, latitude and longitude in range,
+/// and at least a 3-D fix (`fix_type` ≥ 3).
 pub fn gps_ok(m: &SensorGps) -> bool {
     finite(&[
         m.latitude_deg,
