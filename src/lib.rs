@@ -35,14 +35,13 @@ pub mod world;
 /// - the simulation: [`Sim`](crate::sim::Sim) and its step outcome, state and contact events;
 /// - your own components: the [`Estimator`](crate::estimator::Estimator) and
 ///   [`Controller`](crate::controller::Controller) traits, the messages they exchange, the
-///   [`Mixer`](crate::controller::mixer::Mixer) that turns thrust and torque into rotor speeds;
+///   [`Mixer`](crate::controller::Mixer) that turns thrust and torque into rotor speeds;
 /// - running them: in one process ([`run_in_process`](crate::run::run_in_process) with
 ///   [`Components`](crate::run::components::Components)) or as SITL peers in processes of
 ///   your own ([`serve_estimator`](crate::sitl::processes::serve_estimator),
 ///   [`serve_controller`](crate::sitl::processes::serve_controller)).
 pub mod prelude {
-    pub use crate::controller::mixer::{Mix, Mixer};
-    pub use crate::controller::{ControlOutput, Controller};
+    pub use crate::controller::{ControlOutput, Controller, Mix, Mixer};
     pub use crate::estimator::Estimator;
     pub use crate::math::{Mat3, Quat, Transform, Vec3, STANDARD_GRAVITY};
     pub use crate::messages::{

@@ -204,7 +204,7 @@ fn main() -> ExitCode {
             cli::px4::px4(a, &recording, verbosity)
         }
         Command::Messages => {
-            print!("{}", rotorsim::messages::layout::layout_markdown());
+            print!("{}", rotorsim::messages::layout_markdown());
             Ok(())
         }
     };

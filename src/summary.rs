@@ -2,8 +2,8 @@
 
 use std::fmt::Write;
 
-use crate::controller::cascade::CascadeGains;
 use crate::controller::margin::{rate_loops, TARGET_PHASE_MARGIN_DEG};
+use crate::controller::CascadeGains;
 use crate::model::VehicleModel;
 use crate::world::WorldModel;
 

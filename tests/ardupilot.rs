@@ -20,7 +20,7 @@ use rotorsim::bridge::ardupilot::{params, Bridge, BridgeError, BridgeOptions, Br
 use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::model::{load_vehicle, Spin, VehicleModel};
 use rotorsim::run::recorder::RecordPaths;
-use rotorsim::world::autopilot::AutopilotConfig;
+use rotorsim::world::AutopilotConfig;
 use rotorsim::world::WorldModel;
 
 const G: f64 = STANDARD_GRAVITY;

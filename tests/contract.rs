@@ -179,7 +179,7 @@ fn a_lossless_observer_that_joins_before_sitl_sees_every_tick_as_logged() {
 #[test]
 fn the_message_reference_states_every_topic_and_the_whole_contract() {
     use rotorsim::transport::names::Topic;
-    let doc = rotorsim::messages::layout::layout_markdown();
+    let doc = rotorsim::messages::layout_markdown();
     for topic in [
         Topic::Clock,
         Topic::Imu,

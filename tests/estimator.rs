@@ -7,10 +7,10 @@
 
 mod common;
 use common::*;
-use rotorsim::controller::cascade::{Cascade, PositionSetpoint};
-use rotorsim::controller::hold::flight_state;
+use rotorsim::controller::flight_state;
+use rotorsim::controller::{Cascade, PositionSetpoint};
 use rotorsim::estimator::ekf::filter::{Nominal, N};
-use rotorsim::estimator::evaluate::Evaluator;
+use rotorsim::estimator::Evaluator;
 use rotorsim::estimator::{Ekf, EkfConfig, Estimator, GroundTruth};
 use rotorsim::math::{Quat, Vec3};
 use rotorsim::messages::{health_bits, ActuatorMotors, SensorFrame, VehicleOdometry};

@@ -5,8 +5,8 @@
 mod common;
 use common::*;
 use nalgebra::Complex;
-use rotorsim::controller::cascade::CascadeGains;
 use rotorsim::controller::margin::{rate_loops, RateLoop, TARGET_PHASE_MARGIN_DEG};
+use rotorsim::controller::CascadeGains;
 use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::model::{load_vehicle, ModelOverrides};
 

@@ -14,8 +14,8 @@ use rotorsim::math::{Vec3, STANDARD_GRAVITY};
 use rotorsim::run::WorldRunner;
 use rotorsim::sensors::baro::{altitude_from_pressure, pressure_at};
 use rotorsim::sensors::config::ImuConfig;
-use rotorsim::sensors::imu::Imu;
 use rotorsim::sensors::noise::{ChannelNoise, NoisyChannel};
+use rotorsim::sensors::Imu;
 use rotorsim::sensors::SensorConfig;
 use rotorsim::world::WorldModel;
 

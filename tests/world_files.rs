@@ -71,7 +71,7 @@ fn an_stl_mesh_stops_a_falling_vehicle() {
 #[test]
 fn the_message_reference_matches_the_code() {
     let doc = std::fs::read_to_string(repo_path("docs/messages.md")).unwrap();
-    let generated = rotorsim::messages::layout::layout_markdown();
+    let generated = rotorsim::messages::layout_markdown();
     assert!(
         doc.ends_with(&generated),
         "docs/messages.md is stale: regenerate its Layout section with `rotorsim messages`"

@@ -60,7 +60,7 @@ impl Controller for PyController {
     }
 }
 
-/// The log as columns (the names and order of log.csv, see `rotorsim::record::log`; an absent
+/// The log as columns (the names and order of log.csv, see `rotorsim::record::RunLog`; an absent
 /// rotor slot is NaN), one row per vehicle per control tick.
 struct LogColumns {
     names: Vec<String>,

@@ -4,7 +4,7 @@ use std::path::{Path, PathBuf};
 
 use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::model::load_vehicle;
-use rotorsim::record::rundir::RunDir;
+use rotorsim::record::RunDir;
 use rotorsim::record::RunSummary;
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::run::recorder::RecordPaths;

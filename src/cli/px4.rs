@@ -56,7 +56,7 @@ fn print_report(r: &BridgeReport) {
     }
 }
 
-fn write_report(r: &BridgeReport, dir: Option<&rotorsim::record::rundir::RunDir>) -> Outcome {
+fn write_report(r: &BridgeReport, dir: Option<&rotorsim::record::RunDir>) -> Outcome {
     if let Some(d) = dir {
         let path = d.path.join("px4.json");
         let text = serde_json::to_string_pretty(r).map_err(|e| Failure::Run(e.to_string()))?;

@@ -1,21 +1,24 @@
 //! Controllers: turn a [`VehicleStateEstimate`] per control tick into [`ActuatorMotors`].
 //! Plain types; the controller process and the in-process runner only move messages.
 
-pub mod cascade;
+mod cascade;
 pub mod clover;
-pub mod effectiveness;
+mod effectiveness;
 pub mod flip;
-pub mod hold;
+mod hold;
 pub mod ilqr;
 pub mod ilqr_flip;
 pub mod margin;
 pub mod mission;
-pub mod mixer;
+mod mixer;
 pub mod model;
 
 use crate::messages::{ActuatorMotors, FlightPhase, VehicleStateEstimate};
 
-pub use hold::PositionHold;
+pub use cascade::{Cascade, CascadeGains, FlightState, PositionSetpoint};
+pub use effectiveness::RollEffectiveness;
+pub use hold::{flight_state, PositionHold};
+pub use mixer::{Mix, Mixer};
 
 /// What a controller answers to a tick: the motor command and, if the controller has them,
 /// its flight phase and internals (rotorsim's mission controllers do; yours need not: return

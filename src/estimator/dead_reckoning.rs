@@ -4,8 +4,8 @@
 //! can be seen beside the EKF's errors; aligned like the EKF (accelerometer + magnetometer).
 #![warn(missing_docs)]
 
-use super::ekf::align::Alignment;
 use super::ekf::filter::{propagate, ImuDelta, Nominal};
+use super::ekf::Alignment;
 use super::Estimator;
 use crate::math::Vec3;
 use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};

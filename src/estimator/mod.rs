@@ -2,15 +2,16 @@
 //! Plain types with plain methods; the estimator process and the in-process runner only move
 //! messages in and out.
 
-pub mod dead_reckoning;
+mod dead_reckoning;
 pub mod ekf;
-pub mod evaluate;
-pub mod ground_truth;
+mod evaluate;
+mod ground_truth;
 
 use crate::messages::{SensorFrame, VehicleStateEstimate};
 
 pub use dead_reckoning::DeadReckoning;
 pub use ekf::{Ekf, EkfConfig};
+pub use evaluate::{error_state, ErrorStats, EstimatorReport, Evaluator};
 pub use ground_truth::GroundTruth;
 
 /// One estimator instance per vehicle.

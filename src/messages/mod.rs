@@ -6,8 +6,10 @@
 //! Fields are ordered by size (8-byte fields first, 4-byte fields in pairs) so there is no
 //! hidden padding. Frames: world ENU, body FLU; quaternions w, x, y, z (body → world).
 
-pub mod contract;
-pub mod layout;
+mod contract;
+mod layout;
+
+pub use layout::layout_markdown;
 
 use iceoryx2::prelude::ZeroCopySend;
 use serde::Serialize;

@@ -4,16 +4,18 @@ pub mod cycle_times;
 pub mod flip;
 #[cfg(feature = "live")]
 pub mod live;
-pub mod log;
+mod log;
 #[cfg(feature = "mcap")]
 pub mod mcap;
 #[cfg(feature = "plot")]
 pub mod plot;
 #[cfg(feature = "cli")]
-pub mod rundir;
-pub mod summary;
+mod rundir;
+mod summary;
 
-pub use log::RunLog;
+pub use log::{timing_path, RunLog};
+#[cfg(feature = "cli")]
+pub use rundir::RunDir;
 
 /// A record that could not be written or read, or a live view that could not start: the file
 /// (or address) and the underlying error.
@@ -57,4 +59,4 @@ impl RecordError {
         }
     }
 }
-pub use summary::{LockstepStats, RunSummary, VehicleSummary};
+pub use summary::{LockstepStats, RunSummary, VehicleSummary, VehicleTracker};

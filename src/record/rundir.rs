@@ -41,7 +41,7 @@ impl RunDir {
         self.path.join("summary.json")
     }
 
-    /// `log.csv`: one row per vehicle per control tick ([`super::log`]).
+    /// `log.csv`: one row per vehicle per control tick ([`RunLog`](super::RunLog)).
     pub fn log(&self) -> PathBuf {
         self.path.join("log.csv")
     }

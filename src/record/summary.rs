@@ -48,7 +48,7 @@ pub struct RunSummary {
     pub lockstep: Option<LockstepStats>,
     /// Estimator errors against ground truth, per vehicle (absent for the ground-truth mode).
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
-    pub estimator: Vec<crate::estimator::evaluate::EstimatorReport>,
+    pub estimator: Vec<crate::estimator::EstimatorReport>,
     /// Flip figures per vehicle that flipped.
     #[serde(default, skip_serializing_if = "Vec::is_empty")]
     pub flip: Vec<crate::record::flip::FlipReport>,
@@ -226,7 +226,7 @@ impl VehicleTracker {
 #[cfg(test)]
 mod tests {
     use super::*;
-    use crate::estimator::evaluate::Evaluator;
+    use crate::estimator::Evaluator;
     use crate::math::Vec3;
     use crate::messages::{VehicleOdometry, VehicleStateEstimate};
 

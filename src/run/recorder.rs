@@ -6,14 +6,14 @@ use std::path::Path;
 
 use super::{RunError, WorldRunner};
 use crate::controller::ControlOutput;
-use crate::estimator::evaluate::Evaluator;
+use crate::estimator::Evaluator;
 use crate::messages::{estimate_source, SensorFrame, VehicleStateEstimate};
 use crate::record::flip::FlipTracker;
 #[cfg(feature = "live")]
 use crate::record::live::LiveView;
 #[cfg(feature = "mcap")]
 use crate::record::mcap::McapRecorder;
-use crate::record::summary::VehicleTracker;
+use crate::record::VehicleTracker;
 use crate::record::{LockstepStats, RunLog, RunSummary};
 use crate::world::WorldModel;
 

@@ -9,20 +9,25 @@
 
 pub mod baro;
 pub mod config;
-pub mod esc;
-pub mod geo;
-pub mod gps;
-pub mod imu;
-pub mod mag;
+mod esc;
+mod geo;
+mod gps;
+mod imu;
+mod mag;
 pub mod noise;
-pub mod rangefinder;
+mod rangefinder;
 
 pub use config::{SensorConfig, SensorConfigError, SensorsSection};
+pub use esc::Esc;
+pub use geo::Home;
+pub use gps::Gps;
+pub use imu::{Imu, StepMotion};
+pub use mag::Mag;
+pub use rangefinder::Rangefinder;
 
 use crate::math::{Quat, Vec3};
 use crate::messages::{Clock, SensorFrame, Stamp, VehicleOdometry};
 use crate::time::steps_per_period;
-use imu::StepMotion;
 use noise::{stream, SensorKind};
 
 /// What the sensors need to know about a vehicle after a physics step.

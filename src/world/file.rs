@@ -259,7 +259,7 @@ pub struct VehicleSection {
     /// What the controller's flight modes do (see `world::mission`).
     #[serde(default)]
     pub mission: super::mission::MissionSection,
-    /// How an external autopilot drives the rotors (see `world::autopilot`).
+    /// How an external autopilot drives the rotors (see [`AutopilotSection`](super::AutopilotSection)).
     #[serde(default)]
     pub autopilot: super::autopilot::AutopilotSection,
 }

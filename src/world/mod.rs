@@ -2,17 +2,19 @@
 //! (models loaded, overrides applied) and scripted events converted to step indices.
 //! Nothing here changes during a run.
 
-pub mod autopilot;
+mod autopilot;
 mod builder;
 mod compile;
 mod error;
 pub mod file;
 pub mod mission;
-pub mod spans;
+mod spans;
 
+pub use autopilot::{AutopilotConfig, AutopilotSection, ThrottleCurve, MAX_SERVO_CHANNELS};
 pub use builder::WorldBuilder;
 pub use error::{InvalidField, WorldError};
 pub use file::WorldFile;
+pub use spans::Seg;
 
 use std::path::{Path, PathBuf};
 

@@ -17,7 +17,7 @@
 use std::fmt;
 
 use crate::model::{Spin, VehicleModel};
-use crate::world::autopilot::{AutopilotConfig, ThrottleCurve};
+use crate::world::{AutopilotConfig, ThrottleCurve};
 
 /// ArduCopter's quad X motors: servo, angle from the nose clockwise seen from above (deg), spin.
 pub const ARDUCOPTER_QUAD_X: [(usize, f64, Spin); 4] = [

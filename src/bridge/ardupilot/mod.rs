@@ -4,8 +4,8 @@
 //! - [`packet`]: the servo packet ArduPilot sends (magic, frame rate, frame count, PWM);
 //! - [`mapping`]: servo outputs → rotors (by position and spin) and PWM → rotor speed;
 //! - [`frames`]: ENU/FLU → NED/FRD, the only place rotorsim converts frames;
-//! - [`reply`]: the JSON line ArduPilot's `strstr`/`sscanf` reader accepts;
-//! - [`server`]: the lockstep loop, lost/duplicated/garbage packet handling, recording;
+//! - `reply.rs` ([`Reply`]): the JSON line ArduPilot's `strstr`/`sscanf` reader accepts;
+//! - `server.rs` ([`Bridge`]): the lockstep loop, lost/duplicated/garbage packet handling, recording;
 //! - [`params`]: ArduCopter parameters estimated from the model (`ardupilot/*.parm`).
 //!
 //! See docs/ardupilot.md for the commands that fly ArduCopter in a rotorsim world.
@@ -14,9 +14,10 @@ pub mod frames;
 pub mod mapping;
 pub mod packet;
 pub mod params;
-pub mod reply;
-pub mod server;
+mod reply;
+mod server;
 
 pub use mapping::MotorMap;
 pub use params::ArduCopterParams;
-pub use server::{Bridge, BridgeError, BridgeOptions, BridgeOutcome, BridgeReport, DEFAULT_BIND};
+pub use reply::Reply;
+pub use server::{steps_per_frame, Bridge, BridgeError, BridgeOptions, BridgeOutcome, BridgeReport, DEFAULT_BIND};

@@ -16,7 +16,7 @@
 
 use super::mapping::{MappingError, MotorMap};
 use crate::model::VehicleModel;
-use crate::world::autopilot::ThrottleCurve;
+use crate::world::ThrottleCurve;
 use crate::world::WorldModel;
 
 /// `MOT_SPIN_ARM`: actuator value (fraction of the PWM range) while armed and idle.

@@ -21,7 +21,7 @@ use std::fmt;
 
 use crate::bridge::ardupilot::mapping::{describe_position, quad_x_channels, MappingError};
 use crate::model::VehicleModel;
-use crate::world::autopilot::{AutopilotConfig, ThrottleCurve};
+use crate::world::{AutopilotConfig, ThrottleCurve};
 
 /// Outputs a `HIL_ACTUATOR_CONTROLS` message carries.
 pub const OUTPUTS: usize = 16;

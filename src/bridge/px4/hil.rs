@@ -24,7 +24,7 @@ use crate::bridge::ardupilot::frames::{attitude_to_ned_frd, enu_to_ned, flu_to_f
 use crate::math::{Vec3, STANDARD_GRAVITY};
 use crate::messages::{SensorBaro, SensorGps, SensorMag, VehicleImu, VehicleOdometry};
 use crate::sensors::baro::altitude_from_pressure;
-use crate::sensors::geo::Home;
+use crate::sensors::Home;
 
 /// `fields_updated` bits of one accelerometer (x, y, z).
 pub const ACCEL: u32 = 0x7;

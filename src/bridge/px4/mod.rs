@@ -6,19 +6,25 @@
 //! at the GPS rate and `HIL_STATE_QUATERNION` (ground truth), free-running at real time until
 //! PX4's first `HIL_ACTUATOR_CONTROLS`, then waiting for PX4's answer to every step.
 //!
-//! - [`controls`]: HIL_ACTUATOR_CONTROLS outputs → rotors (by position and spin), u → rotor speed;
+//! - `controls.rs` ([`ControlMap`]): HIL_ACTUATOR_CONTROLS outputs → rotors (by position and
+//!   spin), u → rotor speed;
 //! - [`hil`]: the HIL_* messages from rotorsim's sensor models, ENU/FLU → NED/FRD and units;
-//! - [`link`]: MAVLink 2 over the TCP connection (the `mavlink` crate's common dialect);
-//! - [`server`]: accepting PX4, the free-run-then-lockstep loop, faults, recording;
+//! - `link.rs` ([`Link`]): MAVLink 2 over the TCP connection (the `mavlink` crate's common
+//!   dialect);
+//! - `server.rs` ([`Bridge`]): accepting PX4, the free-run-then-lockstep loop, faults, recording;
 //! - [`params`]: the PX4 parameter file for a vehicle (`px4/<vehicle>/px4-rc.params`).
 //!
 //! See docs/px4.md for the commands that fly PX4 in a rotorsim world.
 
-pub mod controls;
+mod controls;
 pub mod hil;
-pub mod link;
+mod link;
 pub mod params;
-pub mod server;
+mod server;
 
-pub use controls::ControlMap;
-pub use server::{Bridge, BridgeError, BridgeFailed, BridgeOptions, BridgeOutcome, BridgeReport, DEFAULT_PORT};
+pub use controls::{ControlFault, ControlMap, OUTPUTS};
+pub use link::{Counted, Link, Received, BRIDGE_COMPONENT_ID, NOT_MAVLINK_AFTER_BYTES};
+pub use server::{
+    message_name, Bridge, BridgeError, BridgeFailed, BridgeOptions, BridgeOutcome, BridgeReport, DEFAULT_PORT,
+    MAX_IMU_RATE_HZ,
+};

@@ -28,7 +28,7 @@ use nalgebra::{DMatrix, Vector3};
 use super::controls::ControlMap;
 use crate::bridge::ardupilot::mapping::MappingError;
 use crate::model::{Spin, VehicleModel};
-use crate::world::autopilot::ThrottleCurve;
+use crate::world::ThrottleCurve;
 use crate::world::WorldModel;
 
 /// Roll, pitch and yaw angular acceleration per unit of PX4's normalised torque command for

@@ -34,15 +34,15 @@ use super::controls::ControlMap;
 use super::hil;
 use super::link::{Link, Received};
 use crate::controller::ControlOutput;
-use crate::estimator::ground_truth::GroundTruth;
 use crate::estimator::Estimator;
+use crate::estimator::GroundTruth;
 use crate::math::Vec3;
 use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, Stamp};
 use crate::record::cycle_times::CycleTimes;
 use crate::record::{LockstepStats, RunSummary};
 use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
-use crate::sensors::geo::Home;
+use crate::sensors::Home;
 use crate::world::WorldModel;
 
 /// PX4 instance N connects to TCP port 4560 + N.

@@ -4,7 +4,7 @@
 use super::filter::ProcessNoise;
 use crate::math::Vec3;
 use crate::model::VehicleModel;
-use crate::sensors::geo::Home;
+use crate::sensors::Home;
 use crate::sensors::SensorConfig;
 
 /// Floors of the noise the filter assumes: it must also cover what the sensor model does not

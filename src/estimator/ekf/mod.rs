@@ -13,22 +13,22 @@
 //! - Health, not crashes: bad samples are rejected and counted; repeated gate failures mark the
 //!   estimate degraded; a covariance that stops being finite resets (re-aligns) the filter.
 
-pub mod align;
+mod align;
 mod config;
 pub mod filter;
-pub mod measurements;
+mod measurements;
 mod running;
-pub mod validate;
+mod validate;
 
 use super::Estimator;
 use crate::math::Vec3;
 use crate::messages::{estimate_source, health_bits, SensorFrame, VehicleStateEstimate};
 use crate::sensors::baro::altitude_from_pressure;
-use align::Alignment;
 use filter::{Cov, ImuDelta, Nominal};
 use measurements::{GpsFix, Measurement};
 use running::{Output, Running};
 
+pub use align::{triad, Alignment};
 pub use config::{DragModel, EkfConfig};
 
 /// Rotor speed below which a rotor counts as stopped (zero-velocity updates on the ground), rad/s.
