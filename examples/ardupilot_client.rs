@@ -17,7 +17,7 @@ use std::time::{Duration, Instant};
 use rotorsim::bridge::ardupilot::packet::ServoPacket;
 use rotorsim::bridge::ardupilot::{Bridge, BridgeOptions};
 use rotorsim::math::STANDARD_GRAVITY;
-use rotorsim::run::recorder::RecordPaths;
+use rotorsim::run::RecordPaths;
 use rotorsim::world::WorldModel;
 
 fn arg(name: &str) -> Option<String> {

@@ -10,8 +10,8 @@
 use rotorsim::math::{Vec3, STANDARD_GRAVITY};
 use rotorsim::model::load_vehicle;
 use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
-use rotorsim::run::recorder::RecordPaths;
 use rotorsim::run::run_in_process;
+use rotorsim::run::RecordPaths;
 use rotorsim::sim::Sim;
 use rotorsim::world::{VehicleSpec, WorldModel};
 

@@ -18,7 +18,7 @@ use rotorsim::messages::{clock_flags, Clock, VehicleImu};
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
 use rotorsim::sitl::processes::{controller_process, estimator_process, world_process, WorldOptions};
 use rotorsim::transport::ipc::{remove_instance, Bus, Woke};
-use rotorsim::transport::names::{Instance, Topic, Wake};
+use rotorsim::transport::{Instance, Topic, Wake};
 use rotorsim::world::WorldModel;
 
 /// The SITL side of the self-contained demo: three lockstep peers over `instance`.

@@ -16,8 +16,8 @@ use std::path::Path;
 
 use rotorsim::controller::ilqr::problems::FlipSetup;
 use rotorsim::controller::ilqr::IlqrSettings;
-use rotorsim::controller::ilqr_flip::IlqrFlip;
-use rotorsim::controller::mission::Mission;
+use rotorsim::controller::IlqrFlip;
+use rotorsim::controller::Mission;
 use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::record::flip::report_of_trajectory;
 use rotorsim::run::batch::{batch_with, standard_condition, table, BatchOptions};

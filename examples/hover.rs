@@ -6,7 +6,7 @@
 mod common;
 use common::*;
 use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_observed};
+use rotorsim::run::{run_observed, RecordPaths};
 use rotorsim::world::WorldModel;
 
 fn main() -> std::process::ExitCode {

@@ -18,7 +18,7 @@ use mavlink::dialects::common::*;
 use mavlink::{MavHeader, MavlinkReader};
 use rotorsim::bridge::px4::{Bridge, BridgeOptions};
 use rotorsim::math::STANDARD_GRAVITY;
-use rotorsim::run::recorder::RecordPaths;
+use rotorsim::run::RecordPaths;
 use rotorsim::world::WorldModel;
 
 fn arg(name: &str) -> Option<String> {

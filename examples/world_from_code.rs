@@ -9,7 +9,7 @@ use rotorsim::math::{Quat, Transform, Vec3};
 use rotorsim::messages::phase_ids;
 use rotorsim::model::load_vehicle;
 use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_observed};
+use rotorsim::run::{run_observed, RecordPaths};
 use rotorsim::sensors::SensorConfig;
 use rotorsim::shape::{Geometry, PlacedShape};
 use rotorsim::world::{Obstacle, VehicleSpec, WorldModel};

@@ -51,7 +51,7 @@ pub mod prelude {
     pub use crate::model::{load_vehicle, VehicleModel};
     pub use crate::record::RunSummary;
     pub use crate::run::components::{make_controller, make_estimator, Components, ControllerKind, EstimatorKind};
-    pub use crate::run::recorder::RecordPaths;
+    pub use crate::run::RecordPaths;
     pub use crate::run::{run_in_process, run_observed, RunError, TickView, WorldRunner};
     pub use crate::sim::{ContactEvent, RigidState, Sim, SimError, StepOutcome};
     pub use crate::sitl::processes::{serve_controller, serve_estimator};

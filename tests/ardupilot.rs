@@ -19,7 +19,7 @@ use common::repo_path;
 use rotorsim::bridge::ardupilot::{params, Bridge, BridgeError, BridgeOptions, BridgeOutcome, MotorMap};
 use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::model::{load_vehicle, Spin, VehicleModel};
-use rotorsim::run::recorder::RecordPaths;
+use rotorsim::run::RecordPaths;
 use rotorsim::world::AutopilotConfig;
 use rotorsim::world::WorldModel;
 

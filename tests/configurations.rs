@@ -7,7 +7,7 @@ use common::*;
 use rotorsim::math::Vec3;
 use rotorsim::messages::phase_ids;
 use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_observed};
+use rotorsim::run::{run_observed, RecordPaths};
 use rotorsim::world::WorldModel;
 
 /// What one flight did, from ground truth.

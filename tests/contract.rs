@@ -81,8 +81,8 @@ mod procs;
 #[test]
 fn a_lossless_observer_that_joins_before_sitl_sees_every_tick_as_logged() {
     use rotorsim::messages::{clock_flags, ObserverAck};
-    use rotorsim::transport::names::{Topic, Wake, WORLD_SCOPE};
     use rotorsim::transport::{Bus, Woke};
+    use rotorsim::transport::{Topic, Wake, WORLD_SCOPE};
     use std::time::Duration;
 
     let inst = procs::TestInstance::new("lobs");
@@ -178,7 +178,7 @@ fn a_lossless_observer_that_joins_before_sitl_sees_every_tick_as_logged() {
 /// start condition, timeouts, overflow, signals, `armed` and observers.
 #[test]
 fn the_message_reference_states_every_topic_and_the_whole_contract() {
-    use rotorsim::transport::names::Topic;
+    use rotorsim::transport::Topic;
     let doc = rotorsim::messages::layout_markdown();
     for topic in [
         Topic::Clock,

@@ -17,7 +17,7 @@ use rotorsim::record::flip::FlipReport;
 use rotorsim::record::RunSummary;
 use rotorsim::run::batch::FlipLimits;
 use rotorsim::run::components::{Components, ControllerKind, EstimatorKind};
-use rotorsim::run::{recorder::RecordPaths, run_in_process};
+use rotorsim::run::{run_in_process, RecordPaths};
 use rotorsim::world::WorldModel;
 
 const CHECKED_IN: &str = "tests/data/flip_default.json";

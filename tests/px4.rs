@@ -25,7 +25,7 @@ use rotorsim::bridge::px4::hil::{ACCEL, BARO, GYRO, MAG};
 use rotorsim::bridge::px4::{params, Bridge, BridgeError, BridgeFailed, BridgeOptions, BridgeOutcome};
 use rotorsim::math::STANDARD_GRAVITY;
 use rotorsim::model::{load_vehicle, VehicleModel};
-use rotorsim::run::recorder::RecordPaths;
+use rotorsim::run::RecordPaths;
 use rotorsim::sensors::baro::pressure_at;
 use rotorsim::world::WorldModel;
 

@@ -369,7 +369,7 @@ impl WorldBuilder {
         }
         spec.mission.waypoints = waypoints.unwrap_or_default();
         if let Some(a) = flip_altitude {
-            spec.mission.flip = Some(rotorsim::world::mission::FlipConfig {
+            spec.mission.flip = Some(rotorsim::world::FlipConfig {
                 altitude: Some(a),
                 duration_s: flip_duration_s,
             });

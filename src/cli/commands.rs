@@ -7,10 +7,10 @@ use rotorsim::model::load_vehicle;
 use rotorsim::record::RunDir;
 use rotorsim::record::RunSummary;
 use rotorsim::run::components::{ControllerKind, EstimatorKind};
-use rotorsim::run::recorder::RecordPaths;
+use rotorsim::run::RecordPaths;
 use rotorsim::sim::{Sim, StepOutcome};
 use rotorsim::sitl::processes;
-use rotorsim::sitl::supervisor::{SitlError, SitlOptions};
+use rotorsim::sitl::{SitlError, SitlOptions};
 use rotorsim::summary::{vehicle_summary, world_summary};
 use rotorsim::transport::Instance;
 use rotorsim::world::WorldModel;
@@ -303,7 +303,7 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
 /// The control ticks between two records for `--log-rate` (1 without it).
 fn log_every(w: &WorldModel, rec: &Recording) -> Result<u64, Failure> {
     match rec.log_rate {
-        Some(hz) => rotorsim::run::recorder::every_ticks_for(w, hz).map_err(Failure::BadInput),
+        Some(hz) => rotorsim::run::every_ticks_for(w, hz).map_err(Failure::BadInput),
         None => Ok(1),
     }
 }
@@ -346,7 +346,7 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
     } = a;
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
-    rotorsim::sitl::supervisor::check_limits(world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
+    rotorsim::sitl::check_limits(world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
     processes::check_pacing(&w, live.speed(pacing)).map_err(Failure::BadInput)?;
     let every_ticks = log_every(&w, rec)?;
     let (dir, mut paths, summary) = recording_paths(rec, w.name())?;
@@ -375,7 +375,7 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
             opts.speed.unwrap_or(1.0)
         );
     }
-    let s = rotorsim::sitl::supervisor::sitl(&opts).map_err(|e| match (e, &dir) {
+    let s = rotorsim::sitl::sitl(&opts).map_err(|e| match (e, &dir) {
         (e, _) if e.is_bad_input() => Failure::BadInput(e.to_string()),
         (SitlError::Interrupted, Some(d)) => Failure::Run(format!(
             "interrupted: the processes were stopped; the log and recording so far are in {}",
@@ -426,7 +426,7 @@ pub struct WorldArgs<'a> {
 
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
-    rotorsim::sitl::supervisor::check_limits(a.world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
+    rotorsim::sitl::check_limits(a.world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
     processes::check_pacing(&w, a.speed).map_err(Failure::BadInput)?;
     let i = instance(a.instance)?;
     let opts = processes::WorldOptions {

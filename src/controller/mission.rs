@@ -11,7 +11,7 @@ use crate::math::attitude::{tilt, RollCounter};
 use crate::math::Vec3;
 use crate::messages::{health_bits, phase_ids, ActuatorMotors, FlightPhase, VehicleStateEstimate};
 use crate::model::VehicleModel;
-use crate::world::mission::MissionConfig;
+use crate::world::MissionConfig;
 
 /// Thresholds of the transitions.
 const ALTITUDE_TOLERANCE_M: f64 = 0.15;

@@ -2,22 +2,26 @@
 //! Plain types; the controller process and the in-process runner only move messages.
 
 mod cascade;
-pub mod clover;
+mod clover;
 mod effectiveness;
-pub mod flip;
+mod flip;
 mod hold;
 pub mod ilqr;
-pub mod ilqr_flip;
+mod ilqr_flip;
 pub mod margin;
-pub mod mission;
+mod mission;
 mod mixer;
 pub mod model;
 
 use crate::messages::{ActuatorMotors, FlightPhase, VehicleStateEstimate};
 
 pub use cascade::{Cascade, CascadeGains, FlightState, PositionSetpoint};
+pub use clover::{peak_roll_acceleration, CloverFlip};
 pub use effectiveness::RollEffectiveness;
+pub use flip::{adaptive_gain, FlipExecutor, FlipStep};
 pub use hold::{flight_state, PositionHold};
+pub use ilqr_flip::{IlqrFlip, NOMINAL_LIMITS, REPLAN_AFTER_S};
+pub use mission::Mission;
 pub use mixer::{Mix, Mixer};
 
 /// What a controller answers to a tick: the motor command and, if the controller has them,

@@ -1,6 +1,6 @@
 //! Run records: the per-tick CSV log (ground truth, estimate, commands) and the run summary.
 
-pub mod cycle_times;
+mod cycle_times;
 pub mod flip;
 #[cfg(feature = "live")]
 pub mod live;
@@ -13,6 +13,7 @@ pub mod plot;
 mod rundir;
 mod summary;
 
+pub use cycle_times::CycleTimes;
 pub use log::{timing_path, RunLog};
 #[cfg(feature = "cli")]
 pub use rundir::RunDir;

@@ -54,7 +54,7 @@ pub struct RunSummary {
     pub flip: Vec<crate::record::flip::FlipReport>,
 }
 
-/// Percentiles of a wall-clock cycle time (from [`super::cycle_times::CycleTimes`]).
+/// Percentiles of a wall-clock cycle time (from [`super::CycleTimes`]).
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct LockstepStats {
     /// Cycles measured.

@@ -3,8 +3,8 @@
 
 use super::runner::ComponentError;
 use super::RunError;
-use crate::controller::clover::CloverFlip;
-use crate::controller::mission::Mission;
+use crate::controller::CloverFlip;
+use crate::controller::Mission;
 use crate::controller::{Controller, PositionHold};
 use crate::estimator::{DeadReckoning, Ekf, EkfConfig, Estimator, GroundTruth};
 use crate::math::STANDARD_GRAVITY;
@@ -158,9 +158,9 @@ pub fn make_controller(
     Ok(match kind {
         ControllerKind::Hold => Box::new(PositionHold::new(&v.nominal, g, dt, v.pose.translation, yaw)),
         ControllerKind::Mission => {
-            let flip: Option<Box<dyn crate::controller::flip::FlipExecutor>> = match &v.mission.flip {
+            let flip: Option<Box<dyn crate::controller::FlipExecutor>> = match &v.mission.flip {
                 Some(f) => Some(Box::new(
-                    crate::controller::ilqr_flip::IlqrFlip::new(&v.nominal, g, dt, f.duration_s)
+                    crate::controller::IlqrFlip::new(&v.nominal, g, dt, f.duration_s)
                         .map_err(|e| RunError::Component {
                             vehicle: v.name.clone(),
                             source: e.into(),
@@ -180,7 +180,7 @@ pub fn make_controller(
             ))
         }
         ControllerKind::Clover => {
-            let flip: Box<dyn crate::controller::flip::FlipExecutor> = Box::new(CloverFlip::new(&v.nominal, g, dt));
+            let flip: Box<dyn crate::controller::FlipExecutor> = Box::new(CloverFlip::new(&v.nominal, g, dt));
             Box::new(Mission::new(
                 &v.nominal,
                 g,

@@ -5,9 +5,10 @@
 
 pub mod batch;
 pub mod components;
-pub mod in_process;
-pub mod recorder;
-pub mod runner;
+mod in_process;
+mod recorder;
+mod runner;
 
 pub use in_process::{run_in_process, run_observed, run_until_stopped, TickView};
-pub use runner::{ComponentError, LockstepError, RunError, WorldRunner};
+pub use recorder::{every_ticks_for, RecordPaths, Recorder};
+pub use runner::{ComponentError, LockstepError, RunError, WorldRunner, PARALLEL_VEHICLES};

@@ -1,5 +1,5 @@
 //! The mutable simulation of a [`WorldModel`]: [`Sim`] holds the immutable world, the state
-//! ([`state::SimState`], cloneable for snapshots) and scratch memory.
+//! (`state::SimState`, cloneable: a [`Snapshot`] is a copy of it) and scratch memory.
 //!
 //! # One step, in order (each stage reads what the earlier ones wrote)
 //! 1. **Scripted events** due at this tick: wind changes and gusts, pushes, motor failures,
@@ -46,10 +46,10 @@
 //! Sleeping changes results against never sleeping by what rapier's solver would still have
 //! done to a body at rest (pose creep of order 1e-19 m per step, velocities of order 1e-16).
 
-pub mod contact;
+mod contact;
 pub mod dynamics;
-pub mod physics;
-pub mod state;
+mod physics;
+mod state;
 
 use std::sync::Arc;
 

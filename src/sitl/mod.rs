@@ -2,6 +2,9 @@
 //! processes ([`processes`]) and the supervisor that spawns and watches them (`rotorsim sitl`).
 //! The world side they run is [`crate::run::WorldRunner`], the same as a one-process run's.
 
-pub mod handoff;
+mod handoff;
 pub mod processes;
-pub mod supervisor;
+mod supervisor;
+
+pub use handoff::Handoff;
+pub use supervisor::{check_limits, sitl, SitlError, SitlOptions};

@@ -16,13 +16,13 @@ use std::time::{Duration, Instant};
 
 use super::handoff::Handoff;
 use crate::messages::*;
-use crate::record::cycle_times::CycleTimes;
+use crate::record::CycleTimes;
 use crate::record::RunSummary;
 use crate::run::components::{make_controller, make_estimator, ControllerKind, EstimatorKind};
-use crate::run::recorder::{RecordPaths, Recorder};
 use crate::run::{LockstepError, RunError, WorldRunner};
+use crate::run::{RecordPaths, Recorder};
 use crate::transport::ipc::Notify;
-use crate::transport::names::WORLD_SCOPE;
+use crate::transport::WORLD_SCOPE;
 use crate::transport::{signals, Bus, Instance, Pub, Sub, Topic, Waiter, Wake, Woke};
 use crate::world::WorldModel;
 

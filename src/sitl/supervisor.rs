@@ -28,7 +28,7 @@ pub enum SitlError {
     World(#[from] crate::world::WorldError),
     /// The `--instance` id is not a valid one.
     #[error("--instance {0}")]
-    Instance(#[from] crate::transport::names::InstanceIdError),
+    Instance(#[from] crate::transport::InstanceIdError),
     /// Processes of another run are alive on the requested instance.
     #[error("--instance {id}: in use by running processes ({}); pick another id", .alive.join(", "))]
     InstanceInUse {

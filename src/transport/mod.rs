@@ -3,8 +3,8 @@
 //! every service name.
 
 pub mod ipc;
-pub mod names;
+mod names;
 pub mod signals;
 
 pub use ipc::{Bus, Pub, Sub, TransportError, Waiter, Woke};
-pub use names::{Instance, Topic, Wake};
+pub use names::{Instance, InstanceIdError, Topic, Wake, INSTANCE_ENV, WORLD_SCOPE};

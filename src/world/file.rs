@@ -256,7 +256,7 @@ pub struct VehicleSection {
     /// Sensor preset and overrides (see `sensors::config`).
     #[serde(default)]
     pub sensors: SensorsSection,
-    /// What the controller's flight modes do (see `world::mission`).
+    /// What the controller's flight modes do (see [`MissionSection`](super::MissionSection)).
     #[serde(default)]
     pub mission: super::mission::MissionSection,
     /// How an external autopilot drives the rotors (see [`AutopilotSection`](super::AutopilotSection)).

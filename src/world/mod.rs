@@ -7,13 +7,14 @@ mod builder;
 mod compile;
 mod error;
 pub mod file;
-pub mod mission;
+mod mission;
 mod spans;
 
 pub use autopilot::{AutopilotConfig, AutopilotSection, ThrottleCurve, MAX_SERVO_CHANNELS};
 pub use builder::WorldBuilder;
 pub use error::{InvalidField, WorldError};
 pub use file::WorldFile;
+pub use mission::{FlipConfig, FlipSection, MissionConfig, MissionError, MissionSection};
 pub use spans::Seg;
 
 use std::path::{Path, PathBuf};

@@ -31,9 +31,9 @@ use crate::estimator::Estimator;
 use crate::estimator::GroundTruth;
 use crate::math::Vec3;
 use crate::messages::{phase_ids, ActuatorMotors, FlightPhase, SensorFrame, VehicleImu};
-use crate::record::cycle_times::CycleTimes;
+use crate::record::CycleTimes;
 use crate::record::{LockstepStats, RunSummary};
-use crate::run::recorder::{RecordPaths, Recorder};
+use crate::run::{RecordPaths, Recorder};
 use crate::run::{RunError, WorldRunner};
 use crate::world::WorldModel;
 

@@ -28,7 +28,7 @@ use filter::{Cov, ImuDelta, Nominal};
 use measurements::{GpsFix, Measurement};
 use running::{Output, Running};
 
-pub use align::{triad, Alignment};
+pub use align::{triad, Alignment, ALIGN_FORCE_BAND_G};
 pub use config::{DragModel, EkfConfig};
 
 /// Rotor speed below which a rotor counts as stopped (zero-velocity updates on the ground), rad/s.

@@ -71,8 +71,6 @@ fn decode(data: u128) -> Body {
 pub struct VehicleBody {
     body: RigidBodyHandle,
     colliders: Vec<ColliderHandle>,
-    /// Centre of mass in the body frame (rapier integrates about it).
-    com_b: Vec3,
     /// Where its broad-phase leaf can be, whatever its history (free-flight test).
     reach: LeafReach,
 }
@@ -313,7 +311,6 @@ impl PhysicsState {
         Ok(VehicleBody {
             body,
             colliders,
-            com_b: *com_b,
             reach: LeafReach::of(&local, self.params.prediction_distance()),
         })
     }
@@ -339,10 +336,6 @@ impl PhysicsState {
     /// Teleports a vehicle (base link pose).
     pub fn set_base_pose(&mut self, vb: &VehicleBody, t: &Transform) {
         self.bodies[vb.body].set_position(pose(t), true);
-    }
-
-    pub fn com_b(&self, vb: &VehicleBody) -> Vec3 {
-        vb.com_b
     }
 
     pub fn obstacle_pose(&self, ob: &ObstacleBody) -> Transform {
