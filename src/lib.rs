@@ -5,7 +5,9 @@
 //! - [`world`]: world files → immutable [`world::WorldModel`] (obstacles, vehicles, events);
 //! - [`actuators`] and [`aero`]: the rotor, motor-lag and drag models as pure functions;
 //! - [`sim`]: the mutable simulation ([`sim::Sim`]): stage-ordered step, state, snapshots;
-//!   `sim::physics` is the only file that touches rapier.
+//!   its `physics` module (src/sim/physics/) is the only code that touches rapier.
+
+#![warn(missing_docs)]
 
 pub mod actuators;
 pub mod aero;

@@ -11,7 +11,6 @@
 //! after every step; base link position and velocity in world ENU, attitude quaternion
 //! body → world (w, x, y, z), body rates FLU, actual rotor speeds (rad/s). Numbers are written
 //! in Rust's shortest round-trip form, so the file is exact.
-#![warn(missing_docs)]
 
 use std::io::Write;
 use std::path::Path;

@@ -1,7 +1,6 @@
 //! Collision geometry shared by vehicles (from URDF `<collision>`) and world obstacles, plus
 //! triangle-mesh loading from OBJ (tobj) and STL (stl_io). Sizes in metres; cylinders and
 //! capsules have their axis along local z, as in URDF.
-#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 

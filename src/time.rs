@@ -1,6 +1,5 @@
 //! Simulation time as integer ticks of a fixed physics step (no float accumulator, so time is
 //! exact and identical in every process), and checks that other rates divide the physics rate.
-#![warn(missing_docs)]
 
 use thiserror::Error;
 

@@ -18,12 +18,18 @@ pub struct FlipStep {
     pub rotation_complete: bool,
     /// The executor has nothing more to fly: the cascade takes over.
     pub done: bool,
+    /// The adaptive gain ([`adaptive_gain`]) the executor flew with this tick, 0 if it has none
+    /// (the mission then reports the nominal one).
     pub adaptive_gain: f64,
-    /// Optimiser work this tick.
+    /// Optimiser work this tick: wall time of its solve, µs (0: no solve this tick).
     pub solve_time_us: f64,
+    /// Optimiser iterations this tick (0: no solve).
     pub iterations: u32,
 }
 
+/// A flip manoeuvre the [`Mission`](super::Mission) hands control to in its flip phase and, while
+/// [`FlipStep::done`] is false, in recovery: the iLQR plan tracked by MPC
+/// ([`IlqrFlip`](super::IlqrFlip)) or the timed baseline ([`CloverFlip`](super::CloverFlip)).
 pub trait FlipExecutor: Send {
     /// What the vehicle needed to hover just before the flip: the mean over the rotors of the
     /// commanded speed squared, (rad/s)², averaged over the steady hold (the cascade's integral

@@ -77,7 +77,7 @@ const MIN_CLIMB_LEFT_S: f64 = 0.1;
 /// tell 720° from 360° — attitude errors live on the sphere of rotations.
 const MAX_ROLL_RAD: f64 = 2.0 * std::f64::consts::PI + std::f64::consts::FRAC_PI_6;
 
-/// What the plan from hover may use of the acceptance limits (issue 17: altitude loss 0.3 m,
+/// What the plan from hover may use of the flip-quality limits (altitude loss 0.3 m,
 /// climb 1.0 m, deviation 0.15 m) for the gentle flip to be flown, [loss, climb, deviation], m:
 /// 0.05 m less each, the room the closed loop needs (estimator noise, mismatch, gusts).
 pub const NOMINAL_LIMITS: [f64; 3] = [0.25, 0.95, 0.1];
@@ -111,6 +111,10 @@ fn turns_once(rolled: f64, states: &[QuadState]) -> bool {
     rolled + max <= MAX_ROLL_RAD && (rolled + last - 2.0 * std::f64::consts::PI).abs() <= TURN_TOLERANCE_RAD
 }
 
+/// The iLQR flip executor: at the flip's start, a box-constrained iLQR plan of the roll over the
+/// controller's model (warm-started by a nominal flip planned from hover at construction); a
+/// re-plan [`REPLAN_AFTER_S`] in on the model corrected by the identified roll effectiveness;
+/// then an MPC re-solve every plan stage tracking it, in an odometry frame.
 pub struct IlqrFlip {
     vehicle: VehicleModel,
     gravity: f64,

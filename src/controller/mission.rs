@@ -46,6 +46,10 @@ enum Phase {
     Disarmed,
 }
 
+/// The `mission` controller: the phase machine takeoff → hold → waypoints → flip-prepare → flip
+/// → recovery → land → disarmed of the world's `[vehicles.mission]`, flown with the cascade, the
+/// flip handed to a [`FlipExecutor`]. Phases change on feedback (altitude reached, settled,
+/// rotation complete, upright, touchdown), never on time alone.
 pub struct Mission {
     cascade: Cascade,
     cfg: MissionConfig,

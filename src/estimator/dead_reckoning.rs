@@ -2,7 +2,6 @@
 //! the gyro-integrated attitude (no bias estimation, so it drifts), and barometric altitude
 //! replacing the integrated height. Selectable as `--estimator dead-reckoning` so the drift
 //! can be seen beside the EKF's errors; aligned like the EKF (accelerometer + magnetometer).
-#![warn(missing_docs)]
 
 use super::ekf::filter::{propagate, ImuDelta, Nominal};
 use super::ekf::Alignment;

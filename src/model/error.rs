@@ -1,5 +1,4 @@
 //! Errors of loading a vehicle model: I/O, XML syntax, URDF structure, a bad field.
-#![warn(missing_docs)]
 
 use std::fmt;
 

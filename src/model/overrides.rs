@@ -1,7 +1,6 @@
 //! Per-vehicle parameter overrides from a world file (`[vehicles.overrides]`), applied to a
 //! loaded model to give the world its own copy. Values replace the URDF's for every rotor;
 //! `*_scale` factors multiply (Monte-Carlo mismatch studies).
-#![warn(missing_docs)]
 
 use serde::Deserialize;
 

@@ -18,7 +18,6 @@
 //! figure reported before hover-to-hover metrics), from 360° to back in hover (re-stabilise) and
 //! the whole flip from start to back in hover. Solve times are wall-clock figures and kept apart
 //! (`timing`): everything else is deterministic.
-#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 

@@ -7,7 +7,6 @@
 //! cmd1..cmd<n>,r1..r<n>,phase,cum_roll,adaptive_gain,iterations` (n = the most rotors of any
 //! vehicle; absent slots empty). Optimiser solve times (wall clock, so not reproducible) go to
 //! `timing.csv` beside the log: `tick,t,vehicle,solve_us`.
-#![warn(missing_docs)]
 
 use std::fs::File;
 use std::io::{BufWriter, Write};

@@ -3,7 +3,6 @@
 //! estimator error against ground truth, and the flip with its hover-to-hover metric window
 //! (`flip.png`, the window of [`crate::record::flip`] computed from the log). Fonts are bundled (DejaVu Sans), so plots render the
 //! same on any machine.
-#![warn(missing_docs)]
 
 use std::collections::BTreeMap;
 use std::path::{Path, PathBuf};

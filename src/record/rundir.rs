@@ -1,7 +1,6 @@
 //! The run directory: every `run`, `sitl` and `batch` writes `runs/<scenario>-<UTC time>/`
 //! (or a directory the user names) with `summary.json`, `log.csv`, `recording.mcap` and
 //! `plots/*.png`.
-#![warn(missing_docs)]
 
 use std::path::{Path, PathBuf};
 

@@ -28,16 +28,22 @@ use crate::world::{EventKind, ScheduledEvent, WorldModel};
 /// The acceptance of one flip, on the hover-to-hover figures of [`FlipReport`].
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 pub struct FlipLimits {
+    /// Largest altitude loss below the flip's start, m ([`FlipReport::altitude_loss_m`]).
     pub altitude_loss_m: f64,
+    /// Largest climb above the flip's start, m ([`FlipReport::max_climb_m`]).
     pub climb_m: f64,
+    /// Largest horizontal distance from the flip's start, m
+    /// ([`FlipReport::max_horizontal_deviation_m`]).
     pub horizontal_deviation_m: f64,
+    /// Largest roll past 360°, deg ([`FlipReport::over_rotation_deg`]).
     pub over_rotation_deg: f64,
+    /// Longest time from 360° to back in hover, s ([`FlipReport::time_to_restabilise_s`]).
     pub restabilise_s: f64,
 }
 
 impl Default for FlipLimits {
-    /// Issue 17's limits: loss ≤ 0.3 m, climb ≤ 1.0 m, deviation ≤ 0.15 m, over-rotation ≤ 10°,
-    /// re-stabilised ≤ 0.5 s after 360°.
+    /// The flip-quality targets' limits: loss ≤ 0.3 m, climb ≤ 1.0 m, deviation ≤ 0.15 m,
+    /// over-rotation ≤ 10°, re-stabilised ≤ 0.5 s after 360°.
     fn default() -> Self {
         FlipLimits {
             altitude_loss_m: 0.3,
@@ -77,6 +83,7 @@ impl FlipLimits {
 /// What a batch varies and what its flips must stay within, by name (`batch.json`).
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct BatchCondition {
+    /// The condition's name (`default`, `gust-4`, …; `<name>-custom` once changed).
     pub name: String,
     /// Half-width of the uniform mass / inertia / kf mismatch (0.1: ±10 %).
     pub mismatch: f64,
@@ -87,6 +94,7 @@ pub struct BatchCondition {
     /// A URDF flown in place of the world's vehicle (physics and the controller's model), or
     /// None for the world's own.
     pub vehicle: Option<std::path::PathBuf>,
+    /// What a flip must stay within to count as a success.
     pub limits: FlipLimits,
     /// Fraction of flips within the limits that the condition's target asks for.
     pub target_within: Option<f64>,
@@ -150,9 +158,13 @@ pub const MAX_WIND_M_S: f64 = 30.0;
 /// `rotorsim.batch(...)` in Python); `None` keeps the condition's own.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct ConditionChanges {
+    /// [`BatchCondition::mismatch`] (`--mismatch`), at most [`MAX_MISMATCH`].
     pub mismatch: Option<f64>,
+    /// [`BatchCondition::gust_m_s`] (`--gust`), m/s, at most [`MAX_GUST_M_S`].
     pub gust_m_s: Option<f64>,
+    /// [`BatchCondition::wind_m_s`] (`--wind`), world ENU, m/s, each at most [`MAX_WIND_M_S`].
     pub wind_m_s: Option<[f64; 3]>,
+    /// [`BatchCondition::vehicle`] (`--vehicle`): a URDF flown in place of the world's vehicle.
     pub vehicle: Option<std::path::PathBuf>,
 }
 
@@ -191,13 +203,21 @@ pub fn standard_condition(name: &str) -> Option<BatchCondition> {
     standard_conditions().into_iter().find(|c| c.name == name)
 }
 
+/// What a batch runs: how many variations from which seed, flown by which controllers on which
+/// estimator, under which condition, on how many threads.
 #[derive(Debug, Clone)]
 pub struct BatchOptions {
+    /// Variations (each flown by every controller).
     pub runs: usize,
+    /// The batch seed every variation is drawn from ([`variations`]).
     pub seed: u64,
+    /// Controllers to fly every variation with (`mission`: iLQR, `clover`: the baseline).
     pub controllers: Vec<ControllerKind>,
+    /// The estimator every run flies on.
     pub estimator: EstimatorKind,
+    /// What varies and the limits a flip must stay within.
     pub condition: BatchCondition,
+    /// Worker threads (0 counts as 1). Results do not depend on it.
     pub jobs: usize,
     /// Write each run's log (`log.csv` columns) here as `<controller>-<variation>.csv`.
     pub log_dir: Option<std::path::PathBuf>,
@@ -206,20 +226,31 @@ pub struct BatchOptions {
 /// The variation of one run (the same for every controller).
 #[derive(Debug, Clone, Serialize)]
 pub struct Variation {
+    /// Its index in the batch, 0-based.
     pub index: usize,
+    /// The world seed the run uses (its sensor noise), derived from the world's, the index and
+    /// the batch seed.
     pub world_seed: u64,
+    /// Factor on the flying vehicle's mass (the estimator and controller keep the nominal).
     pub mass_scale: f64,
+    /// Factor on the flying vehicle's inertia.
     pub inertia_scale: f64,
+    /// Factor on the flying vehicle's rotor thrust constants kf.
     pub motor_constant_scale: f64,
+    /// When the 2 s 1−cos gust starts, s of simulated time (20–45 % into the scenario).
     pub gust_start_s: f64,
+    /// The gust's peak wind added, world ENU, m/s (horizontal, random heading).
     pub gust_velocity_m_s: [f64; 3],
 }
 
 /// One run's outcome (serialisable both ways, so runs computed elsewhere can be reported).
 #[derive(Debug, Clone, Serialize, serde::Deserialize, PartialEq)]
 pub struct BatchRun {
+    /// [`Variation::index`] of the variation flown.
     pub variation: usize,
+    /// The controller's name (`mission`, `clover`, …).
     pub controller: String,
+    /// The run's flip report (`None`: no flip, or the run failed).
     pub flip: Option<FlipReport>,
     /// The flip completed (360° and upright again).
     pub completed: bool,
@@ -227,14 +258,20 @@ pub struct BatchRun {
     pub within_acceptance: bool,
     /// Why not: the flip's failure and every figure over its limit.
     pub violations: Vec<String>,
+    /// The run's error if it failed before its end (one line).
     pub error: Option<String>,
 }
 
+/// Summary statistics of one flip figure over a batch's runs (non-finite values left out).
 #[derive(Debug, Clone, Serialize)]
 pub struct Distribution {
+    /// Arithmetic mean.
     pub mean: f64,
+    /// Median (nearest rank).
     pub median: f64,
+    /// 95th percentile (nearest rank).
     pub p95: f64,
+    /// Largest value.
     pub max: f64,
 }
 
@@ -255,21 +292,35 @@ impl Distribution {
     }
 }
 
+/// One controller's results over a batch: rates and the distribution of every flip figure
+/// (`None`: no run gave that figure). Units as in [`FlipReport`].
 #[derive(Debug, Clone, Serialize)]
 pub struct ControllerStats {
+    /// The controller's name.
     pub controller: String,
+    /// Runs it flew.
     pub runs: usize,
+    /// Fraction of runs whose flip completed (360° and upright again).
     pub completed_rate: f64,
+    /// Fraction of runs within every limit of the condition.
     pub success_rate: f64,
+    /// Altitude loss, m.
     pub altitude_loss_m: Option<Distribution>,
+    /// Climb, m.
     pub max_climb_m: Option<Distribution>,
+    /// Horizontal deviation, m.
     pub max_horizontal_deviation_m: Option<Distribution>,
+    /// Over-rotation, deg.
     pub over_rotation_deg: Option<Distribution>,
+    /// Time from 360° to upright, s.
     pub time_to_upright_s: Option<Distribution>,
+    /// Time from 360° to back in hover, s.
     pub time_to_restabilise_s: Option<Distribution>,
     /// Hover to hover, s.
     pub duration_s: Option<Distribution>,
+    /// Peak body rate, rad/s.
     pub peak_rate_rad_s: Option<Distribution>,
+    /// Fraction of the flip with a rotor saturated.
     pub saturated_fraction: Option<Distribution>,
     /// How many runs broke each limit or failed for each reason, by [`violation_kind`] (a run
     /// can count under several kinds, once under each).
@@ -302,14 +353,21 @@ fn violation_counts(runs: &[&BatchRun]) -> std::collections::BTreeMap<String, us
     counts
 }
 
+/// A batch's result (`batch.json`): what ran, per-controller statistics, every variation and
+/// every run (sorted by controller, then variation).
 #[derive(Debug, Clone, Serialize)]
 pub struct BatchReport {
+    /// Path of the world file.
     pub world: String,
+    /// The batch seed.
     pub seed: u64,
     /// What varied, and the limits `success_rate` counts flips within.
     pub condition: BatchCondition,
+    /// One per controller, in the order asked for.
     pub stats: Vec<ControllerStats>,
+    /// Every variation, by index.
     pub variations: Vec<Variation>,
+    /// Every run.
     pub runs: Vec<BatchRun>,
 }
 
@@ -649,7 +707,9 @@ pub fn table(r: &BatchReport) -> String {
 /// One batch of a suite: the vehicle's name and its report.
 #[derive(Debug, Clone, Serialize)]
 pub struct SuiteBatch {
+    /// The vehicle's name (the world's, or the condition's URDF).
     pub vehicle: String,
+    /// The batch's report.
     pub report: BatchReport,
 }
 

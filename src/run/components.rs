@@ -34,6 +34,9 @@ pub enum ControllerKind {
     Hold,
 }
 
+/// The built-in estimator `kind` for vehicle `vehicle` (an index into `world`'s vehicles; panics
+/// if out of range), configured from its sensors and nominal model: what `rotorsim estimator
+/// --estimator KIND` runs.
 pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -> Result<Box<dyn Estimator>, RunError> {
     let v = &world.vehicles()[vehicle];
     Ok(match kind {
@@ -145,6 +148,10 @@ pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize
     Ok(())
 }
 
+/// The built-in controller `kind` for vehicle `vehicle` (an index into `world`'s vehicles;
+/// panics if out of range), tuned from its nominal model at the world's control period, flying
+/// its mission from its start pose: what `rotorsim controller --controller KIND` runs. Fails
+/// with [`check_controller`]'s error, or if the iLQR flip cannot be planned for the vehicle.
 pub fn make_controller(
     kind: ControllerKind,
     world: &WorldModel,

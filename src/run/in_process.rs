@@ -22,9 +22,13 @@ type ComponentPair<'a> = (&'a mut Box<dyn Estimator>, &'a mut Box<dyn Controller
 pub struct TickView<'a> {
     /// The world after the tick's sensors were sampled and before its commands apply.
     pub runner: &'a WorldRunner,
+    /// The vehicle's index in the world.
     pub vehicle: usize,
+    /// The sensor frame its estimator got this tick.
     pub frame: &'a SensorFrame,
+    /// The estimate its estimator answered.
     pub estimate: &'a VehicleStateEstimate,
+    /// The command (and flight phase, if any) its controller answered.
     pub output: &'a ControlOutput,
 }
 

@@ -16,30 +16,63 @@ pub enum RunError {
     /// The world could not be built or was driven wrongly.
     #[error(transparent)]
     Sim(#[from] SimError),
+    /// A vehicle's sensor configuration cannot be sampled at this world's rates.
     #[error("vehicle {vehicle}: {error}")]
-    Sensors { vehicle: String, error: SensorConfigError },
+    Sensors {
+        /// The vehicle's name.
+        vehicle: String,
+        /// Which sensor setting is wrong, and why.
+        error: SensorConfigError,
+    },
+    /// A motor command was stamped with another tick than the one the world is at (a
+    /// controller that answered late, early or twice).
     #[error("vehicle {vehicle}: motor command for tick {got}, expected tick {expected}")]
-    WrongTick { vehicle: String, expected: u64, got: u64 },
+    WrongTick {
+        /// The vehicle's name.
+        vehicle: String,
+        /// The tick the world is at.
+        expected: u64,
+        /// The tick the command carried.
+        got: u64,
+    },
+    /// A vehicle's state became NaN or infinite: the run cannot go on.
     #[error("vehicle {vehicle} diverged (non-finite state) at t = {t_s} s")]
-    Diverged { vehicle: String, t_s: f64 },
+    Diverged {
+        /// The vehicle's name.
+        vehicle: String,
+        /// Simulated time of the step that diverged, s.
+        t_s: f64,
+    },
     /// A vehicle asks for something its estimator or controller cannot do.
     #[error("vehicle {vehicle}: {source}")]
     Component {
+        /// The vehicle's name.
         vehicle: String,
+        /// What the component cannot do.
         #[source]
         source: ComponentError,
     },
+    /// A one-process run was given a different number of estimator/controller pairs than the
+    /// world has vehicles.
     #[error("{components} estimator/controller pairs for a world of {vehicles} vehicles")]
-    ComponentCount { components: usize, vehicles: usize },
+    ComponentCount {
+        /// Pairs given.
+        components: usize,
+        /// Vehicles in the world.
+        vehicles: usize,
+    },
     /// A model mismatch (batch variation) that makes the model invalid.
     #[error("vehicle {vehicle}: mismatch {}: {}", .error.field, .error.message)]
     Mismatch {
+        /// The vehicle's name.
         vehicle: String,
+        /// Which override, and why the model it gives is invalid.
         error: crate::model::OverrideError,
     },
     /// Something this build of rotorsim leaves out (a Cargo feature).
     #[error("{0} needs rotorsim built with the `{1}` feature")]
     Unsupported(&'static str, &'static str),
+    /// The shared-memory transport failed (a SITL process or an observer).
     #[error(transparent)]
     Transport(#[from] crate::transport::TransportError),
     /// The lockstep between processes broke (a peer died, stalled or left).
@@ -54,7 +87,9 @@ pub enum RunError {
     /// A record (log, summary) could not be written.
     #[error("{}: {source}", .path.display())]
     Io {
+        /// The file.
         path: std::path::PathBuf,
+        /// The I/O error.
         #[source]
         source: std::io::Error,
     },
@@ -64,12 +99,18 @@ pub enum RunError {
     /// A one-process run was asked to stop (Ctrl-C, SIGTERM) before its end; its records up to
     /// then are complete.
     #[error("interrupted at t = {t_s:.3} s (the log and recording up to then are complete)")]
-    Interrupted { t_s: f64 },
+    Interrupted {
+        /// Simulated time at which it stopped, s.
+        t_s: f64,
+    },
     /// A vehicle's estimator never gave a valid estimate, so its controller flew blind.
     #[error("vehicle {vehicle}: the {estimator} estimator gave no valid estimate in {ticks} ticks (never aligned): the vehicle flew open loop")]
     NoValidEstimate {
+        /// The vehicle's name.
         vehicle: String,
+        /// The estimator's name (`ekf`, `dead-reckoning`, …).
         estimator: String,
+        /// Ticks flown.
         ticks: u64,
     },
 }
@@ -77,13 +118,17 @@ pub enum RunError {
 /// Why an estimator or controller cannot fly a vehicle.
 #[derive(Debug, Error)]
 pub enum ComponentError {
+    /// A controller that needs to hover was given a vehicle whose rotors cannot lift it.
     #[error(
         "thrust/weight is {thrust_to_weight:.3}: the `{controller}` controller cannot fly a vehicle that cannot hover"
     )]
     CannotHover {
+        /// The controller's name (`mission`, `hold`, …).
         controller: &'static str,
+        /// The vehicle's maximum upright thrust over its weight (below 1).
         thrust_to_weight: f64,
     },
+    /// The iLQR flip could not be set up or planned for this vehicle.
     #[error("iLQR flip: {0}")]
     Flip(#[from] crate::controller::ilqr::IlqrError),
 }
@@ -91,23 +136,52 @@ pub enum ComponentError {
 /// How the lockstep between the SITL processes broke: each names the process or vehicle.
 #[derive(Debug, Error)]
 pub enum LockstepError {
+    /// The peers a process needs (subscribers, the world's services) did not appear in time.
     #[error("timed out after {} s waiting for {waiting_for}", .after.as_secs())]
     ConnectTimeout {
+        /// What it waited for ("the estimator and controller of quad", "every controller's
+        /// wake-up notifier", …).
         waiting_for: String,
+        /// How long it waited.
         after: std::time::Duration,
     },
+    /// A tick's clock arrived but its ground truth did not (the world publishes both).
     #[error("tick {tick}: the clock arrived without odometry")]
-    MissingOdometry { tick: u64 },
+    MissingOdometry {
+        /// The tick.
+        tick: u64,
+    },
+    /// A tick's clock announced sensor messages that did not all arrive.
     #[error("tick {tick}: sensors {announced:#x} announced, {received:#x} received")]
-    MissingSensors { tick: u64, announced: u32, received: u32 },
+    MissingSensors {
+        /// The tick.
+        tick: u64,
+        /// [`sensor_bits`](crate::messages::sensor_bits) the clock announced.
+        announced: u32,
+        /// [`sensor_bits`](crate::messages::sensor_bits) of the messages received.
+        received: u32,
+    },
+    /// A vehicle's controller answered a tick but its estimate (which the world records) never
+    /// came.
     #[error("tick {tick}: no estimate for {vehicle} within {:.1} s although its controller answered", .timeout.as_secs_f64())]
     MissingEstimate {
+        /// The tick.
         tick: u64,
+        /// The vehicle's name.
         vehicle: String,
+        /// How long the world waited for it.
         timeout: std::time::Duration,
     },
+    /// A process of the instance died while the world waited for a motor command.
     #[error("process {process} (pid {pid}) died; no motor command for tick {tick}")]
-    PeerDied { process: String, pid: u32, tick: u64 },
+    PeerDied {
+        /// Its node name (`estimator-quad`, `controller-quad`, …).
+        process: String,
+        /// The process id it had.
+        pid: u32,
+        /// The tick the world was waiting on.
+        tick: u64,
+    },
     /// A process of the lockstep chain stopped answering (stopped by a signal, hung, or too
     /// slow): named by the message of its that is missing, which the waiting process can tell
     /// apart from one upstream of it.
@@ -121,26 +195,41 @@ pub enum LockstepError {
         stopped: bool,
         /// The message it did not send ("motor command", "estimate", "clock", "ack").
         missing: &'static str,
+        /// The tick it did not answer.
         tick: u64,
+        /// How long the waiting process waited for it.
         timeout: std::time::Duration,
     },
     /// Lossless observers did not all acknowledge a tick in time.
     #[error("tick {tick}: {} of {expected} lossless observer(s) sent no ack within {:.3} s", .expected - .acked, .timeout.as_secs_f64())]
     ObserversLate {
+        /// The tick.
         tick: u64,
+        /// Observers that acknowledged it.
         acked: usize,
+        /// Observers the world waits for (`--observers`).
         expected: usize,
+        /// How long it waited.
         timeout: std::time::Duration,
     },
     /// SIGINT, SIGTERM or SIGHUP asked this process to stop.
     #[error("interrupted by {}", crate::transport::signals::name(*.signal))]
-    Interrupted { signal: i32 },
+    Interrupted {
+        /// The signal number.
+        signal: i32,
+    },
+    /// A peer (estimator, controller) saw the world process it was serving disappear.
     #[error("the world process is gone")]
     WorldGone,
+    /// A peer started on an instance where no world process appeared within the start grace.
     #[error("no world process in this instance: start `rotorsim world` with the same --instance first")]
     NoWorld,
+    /// A peer got no first tick although the world is alive (it waits for something else).
     #[error("no tick for {} s", .after.as_secs())]
-    Silent { after: std::time::Duration },
+    Silent {
+        /// How long the peer waited.
+        after: std::time::Duration,
+    },
 }
 
 /// "pid 4711, stopped", "pid 4711" or "not running".
@@ -157,6 +246,9 @@ fn describe_process(pid: Option<u32>, stopped: bool) -> String {
 /// hand-over costs more than it saves. Results are the same either way.
 pub const PARALLEL_VEHICLES: usize = 4;
 
+/// The world side of a run: the [`Sim`] and every vehicle's [`SensorSuite`], advanced one
+/// control tick at a time. Per tick: [`WorldRunner::frame`]s out, [`WorldRunner::apply`] each
+/// vehicle's command, [`WorldRunner::advance`]; repeat until [`WorldRunner::finished`].
 pub struct WorldRunner {
     sim: Sim,
     /// Contacts that began during the last advance.
@@ -182,6 +274,8 @@ fn truth(sim: &Sim, v: usize) -> VehicleTruth<'_> {
 }
 
 impl WorldRunner {
+    /// Builds the simulation and the sensor suites of `world` and samples tick 0, so the first
+    /// frames are ready. An invalid vehicle or sensor configuration is an error naming it.
     pub fn new(world: WorldModel) -> Result<Self, RunError> {
         let control_steps = world.sitl().control_steps;
         let end_tick = world.duration_ticks().div_ceil(control_steps);
@@ -215,10 +309,12 @@ impl WorldRunner {
         })
     }
 
+    /// The simulation (read-only: the runner alone steps it).
     pub fn sim(&self) -> &Sim {
         &self.sim
     }
 
+    /// The world being run.
     pub fn world(&self) -> &WorldModel {
         self.sim.world()
     }
@@ -233,6 +329,8 @@ impl WorldRunner {
         self.end_tick
     }
 
+    /// The scenario's last tick has been reached: its frames carry the END flag, and no further
+    /// [`WorldRunner::advance`] is due.
     pub fn finished(&self) -> bool {
         self.tick >= self.end_tick
     }

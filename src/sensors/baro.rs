@@ -3,7 +3,6 @@
 //!
 //! p = p₀ (1 − h/44330)^5.255, T = 15 − 0.0065 h (°C): the SPEC.md §5 formula
 //! h = 44330 (1 − (p/p₀)^(1/5.255)) inverts it exactly ([`altitude_from_pressure`]).
-#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 

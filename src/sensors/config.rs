@@ -10,7 +10,6 @@
 //!   turn-on 0.196), GPS at 5 Hz with 120 ms delay.
 //! - `px4-x500`: PX4 gz x500 model IMU (gyro σ 1.8665e-4 rad/s and accel σ 1.86e-3 m/s² per
 //!   250 Hz sample, dynamic bias σ 3.8785e-5 / 6e-3 with τ 1000 / 300 s), baro σ 0.01 Pa.
-#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 

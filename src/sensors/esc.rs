@@ -1,5 +1,4 @@
 //! ESC telemetry: the actual rotor speeds, optionally with noise.
-#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 

@@ -1,7 +1,6 @@
 //! GNSS receiver: position (geodetic about the home point) and ENU velocity with white noise,
 //! delivered `delay` after measurement through a delay buffer — the message carries the
 //! measurement time in `timestamp_sample_ns`, as PX4's `sensor_gps` does.
-#![warn(missing_docs)]
 
 use std::collections::VecDeque;
 

@@ -5,7 +5,6 @@
 //! The true specific force of a step is f = Rᵀ(ā − g), with ā the mean acceleration of the
 //! centre of mass over the step (contact impulses included) and R the attitude at mid-step; the
 //! true rate is the mean body rate that turns q⁻ into q⁺, log(q⁻⁻¹ q⁺)/dt.
-#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 

@@ -1,5 +1,4 @@
 //! Magnetometer: the world field (ENU, Gauss) rotated into the body, plus noise and bias.
-#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 

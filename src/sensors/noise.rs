@@ -8,7 +8,6 @@
 //!
 //! Every sensor owns one seeded ChaCha stream ([`stream`]), so adding or removing a sensor never
 //! changes another's samples.
-#![warn(missing_docs)]
 
 use rand::SeedableRng;
 use rand_chacha::ChaCha8Rng;

@@ -1,6 +1,5 @@
 //! Rangefinder: distance along a body-fixed ray (default straight down) to the first collider
 //! of the world (the vehicle's own excluded), within [min, max] and with white noise.
-#![warn(missing_docs)]
 
 use rand_chacha::ChaCha8Rng;
 

@@ -6,7 +6,6 @@
 //!
 //! and the integrators of one free-flight step (RK4) and of one step in contact (symplectic
 //! Euler, for rapier's contact solve).
-#![warn(missing_docs)]
 
 use nalgebra::Quaternion;
 

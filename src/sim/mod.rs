@@ -71,49 +71,85 @@ use state::{ActiveGust, ActiveMove, ActivePush, SimState, VehicleState};
 /// then).
 #[derive(Debug, Error, PartialEq)]
 pub enum SimError {
+    /// A vehicle's collision shape cannot become a collider.
     #[error("vehicle {vehicle}: collision shape {shape:?}: {source}")]
     VehicleShape {
+        /// The vehicle's name.
         vehicle: String,
+        /// The shape's name in the vehicle's model.
         shape: String,
+        /// Why.
         #[source]
         source: ShapeError,
     },
+    /// An obstacle's shape cannot become a collider.
     #[error("obstacle {obstacle}: {source}")]
     ObstacleShape {
+        /// The obstacle's name.
         obstacle: String,
+        /// Why.
         #[source]
         source: ShapeError,
     },
+    /// A vehicle's inertia tensor cannot be inverted (the rotational dynamics need its inverse).
     #[error("vehicle {vehicle}: inertia is singular")]
-    SingularInertia { vehicle: String },
+    SingularInertia {
+        /// The vehicle's name.
+        vehicle: String,
+    },
     /// A vehicle placed overlapping something (resting on the ground is fine).
     #[error("vehicle {vehicle}: starts {depth_mm:.1} mm inside {other} (move vehicles[{index}].position)")]
     StartsInside {
+        /// The vehicle's name.
         vehicle: String,
+        /// Its index in the world file's `vehicles`.
         index: usize,
+        /// How deep it overlaps, mm.
         depth_mm: f64,
         /// "the ground", `obstacle "name"` or `vehicle "name"`.
         other: String,
     },
     /// A state handed to the simulation is not finite.
     #[error("vehicle {vehicle}: the {what} must be finite")]
-    NotFinite { vehicle: String, what: &'static str },
+    NotFinite {
+        /// The vehicle's name.
+        vehicle: String,
+        /// What was handed in (`state`: a [`RigidState`]).
+        what: &'static str,
+    },
+    /// A call named a vehicle index the world does not have.
     #[error("no vehicle with index {0}")]
     NoVehicle(usize),
+    /// A call named a rotor index the vehicle does not have.
     #[error("vehicle {vehicle}: no rotor {rotor} (it has {rotors})")]
     NoRotor {
+        /// The vehicle's name.
         vehicle: String,
+        /// The rotor index given.
         rotor: usize,
+        /// Rotors the vehicle has.
         rotors: usize,
     },
+    /// A command or rotor-speed vector does not have one value per rotor.
     #[error("vehicle {vehicle}: expected {expected} rotor commands, got {got}")]
     CommandCount {
+        /// The vehicle's name.
         vehicle: String,
+        /// Rotors the vehicle has.
         expected: usize,
+        /// Values given.
         got: usize,
     },
+    /// A rotor command is NaN or infinite.
     #[error("vehicle {vehicle}: rotor {rotor} command {value} is not a finite number")]
-    CommandNotFinite { vehicle: String, rotor: usize, value: f64 },
+    CommandNotFinite {
+        /// The vehicle's name.
+        vehicle: String,
+        /// The rotor, in motor order.
+        rotor: usize,
+        /// The value given.
+        value: f64,
+    },
 }
 
 /// A vehicle may start this deep in contact (m): resting on the ground is fine, inside a wall is not.
@@ -138,9 +174,11 @@ pub const SLEEP_THRUST_FRACTION: f64 = 0.25;
 /// How a step ended.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
 pub enum StepOutcome {
+    /// The step completed; the simulation may go on.
     Running,
     /// A vehicle's state became non-finite (numerical blow-up); the simulation should stop.
     Diverged {
+        /// Index of the first vehicle found diverged.
         vehicle: usize,
     },
 }
@@ -165,6 +203,11 @@ struct Derived {
     inertia_inv_b: Mat3,
 }
 
+/// The mutable simulation of one world: every vehicle's rigid body, rotors and contacts, stepped
+/// one physics step (`dt`) at a time by [`Sim::step`] in the stage order of the module docs.
+/// Commands go in through [`Sim::set_motor_commands`]; state comes out through [`Sim::vehicle`].
+/// Deterministic: the same world and calls give bit-identical states, and
+/// [`Sim::snapshot`]/[`Sim::restore`] resume exactly.
 pub struct Sim {
     world: Arc<WorldModel>,
     derived: Vec<Derived>,

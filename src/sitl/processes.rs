@@ -374,8 +374,11 @@ impl SensorSubs {
 /// Options of the world process.
 #[derive(Debug, Clone, Default)]
 pub struct WorldOptions {
+    /// Write `log.csv` here.
     pub log: Option<std::path::PathBuf>,
+    /// Write the MCAP recording here (feature `mcap`).
     pub mcap: Option<std::path::PathBuf>,
+    /// Write the run's summary JSON here (how `sitl` gets the world's summary back).
     pub summary: Option<std::path::PathBuf>,
     /// Pace to N × wall clock (None: as fast as possible).
     pub speed: Option<f64>,

@@ -11,7 +11,6 @@
 //! curve = "linear_speed"    # or "linear_thrust"
 //! bind = "127.0.0.1:9002"   # UDP address the bridge listens on
 //! ```
-#![warn(missing_docs)]
 
 use std::net::SocketAddr;
 

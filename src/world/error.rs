@@ -1,5 +1,4 @@
 //! Errors of loading a world file: I/O, TOML syntax, a bad field, a bad vehicle model.
-#![warn(missing_docs)]
 
 use std::fmt;
 

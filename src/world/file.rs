@@ -1,7 +1,6 @@
 //! The world file as written (TOML, serde, unknown keys rejected). Units are in the field
 //! docs; `worlds/*.toml` show every section with comments. `compile` turns this into the
 //! immutable [`super::WorldModel`].
-#![warn(missing_docs)]
 
 use serde::Deserialize;
 

@@ -1,6 +1,5 @@
 //! A vehicle's mission from the world file (`[vehicles.mission]`): what the controller's flight
 //! modes do — take off, hold, fly waypoints, flip, land. Distances in metres (world ENU).
-#![warn(missing_docs)]
 
 use serde::{Deserialize, Serialize};
 

@@ -1,6 +1,5 @@
 //! Maps a field path (`vehicles[0].position`) back to its line in the TOML text, so
 //! validation errors found after deserialising still point at the line to fix.
-#![warn(missing_docs)]
 
 use toml::de::{DeTable, DeValue};
 

@@ -7,7 +7,6 @@
 //! | 2 | u16 | frame_rate: physics steps per second ArduPilot wants (`SIM_RATE_HZ`) |
 //! | 4 | u32 | frame_count: +1 per reply ArduPilot accepted; 0 again after a restart |
 //! | 8 | u16 × 16 or × 32 | pwm: servo outputs 1…n, µs |
-#![warn(missing_docs)]
 
 use std::fmt;
 

@@ -12,7 +12,6 @@
 //! - `MOT_THST_HOVER` = φ at the r that gives hover thrust (what hover learning would find);
 //! - roll/pitch rate gains: ArduPilot's defaults scaled by the ratio of a reference rate
 //!   authority to the vehicle's, so the rate loop keeps the bandwidth the defaults were tuned for.
-#![warn(missing_docs)]
 
 use super::mapping::{MappingError, MotorMap};
 use crate::model::VehicleModel;

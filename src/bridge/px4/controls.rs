@@ -15,7 +15,6 @@
 //!
 //! A value that is not a number, or outside [0, 1], is a fault of the sender: the rotor gets the
 //! nearest valid command (0 for NaN) and the fault is reported (see [`ControlFault`]).
-#![warn(missing_docs)]
 
 use std::fmt;
 

@@ -16,7 +16,6 @@
 //! velocity over the IMU period divided by it (noise, bias and clipping of the vehicle's IMU
 //! model), the barometer's and magnetometer's samples, the GPS fix with its noise and delay.
 //! PX4 adds no noise of its own on this interface.
-#![warn(missing_docs)]
 
 use mavlink::dialects::common::{HilSensorUpdatedFlags, HIL_GPS_DATA, HIL_SENSOR_DATA, HIL_STATE_QUATERNION_DATA};
 

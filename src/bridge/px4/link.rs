@@ -1,7 +1,6 @@
 //! MAVLink 2 over PX4's TCP connection, framed and parsed by the `mavlink` crate (common
 //! dialect). Reads are incremental: a read that times out keeps its partial frame for the next
 //! call, so the server can poll its clock and stop flag between bytes.
-#![warn(missing_docs)]
 
 use std::io::{Read, Write};
 use std::net::{SocketAddr, TcpStream};

@@ -21,7 +21,6 @@
 //!   pitch columns scaled to an RMS of 1/√2 over the rotors that take part, yaw to a maximum of
 //!   1, as `ControlAllocationPseudoInverse` does);
 //! - `EKF2_GPS_DELAY`: the world's GPS delay.
-#![warn(missing_docs)]
 
 use nalgebra::{DMatrix, Vector3};
 

@@ -14,10 +14,15 @@ use crate::math::{so3, Mat3, Vec3};
 /// ∂ℓ/∂δx, ∂ℓ/∂u, ∂²ℓ/∂δx², ∂²ℓ/∂u², ∂²ℓ/∂u∂δx of one stage.
 #[derive(Debug, Clone, PartialEq)]
 pub struct StageDerivatives {
+    /// ∂ℓ/∂δx, the gradient in the error state.
     pub lx: ErrorState,
+    /// ∂ℓ/∂u, the gradient in the rotor speed commands.
     pub lu: Control,
+    /// ∂²ℓ/∂δx² (Gauss–Newton).
     pub lxx: StateJacobian,
+    /// ∂²ℓ/∂u².
     pub luu: Matrix4<f64>,
+    /// ∂²ℓ/∂u∂δx, 4 × NX.
     pub lux: SMatrix<f64, 4, NX>,
 }
 
@@ -36,7 +41,9 @@ impl Default for StageDerivatives {
 /// ∂ℓ_N/∂δx and ∂²ℓ_N/∂δx² of the terminal cost.
 #[derive(Debug, Clone, PartialEq)]
 pub struct TerminalDerivatives {
+    /// ∂ℓ_N/∂δx.
     pub lx: ErrorState,
+    /// ∂²ℓ_N/∂δx² (Gauss–Newton).
     pub lxx: StateJacobian,
 }
 
@@ -59,19 +66,26 @@ pub trait Cost {
     fn is_nonnegative(&self) -> bool {
         false
     }
+    /// ℓ_k(x, u): the cost of stage `k` with state `x` and control `u` (rad/s).
     fn stage(&self, k: usize, x: &QuadState, u: &Control) -> f64;
+    /// ℓ_k(x, u) with its derivatives written into `d`.
     fn stage_derivatives(&self, k: usize, x: &QuadState, u: &Control, d: &mut StageDerivatives) -> f64;
+    /// ℓ_N(x): the terminal cost of the final state, `n` = N.
     fn terminal(&self, n: usize, x: &QuadState) -> f64;
+    /// ℓ_N(x) with its derivatives written into `d`.
     fn terminal_derivatives(&self, n: usize, x: &QuadState, d: &mut TerminalDerivatives) -> f64;
 }
 
 /// Why a cost could not be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum CostError {
+    /// A reference without states or controls (or an empty stage-scale list).
     #[error("the reference needs at least one state and one control")]
     EmptyReference,
+    /// A weight that is negative, NaN or infinite (the weight's name).
     #[error("cost weight `{0}` must be finite and ≥ 0")]
     BadWeight(&'static str),
+    /// A reference state with a NaN or infinite component (its index).
     #[error("reference is not finite at index {0}")]
     NonFiniteReference(usize),
 }
@@ -253,10 +267,12 @@ impl TrackingCost {
         self.offset = offset;
     }
 
+    /// The reference index stage 0 reads ([`TrackingCost::set_offset`]).
     pub fn offset(&self) -> usize {
         self.offset
     }
 
+    /// The weights in use.
     pub fn weights(&self) -> &TrackingWeights {
         &self.weights
     }
@@ -288,6 +304,7 @@ impl TrackingCost {
         at(&self.controls, self.offset.saturating_add(k))
     }
 
+    /// States in the reference (past its end, stages read its last state and control).
     pub fn reference_len(&self) -> usize {
         self.states.len()
     }
@@ -364,8 +381,11 @@ impl Cost for TrackingCost {
 /// Weights of the thesis's cost on the raw 13-component state [p, v, q(w, x, y, z), ω].
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct RawWeights {
+    /// Stage weights on [p, v, q(w, x, y, z), ω] (the diagonal of Q).
     pub q: SVector<f64, 13>,
+    /// Control weights on each rotor speed command (the diagonal of R), 1/(rad/s)².
     pub r: Control,
+    /// Terminal weights on [p, v, q, ω] (the diagonal of Q_f).
     pub q_terminal: SVector<f64, 13>,
 }
 
@@ -396,6 +416,8 @@ pub struct RawQuaternionCost {
 }
 
 impl RawQuaternionCost {
+    /// The cost of tracking `states` and `controls` (stage k reads index k, the last one past
+    /// the end) with `weights`. Empty or non-finite references and negative weights are refused.
     pub fn new(states: Vec<QuadState>, controls: Vec<Control>, weights: RawWeights) -> Result<Self, CostError> {
         if states.is_empty() || controls.is_empty() {
             return Err(CostError::EmptyReference);

@@ -156,6 +156,8 @@ pub enum SolveStatus {
 }
 
 impl SolveStatus {
+    /// The solve met a convergence test (cost or gradient), rather than running out of
+    /// iterations or regularisation.
     pub fn converged(self) -> bool {
         matches!(self, SolveStatus::CostConverged | SolveStatus::GradientConverged)
     }
@@ -185,26 +187,37 @@ pub struct IterationRecord {
 /// Work counts and (with a clock, [`Ilqr::set_clock`]) time per phase of one solve.
 #[derive(Debug, Clone, Copy, Default, PartialEq, serde::Serialize)]
 pub struct SolveStats {
+    /// Evaluations of the model and cost derivatives along the trajectory.
     pub derivative_passes: u32,
+    /// Backward (Riccati) passes, failed ones included.
     pub backward_passes: u32,
+    /// Backward passes that failed (a free block of Q_uu + μI not positive definite) and were
+    /// repeated with a larger μ.
     pub backward_failures: u32,
+    /// Forward rollouts: the initial one and every line-search trial.
     pub forward_rollouts: u32,
-    /// Nanoseconds in derivative evaluation, backward passes and rollouts (0 without a clock).
+    /// Nanoseconds in derivative evaluation (0 without a clock).
     pub derivatives_ns: u64,
+    /// Nanoseconds in backward passes (0 without a clock).
     pub backward_ns: u64,
+    /// Nanoseconds in rollouts (0 without a clock).
     pub forward_ns: u64,
+    /// Nanoseconds of the whole solve (0 without a clock).
     pub total_ns: u64,
 }
 
 /// Outcome of [`Ilqr::solve`]. The trajectory stays in the solver.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct SolveReport {
+    /// Why the solve stopped.
     pub status: SolveStatus,
     /// Cost of the initial rollout.
     pub initial_cost: f64,
     /// Final cost J.
     pub cost: f64,
+    /// Iterations run (failed ones included).
     pub iterations: usize,
+    /// Work counts and timings.
     pub stats: SolveStats,
 }
 
@@ -219,28 +232,43 @@ pub struct Solution {
     pub gains: Vec<Gain>,
     /// k₀ … k_{N−1} of the last backward pass.
     pub feedforward: Vec<Control>,
+    /// Its cost J.
     pub cost: f64,
 }
 
 /// Why the solver refused.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum IlqrError {
+    /// A solver was asked for a horizon of 0 steps.
     #[error("horizon must be at least 1 step")]
     ZeroHorizon,
+    /// A warm start did not have one control per horizon step.
     #[error("expected {expected} controls, got {got}")]
-    ControlsLength { expected: usize, got: usize },
+    ControlsLength {
+        /// The horizon N.
+        expected: usize,
+        /// Controls given.
+        got: usize,
+    },
+    /// The state a solve starts from has a NaN or infinite component.
     #[error("initial state is not finite")]
     NonFiniteState,
+    /// A warm-start control has a NaN or infinite component.
     #[error("a warm-start control is not finite")]
     NonFiniteControl,
+    /// The initial rollout's cost is NaN or infinite (it diverged, or the cost is ill-posed).
     #[error("the initial rollout's cost is not finite")]
     NonFiniteCost,
+    /// Control bounds that are not finite or have lower above upper.
     #[error("control bounds must be finite with lower ≤ upper")]
     BadBounds,
+    /// An [`IlqrSettings`] field outside its range (the field's name).
     #[error("bad setting `{0}`")]
     BadSettings(&'static str),
+    /// The controller model could not be built for the vehicle.
     #[error(transparent)]
     Model(#[from] ControllerModelError),
+    /// The cost could not be built (bad weights or reference).
     #[error(transparent)]
     Cost(#[from] CostError),
 }
@@ -368,18 +396,23 @@ impl Ilqr {
         self.clock.as_ref().map_or(0, |c| c())
     }
 
+    /// The model the solver plans on.
     pub fn model(&self) -> &QuadModel {
         &self.model
     }
 
+    /// The horizon N, in steps of the model's `dt_s()`.
     pub fn horizon(&self) -> usize {
         self.n
     }
 
+    /// The solver settings.
     pub fn settings(&self) -> &IlqrSettings {
         &self.settings
     }
 
+    /// The solver settings, to change between solves (not checked again: keep them in the
+    /// ranges [`Ilqr::new`] accepts).
     pub fn settings_mut(&mut self) -> &mut IlqrSettings {
         &mut self.settings
     }
@@ -395,6 +428,7 @@ impl Ilqr {
         Ok(())
     }
 
+    /// The control box (lower, upper), rad/s per rotor.
     pub fn control_bounds(&self) -> (&Control, &Control) {
         (&self.u_min, &self.u_max)
     }

@@ -18,14 +18,14 @@ use crate::model::VehicleModel;
 /// normalisation, so it ends at (−1, 0, 0, 0)), ω = (2π/T, 0, 0); the thesis's "+" model with its
 /// explicit Euler and g = 9.81 m/s². Solved from hover controls.
 ///
-/// Conventions the issue leaves open and how they were settled: the reference body rate is
+/// Conventions the reproduction target leaves open and how they were settled: the reference body rate is
 /// 2π/T, because with ω_ref = 0 the optimum is J ≈ 1171 at 13.5° of roll, nowhere near the
-/// J ≈ 8186 the issue reports; with 2π/T it is J = 8201.6 at 101.2° (R/100: 318.1°). The
-/// remaining 0.2 % is within what the issue's unstated details (integrator ordering, g) move:
+/// J ≈ 8186 the target quotes; with 2π/T it is J = 8201.6 at 101.2° (R/100: 318.1°). The
+/// remaining 0.2 % is within what the target's unstated details (integrator ordering, g) move:
 /// our accurate integrator gives 8229, g = 9.80665 gives 8202.0.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ThesisSetup {
-    /// Multiplier of R = 1e-3 I (1: as written; 0.01: the issue's "R/100").
+    /// Multiplier of R = 1e-3 I (1: as written; 0.01: the target's "R/100").
     pub r_scale: f64,
     /// N.
     pub horizon: usize,
@@ -61,10 +61,15 @@ impl Default for ThesisSetup {
 /// The pieces of the thesis problem.
 #[derive(Debug, Clone)]
 pub struct ThesisProblem {
+    /// The thesis's "+" model at the setup's step.
     pub model: QuadModel,
+    /// Hover at the start altitude.
     pub x0: QuadState,
+    /// The raw-quaternion cost on the roll reference.
     pub cost: RawQuaternionCost,
+    /// Steps N.
     pub horizon: usize,
+    /// The hover rotor speeds (the warm start and the reference control), rad/s.
     pub hover: Control,
 }
 
@@ -138,6 +143,7 @@ impl ThesisSetup {
 /// What the thesis problem converges to.
 #[derive(Debug, Clone, PartialEq, serde::Serialize)]
 pub struct ThesisReport {
+    /// Iterations the solve took.
     pub iterations: usize,
     /// J of the solution.
     pub cost: f64,
@@ -149,7 +155,9 @@ pub struct ThesisReport {
     pub altitude_loss_m: f64,
     /// Final minus start altitude, m.
     pub final_altitude_change_m: f64,
+    /// Tilt (angle of body z from world z) at the end, deg.
     pub final_tilt_deg: f64,
+    /// The solver's report.
     pub report: SolveReport,
 }
 
@@ -201,15 +209,17 @@ pub struct FlipSetup {
     pub q_terminal: ErrorState,
     /// Weight on u − u_ref per 20 ms step, 1/(rad/s)².
     pub r: f64,
-    /// Component-wise multipliers of `q` on the stages of the pre-climb, the roll and the
-    /// recovery.
+    /// Component-wise multipliers of `q` on the stages of the pre-climb.
     pub climb_q_scale: ErrorState,
+    /// Component-wise multipliers of `q` on the stages of the roll.
     pub roll_q_scale: ErrorState,
+    /// Component-wise multipliers of `q` on the stages of the recovery.
     pub recovery_q_scale: ErrorState,
     /// Continuation (keeps the solve in the basin of a plain roll): solve first with the
     /// horizontal-position weights divided by `continuation_ratio`, stepping them up
     /// geometrically over `continuation_steps` solves before the final one (0: solve once).
     pub continuation_steps: usize,
+    /// How much smaller the first continuation solve's horizontal-position weights are (> 1).
     pub continuation_ratio: f64,
     /// Where in the flip this problem starts, s after the start of the pre-climb (0: the whole
     /// flip; a re-plan in flight starts where the vehicle is, on the same reference timeline).
@@ -297,7 +307,7 @@ impl Default for FlipSetup {
 }
 
 impl FlipSetup {
-    /// The gentle flip (the default before issue 17's limits): a 0.6 s pre-climb, a 1.1 s roll
+    /// The gentle flip (the default before the position band): a 0.6 s pre-climb, a 1.1 s roll
     /// and a 0.6 s recovery with no position band — the height left free, so it climbs as much
     /// as the ballistic arc needs (1.66 m on the reference quad, 0.91 m on the x500, whose
     /// thrust/weight is 1.69 against 3.25). With little thrust to spare the longer pre-climb is
@@ -318,9 +328,13 @@ impl FlipSetup {
 /// The pieces of a flip problem.
 #[derive(Debug, Clone)]
 pub struct FlipProblem {
+    /// The controller's model of the vehicle at the setup's step.
     pub model: QuadModel,
+    /// The state the plan starts from (hover at the start, or the state a re-plan starts at).
     pub x0: QuadState,
+    /// The final cost: the flip reference with the setup's weights and band.
     pub cost: TrackingCost,
+    /// Steps N from `x0` to the end of the recovery.
     pub horizon: usize,
     /// Controls of the tracking law flown on the model (the warm start).
     pub warm_start: Vec<Control>,
@@ -582,11 +596,13 @@ pub const MPC_Q_TERMINAL: [f64; 16] = [
 /// A planned flip and its figures (open loop on the controller model).
 #[derive(Debug, Clone, serde::Serialize)]
 pub struct FlipPlan {
+    /// The solver's report (iterations of every continuation solve included).
     pub report: SolveReport,
     /// Unwrapped cumulative roll at the end, deg.
     pub total_roll_deg: f64,
     /// Largest unwrapped roll, deg (over-rotation = this − 360).
     pub max_roll_deg: f64,
+    /// Tilt (angle of body z from world z) at the end, deg.
     pub final_tilt_deg: f64,
     /// ‖ω‖ at the end, rad/s.
     pub final_rate_rad_s: f64,
@@ -602,13 +618,16 @@ pub struct FlipPlan {
     pub max_horizontal_deviation_m: f64,
     /// Fraction of control components at a bound (within 1 rad/s).
     pub saturated_fraction: f64,
-    /// Smallest and largest command, rad/s.
+    /// Smallest command, rad/s.
     pub min_command_rad_s: f64,
+    /// Largest command, rad/s.
     pub max_command_rad_s: f64,
     /// Peak ‖ω‖, rad/s.
     pub peak_rate_rad_s: f64,
+    /// The planned states x₀ … x_N (not serialised).
     #[serde(skip)]
     pub states: Vec<QuadState>,
+    /// The planned controls u₀ … u_{N−1}, rad/s (not serialised).
     #[serde(skip)]
     pub controls: Vec<Control>,
 }

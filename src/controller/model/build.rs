@@ -1,6 +1,5 @@
 //! Building the controller model from a vehicle model (or the thesis's parameters), and its
 //! accessors.
-#![warn(missing_docs)]
 
 use super::*;
 

@@ -58,7 +58,6 @@
 //!
 //! The analytic Jacobians are the exact derivatives of this discrete map (chain rule through
 //! every stage above; checked against central differences to ~1e-9 relative).
-#![warn(missing_docs)]
 
 mod build;
 mod euler;

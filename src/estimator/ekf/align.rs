@@ -4,7 +4,6 @@
 //! holding the vehicle up dominates count: a vehicle placed a few centimetres above its feet falls for the first tens of
 //! milliseconds (the accelerometer reads ~0, so "up" is noise) and then hits the ground (a spike),
 //! and a mean over either gives an attitude up to 180° wrong that the filter never recovers from.
-#![warn(missing_docs)]
 
 use crate::math::{Mat3, Quat, Vec3};
 

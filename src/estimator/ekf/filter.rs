@@ -6,7 +6,6 @@
 //! δx = [δp, δv, δθ, δb_g, δb_a] (15) with covariance P. Prediction uses IMU delta angle Δθ and
 //! delta velocity Δv over dt; updates are generic linearised measurements with a χ² gate and
 //! the Joseph-form covariance update.
-#![warn(missing_docs)]
 
 use nalgebra::{SMatrix, SVector};
 

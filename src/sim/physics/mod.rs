@@ -42,8 +42,10 @@ pub const RESTING_STABILIZATION_ITERATIONS: usize = 4;
 /// Why a shape cannot become a collider.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ShapeError {
+    /// A convex mesh collider's hull could not be computed (flat or degenerate mesh).
     #[error("mesh has no volume (convex hull failed)")]
     NoVolume,
+    /// parry rejected a triangle mesh (its reason: bad indices, no triangles, …).
     #[error("bad triangle mesh: {0}")]
     TriangleMesh(String),
 }
