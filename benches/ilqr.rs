@@ -1,4 +1,4 @@
-//! iLQR benchmarks (issue 5): time per iteration and per full flip solve at N = 50 and N = 100,
+//! iLQR benchmarks (against the iLQR performance targets): time per iteration and per full flip solve at N = 50 and N = 100,
 //! plus the model step and its Jacobians. The flip is `FlipSetup::gentle()` (pre-climb, 360°
 //! roll in 1.1 s, recovery: 2.3 s) at dt = 46 ms (N = 50) and 23 ms (N = 100), solved from its
 //! inverse-dynamics warm start; the thesis reproduction problem (N = 50) for comparison.

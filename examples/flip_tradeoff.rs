@@ -5,7 +5,8 @@
 //!
 //! Rows: the default flip; the previous default (0.6 s pre-climb, 1.1 s roll, 0.6 s recovery,
 //! no position band); then, for a range of durations, the plan with the lateral drift left free
-//! (what trajectory optimisation without a deviation limit finds: the issue's figures) and with
+//! (what trajectory optimisation without a deviation limit finds: the figures the flip-quality
+//! targets cite) and with
 //! the default weights and position band (no penalty within 0.15 m below, 0.85 m above and
 //! 0.05 m sideways).
 //! Checks that every plan turns 360° (±10°) and ends upright, that the default plan stays inside
@@ -109,7 +110,7 @@ fn main() -> Result<(), String> {
         );
     }
     println!(
-        "trajectory optimisation (issue 17, planar model, no deviation limit): fastest 1.047 s; \
+        "trajectory optimisation (the flip-quality targets' figures: planar model, no deviation limit): fastest 1.047 s; \
          no loss from 1.049 s with a 0.67 m climb; 0.59 m loss if it may not climb"
     );
     // The claims: the default plan is inside the acceptance limits (loss 0.3, climb 1.0,

@@ -76,7 +76,7 @@ fn the_default_flip_in_lockstep_sitl_on_the_ekf_meets_acceptance_and_lands() {
     assert_eq!(s.mode, "sitl");
     let f = s.flip.first().expect("a flip report");
     assert!(f.completed, "{f:?}");
-    // Hover to hover (record::flip): within every issue-17 limit (loss 0.3 m, climb 1.0 m,
+    // Hover to hover (record::flip): within every flip-quality limit (loss 0.3 m, climb 1.0 m,
     // deviation 0.15 m, over-rotation 10°, re-stabilised 0.5 s after 360°).
     assert_eq!(FlipLimits::default().violations(f), Vec::<String>::new(), "{f:?}");
     // Then it lands: at rest on its legs at the end.
