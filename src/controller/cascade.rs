@@ -112,6 +112,16 @@ impl Cascade {
         self.rate_integral = Vec3::zeros();
     }
 
+    /// Forget the rate loop's integral but keep the velocity loop's: its vertical part is the
+    /// thrust the vehicle needs beyond the model's weight (a heavy or weak vehicle), its
+    /// horizontal part a steady push (wind, a trim offset) — properties of the vehicle and its
+    /// surroundings that a manoeuvre flown by another controller does not change. Handing back
+    /// with it zeroed, a vehicle 10–20 % heavier than the model sinks at 0.3 m/s for most of a
+    /// second while the integral winds up again.
+    pub fn reset_rates(&mut self) {
+        self.rate_integral = Vec3::zeros();
+    }
+
     /// Position → velocity → acceleration → thrust vector, then attitude and rates.
     pub fn position(&mut self, sp: &PositionSetpoint, s: &FlightState) -> Mix {
         let g = &self.gains;

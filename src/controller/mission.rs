@@ -294,7 +294,9 @@ impl Controller for Mission {
                     self.phase = Phase::Recovery {
                         flying: !step.done && !timed_out,
                     };
-                    self.cascade.reset();
+                    // The velocity integral is the hover's from before the flip (the cascade did
+                    // not fly it): the thrust this vehicle needs, kept for the hold after it.
+                    self.cascade.reset_rates();
                 }
                 super::mixer::Mix {
                     speeds: step.speeds,
