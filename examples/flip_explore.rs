@@ -3,11 +3,12 @@
 //! the default world flown with it (`run::batch::batch_with`). What the README's tuning figures
 //! were measured with.
 //!
-//! Arguments are key=value: `mode=plan|batch` (default plan), durations `climb= flip= rec=`
+//! Arguments are key=value: `mode=plan|batch` (default plan), `gentle=1` (first: start from the
+//! gentle flip instead of the default), durations `climb= flip= rec=`
 //! (s), weights `q.I= cq.I= fq.I= rq.I= qf.I= mq.I= mqf.I= r=` (stage, climb/roll/recovery
 //! scales, terminal, MPC stage and terminal; I indexes [δp, δv, δθ, δω, δw]), the position band
-//! `band=BELOW,ABOVE lat= bw= mbw=`, `cont=` continuation steps, `replan=FROM,UNTIL` (s);
-//! plan mode: `vehicle=x500.urdf trace=1`; batch mode: `runs= cond= seed= jobs= vehicle=
+//! `band=BELOW,ABOVE lat= bw= mbw=`, the penalty on rolling past one turn `ow= mow= omar=` (deg), `cont=` continuation steps, `replan=FROM,UNTIL` (s);
+//! plan mode: `vehicle=x500.urdf trace=1`, the vehicle scaled `pm= pi= pk=` (mass, inertia, kf); batch mode: `runs= cond= seed= jobs= vehicle=
 //! est=gt gust= mismatch=`, `FLIP_RUNS=1` prints every run, `FLIP_LOGS=dir` keeps the logs.
 //!
 //! `cargo run --release --example flip_explore -- mode=batch runs=60 seed=11 flip=1.2`
@@ -37,11 +38,16 @@ fn main() -> Result<(), String> {
     let mut estimator = EstimatorKind::Ekf;
     let mut gust: Option<f64> = None;
     let mut mismatch: Option<f64> = None;
+    // Plan mode: the vehicle's mass, inertia and kf scaled (what the executor's identified model
+    // looks like for a mismatched vehicle).
+    let mut plan_scales = [1.0f64; 3];
     for a in std::env::args().skip(1) {
         let (k, v) = a.split_once('=').ok_or(format!("{a}: key=value"))?;
         let f = || v.parse::<f64>().map_err(|e| format!("{a}: {e}"));
         match k {
             "mode" => mode = v.into(),
+            // The gentle flip as the starting point (what the x500 flies); give it first.
+            "gentle" => setup = FlipSetup::gentle(),
             "climb" => setup.climb_s = f()?,
             "flip" => setup.flip_s = f()?,
             "rec" => setup.recovery_s = f()?,
@@ -60,10 +66,16 @@ fn main() -> Result<(), String> {
             }
             "gust" => gust = Some(f()?),
             "mismatch" => mismatch = Some(f()?),
+            "pm" => plan_scales[0] = f()?,
+            "pi" => plan_scales[1] = f()?,
+            "pk" => plan_scales[2] = f()?,
             "r" => setup.r = f()?,
             "bw" => setup.band_weight = f()?,
             "lat" => setup.lateral_band_m = f()?,
             "mbw" => setup.mpc_band_weight = f()?,
+            "ow" => setup.roll_limit_weight = f()?,
+            "mow" => setup.mpc_roll_limit_weight = f()?,
+            "omar" => setup.roll_limit_margin_rad = f()?.to_radians(),
             "band" => {
                 let (a, b) = v.split_once(',').ok_or("band=LO,HI")?;
                 setup.height_band_m = [a.parse().map_err(|_| "band")?, b.parse().map_err(|_| "band")?];
@@ -93,7 +105,12 @@ fn main() -> Result<(), String> {
     let root = Path::new(env!("CARGO_MANIFEST_DIR"));
     if mode == "plan" {
         let name = vehicle.unwrap_or_else(|| "x_quad.urdf".into());
-        let v = rotorsim::model::load_vehicle(&root.join("models").join(&name)).map_err(|e| e.to_string())?;
+        let mut v = rotorsim::model::load_vehicle(&root.join("models").join(&name)).map_err(|e| e.to_string())?;
+        v.mass_kg *= plan_scales[0];
+        v.inertia_b *= plan_scales[1];
+        for r in &mut v.rotors {
+            r.motor_constant *= plan_scales[2];
+        }
         let plan = setup
             .plan(&v, STANDARD_GRAVITY, IlqrSettings::default())
             .map_err(|e| e.to_string())?;
@@ -186,6 +203,13 @@ fn main() -> Result<(), String> {
     let report = batch_with(&world, &opts, &|_, _| {}, &make).map_err(|e| e.to_string())?;
     print!("{}", table(&report));
     if std::env::var_os("FLIP_RUNS").is_some() {
+        let varied = rotorsim::run::batch::condition_world(&world, &opts.condition).map_err(|e| e.to_string())?;
+        for v in rotorsim::run::batch::variations(&varied, &opts) {
+            println!(
+                "variation {:3}: mass x{:.3} inertia x{:.3} kf x{:.3}",
+                v.index, v.mass_scale, v.inertia_scale, v.motor_constant_scale
+            );
+        }
         for r in &report.runs {
             if let Some(f) = &r.flip {
                 println!(

@@ -44,6 +44,13 @@
 //! inertia correction carries the rest. (On 40 Monte-Carlo runs, seed 101: altitude loss p95
 //! 0.48 → 0.29 m.)
 //!
+//! Braking the roll in time: the MPC's cost adds a one-sided penalty on rolling more than 3°
+//! past one turn (`FlipSetup::mpc_roll_limit_weight`, [`super::ilqr::RollLimit`]) once the roll
+//! reference is past 270°. Tracking the plan alone weights over- and under-rotation alike and
+//! lightly, so a vehicle that carries more rate into the braking than planned swung on past the
+//! plan's 366°; the limit counts 370°. (Monte-Carlo, 4 × 60 runs: over-rotation failures
+//! 7 / 13 / 24 / 16 → 0 / 0 / 7 / 0.)
+//!
 //! An MPC re-solve that finds a second turn is discarded: the previous solution, shifted, is
 //! flown on with its feedback and the next stage re-solves from the state then (the executor
 //! hands over only if the previous solution turns twice too).

@@ -9,7 +9,7 @@
 use nalgebra::{Matrix4, SMatrix, SVector};
 
 use crate::controller::model::{Control, ErrorState, QuadState, StateJacobian, ITHETA, NX};
-use crate::math::{so3, Mat3, Vec3};
+use crate::math::{so3, Mat3, Quat, Vec3};
 
 /// ∂ℓ/∂δx, ∂ℓ/∂u, ∂²ℓ/∂δx², ∂²ℓ/∂u², ∂²ℓ/∂u∂δx of one stage.
 #[derive(Debug, Clone, PartialEq)]
@@ -131,6 +131,63 @@ pub struct TrackingCost {
     weights: TrackingWeights,
     offset: usize,
     band: Option<PositionBand>,
+    roll_limit: Option<RollLimit>,
+}
+
+/// One-sided penalty on rolling past upright at the end of a roll: w·(e − m)² where e is the
+/// body-x component of Log(q_up⁻¹ q) when it is in (m, [`ROLL_LIMIT_SPAN_RAD`]) (the roll has
+/// gone more than `margin_rad` past `upright_wb`), nothing otherwise, at every stage from
+/// reference index `from_index` on (and the terminal one).
+///
+/// A tracking cost alone weights over- and under-rotation alike and, in the last part of a roll,
+/// lightly (the roll's attitude weight): a plan that brakes late to keep its height swings past
+/// 360° and comes back. Past upright is what the over-rotation limit counts; applied only once
+/// the roll is well on its way (the reference beyond 270°), so that e (within ±π) is the roll
+/// beyond one turn, never the roll still ahead; and only up to 60° past upright, so that a
+/// vehicle far behind its plan (still short of 180° there: e > 60°) is not pushed back the
+/// short way.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct RollLimit {
+    /// The attitude the roll ends in (one turn from the start), world from body.
+    pub upright_wb: Quat,
+    /// First reference index the penalty applies at.
+    pub from_index: usize,
+    /// Roll past upright without penalty, rad (a flip must pass 360° to count: aiming a little
+    /// past it leaves room on both sides).
+    pub margin_rad: f64,
+    /// Weight per stage, 1/rad² (the stage weights' convention: no ½).
+    pub weight: f64,
+}
+
+/// How far past upright [`RollLimit`] applies, rad (60°: no flip over-rotates that far; a roll
+/// further "past" upright is one still short of 180°).
+pub const ROLL_LIMIT_SPAN_RAD: f64 = std::f64::consts::FRAC_PI_3;
+
+impl RollLimit {
+    /// The penalty at reference index `i` for attitude `q` and, with `d`, its (Gauss–Newton)
+    /// derivatives added to ∂ℓ/∂δθ, ∂²ℓ/∂δθ².
+    #[inline]
+    fn add(&self, i: usize, q: &Quat, d: Option<(&mut ErrorState, &mut StateJacobian)>) -> f64 {
+        if i < self.from_index {
+            return 0.0;
+        }
+        let e = so3::log(&(self.upright_wb.inverse() * q));
+        let over = e.x - self.margin_rad;
+        if over <= 0.0 || e.x >= ROLL_LIMIT_SPAN_RAD {
+            return 0.0;
+        }
+        if let Some((lx, lxx)) = d {
+            // ∂e/∂δθ = J_r⁻¹(e) for a right perturbation; its first row maps δθ to δe_x.
+            let row: Vec3 = so3::right_jacobian_inv(&e).row(0).transpose();
+            for a in 0..3 {
+                lx[ITHETA + a] += 2.0 * self.weight * over * row[a];
+                for b in 0..3 {
+                    lxx[(ITHETA + a, ITHETA + b)] += 2.0 * self.weight * row[a] * row[b];
+                }
+            }
+        }
+        self.weight * over * over
+    }
 }
 
 /// One-sided penalties on position outside a box about a centre (world, m) at every stage and
@@ -212,7 +269,34 @@ impl TrackingCost {
             weights,
             offset: 0,
             band: None,
+            roll_limit: None,
         })
+    }
+
+    /// Add a [`RollLimit`] penalty (or remove it with None).
+    pub fn with_roll_limit(mut self, limit: Option<RollLimit>) -> Result<Self, CostError> {
+        if let Some(l) = &limit {
+            if !l.upright_wb.coords.iter().all(|x| x.is_finite()) {
+                return Err(CostError::NonFiniteReference(l.from_index));
+            }
+            if !(l.weight.is_finite() && l.weight >= 0.0 && (0.0..ROLL_LIMIT_SPAN_RAD).contains(&l.margin_rad)) {
+                return Err(CostError::BadWeight("roll limit"));
+            }
+        }
+        self.roll_limit = limit;
+        Ok(self)
+    }
+
+    /// The roll limit, if any.
+    pub fn roll_limit(&self) -> Option<&RollLimit> {
+        self.roll_limit.as_ref()
+    }
+
+    /// The roll-limit penalty at horizon stage `k` (reference index `offset + k`).
+    #[inline]
+    fn roll_term(&self, k: usize, x: &QuadState, d: Option<(&mut ErrorState, &mut StateJacobian)>) -> f64 {
+        self.roll_limit
+            .map_or(0.0, |l| l.add(self.offset.saturating_add(k), &x.q_wb, d))
     }
 
     /// Add a [`PositionBand`] penalty (or remove it with None).
@@ -336,18 +420,21 @@ impl Cost for TrackingCost {
         self.state_term(x, self.reference_state(k), &self.stage_q(k), None)
             + control_term(u, self.reference_control(k), &self.weights.r, None)
             + self.band.map_or(0.0, |b| b.add(&x.p_w, None))
+            + self.roll_term(k, x, None)
     }
 
     fn stage_derivatives(&self, k: usize, x: &QuadState, u: &Control, d: &mut StageDerivatives) -> f64 {
         let q = self.stage_q(k);
         let s = self.state_term(x, self.reference_state(k), &q, Some((&mut d.lx, &mut d.lxx)));
         let b = self.band.map_or(0.0, |b| b.add(&x.p_w, Some((&mut d.lx, &mut d.lxx))));
-        s + b + control_term(u, self.reference_control(k), &self.weights.r, Some(d))
+        let o = self.roll_term(k, x, Some((&mut d.lx, &mut d.lxx)));
+        s + b + o + control_term(u, self.reference_control(k), &self.weights.r, Some(d))
     }
 
     fn terminal(&self, n: usize, x: &QuadState) -> f64 {
         self.state_term(x, self.reference_state(n), &self.weights.q_terminal, None)
             + self.band.map_or(0.0, |b| b.add(&x.p_w, None))
+            + self.roll_term(n, x, None)
     }
 
     fn terminal_derivatives(&self, n: usize, x: &QuadState, d: &mut TerminalDerivatives) -> f64 {
@@ -357,7 +444,8 @@ impl Cost for TrackingCost {
             &self.weights.q_terminal,
             Some((&mut d.lx, &mut d.lxx)),
         );
-        s + self.band.map_or(0.0, |b| b.add(&x.p_w, Some((&mut d.lx, &mut d.lxx))))
+        let b = self.band.map_or(0.0, |b| b.add(&x.p_w, Some((&mut d.lx, &mut d.lxx))));
+        s + b + self.roll_term(n, x, Some((&mut d.lx, &mut d.lxx)))
     }
 }
 
@@ -546,5 +634,61 @@ mod tests {
         assert!((banded.terminal(1, &x) - 50.0 * 0.2 * 0.2).abs() < 1e-12);
         let bad = PositionBand { below_m: 0.1, ..band() };
         assert!(plain.with_position_band(Some(bad)).is_err());
+    }
+
+    /// Past upright (about body x) costs w·e², short of it nothing, before `from_index` nothing;
+    /// the gradient wrt the right attitude perturbation matches central differences.
+    #[test]
+    fn the_roll_limit_costs_only_past_upright_and_its_gradient_matches_differences() {
+        let l = RollLimit {
+            upright_wb: Quat::identity(),
+            from_index: 3,
+            margin_rad: 0.05,
+            weight: 40.0,
+        };
+        let at = |roll: f64, pitch: f64| so3::exp(&Vec3::new(roll, pitch, 0.02));
+        assert_eq!(l.add(5, &at(-0.3, 0.0), None), 0.0, "short of upright");
+        assert_eq!(l.add(2, &at(0.3, 0.0), None), 0.0, "before from_index");
+        assert_eq!(l.add(5, &at(2.0, 0.0), None), 0.0, "still short of 180 deg");
+        assert_eq!(l.add(5, &at(0.04, 0.0), None), 0.0, "within the margin");
+        assert!((l.add(3, &at(0.1, 0.0), None) - 40.0 * (so3::log(&at(0.1, 0.0)).x - 0.05).powi(2)).abs() < 1e-12);
+        for q in [at(0.1, 0.0), at(0.4, -0.2), at(0.9, 0.3)] {
+            let (mut lx, mut lxx) = (ErrorState::zeros(), StateJacobian::zeros());
+            let j = l.add(4, &q, Some((&mut lx, &mut lxx)));
+            assert!(j > 0.0);
+            for i in 0..3 {
+                let h = 1e-6;
+                let mut d = Vec3::zeros();
+                d[i] = h;
+                let fd = (l.add(4, &(q * so3::exp(&d)), None) - l.add(4, &(q * so3::exp(&-d)), None)) / (2.0 * h);
+                let g = lx[ITHETA + i];
+                assert!((fd - g).abs() < 1e-5 * (1.0 + fd.abs()), "d/dθ{i}: {fd} vs {g}");
+                assert!(lxx[(ITHETA + i, ITHETA + i)] >= 0.0);
+            }
+        }
+        let x = QuadState {
+            q_wb: at(0.2, 0.0),
+            ..QuadState::at_rest(Vec3::zeros(), 1000.0)
+        };
+        let weights = TrackingWeights {
+            q: ErrorState::zeros(),
+            r: Control::zeros(),
+            q_terminal: ErrorState::zeros(),
+        };
+        let reference = QuadState::at_rest(Vec3::zeros(), 1000.0);
+        let mut c = TrackingCost::new(vec![reference], vec![Control::repeat(1000.0)], weights)
+            .unwrap()
+            .with_roll_limit(Some(l))
+            .unwrap();
+        let u = Control::repeat(1000.0);
+        assert_eq!(c.stage(2, &x, &u), 0.0);
+        c.set_offset(1);
+        assert!(c.stage(2, &x, &u) > 0.0, "the offset counts toward from_index");
+        assert!(c.terminal(5, &x) > 0.0);
+        assert!(c
+            .clone()
+            .with_roll_limit(Some(RollLimit { weight: -1.0, ..l }))
+            .is_err());
+        assert!(c.with_roll_limit(Some(RollLimit { margin_rad: 2.0, ..l })).is_err());
     }
 }

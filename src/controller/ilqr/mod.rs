@@ -77,8 +77,8 @@ use crate::controller::model::{
 };
 use crate::math::Vec3;
 pub use cost::{
-    Cost, CostError, PositionBand, RawQuaternionCost, RawWeights, StageDerivatives, TerminalDerivatives, TrackingCost,
-    TrackingWeights,
+    Cost, CostError, PositionBand, RawQuaternionCost, RawWeights, RollLimit, StageDerivatives, TerminalDerivatives,
+    TrackingCost, TrackingWeights,
 };
 
 /// The gradient test only counts when μ is this small (Tassa's iLQG: a heavily regularised step

@@ -3,7 +3,7 @@
 
 use std::f64::consts::TAU;
 
-use super::cost::PositionBand;
+use super::cost::{PositionBand, RollLimit};
 use super::{Ilqr, IlqrError, IlqrSettings, RawQuaternionCost, RawWeights, SolveReport, TrackingCost, TrackingWeights};
 use crate::controller::model::{Control, ErrorState, Integrator, QuadModel, QuadState, ThesisParams};
 use crate::math::{attitude, so3, Quat, Vec3};
@@ -228,6 +228,14 @@ pub struct FlipSetup {
     pub band_weight: f64,
     /// The same band in the MPC's cost, weight per 20 ms step, 1/m² (0: none).
     pub mpc_band_weight: f64,
+    /// One-sided penalty on rolling past one turn ([`RollLimit`]) once the roll reference is
+    /// past 270°, in the plan, weight per 20 ms step, 1/rad² (0: none; the default — in the plan
+    /// it makes the solve land in other minima, some that never turn).
+    pub roll_limit_weight: f64,
+    /// The same in the MPC's cost, weight per 20 ms step, 1/rad² (default 10³).
+    pub mpc_roll_limit_weight: f64,
+    /// Roll past one turn free of that penalty, rad.
+    pub roll_limit_margin_rad: f64,
 }
 
 impl Default for FlipSetup {
@@ -292,6 +300,13 @@ impl Default for FlipSetup {
             lateral_band_m: 0.03,
             band_weight: 1e4,
             mpc_band_weight: 1e3,
+            // The MPC brakes the roll in time: past 363° each step costs 10³ per rad² beyond
+            // (the tracking weights alone cost a 10° over-rotation 0.6, an undershoot alike);
+            // the 3° free leave room for the report's 360° to be passed. The plan itself is
+            // left as it is (a penalty there moves its solve into other minima).
+            roll_limit_weight: 0.0,
+            mpc_roll_limit_weight: 1e3,
+            roll_limit_margin_rad: 3f64.to_radians(),
         }
     }
 }
@@ -396,7 +411,10 @@ impl FlipSetup {
             && above >= 0.0
             && ok(self.lateral_band_m)
             && ok(self.band_weight)
-            && ok(self.mpc_band_weight))
+            && ok(self.mpc_band_weight)
+            && ok(self.roll_limit_weight)
+            && ok(self.mpc_roll_limit_weight)
+            && ok(self.roll_limit_margin_rad))
         {
             return Err(IlqrError::BadSettings("position band"));
         }
@@ -484,7 +502,8 @@ impl FlipSetup {
             .collect();
         let cost = TrackingCost::new(states, u_ref, weights)?
             .with_stage_scale(scales)?
-            .with_position_band(self.position_band(self.band_weight * scale))?;
+            .with_position_band(self.position_band(self.band_weight * scale))?
+            .with_roll_limit(self.roll_limit(self.roll_limit_weight * scale))?;
         let steps = self.continuation_steps;
         let continuation = (0..steps)
             .map(|i| {
@@ -555,7 +574,22 @@ impl FlipSetup {
             q_terminal: self.mpc_q_terminal,
         };
         Ok(TrackingCost::new(states, controls, weights)?
-            .with_position_band(self.position_band(self.mpc_band_weight * scale))?)
+            .with_position_band(self.position_band(self.mpc_band_weight * scale))?
+            .with_roll_limit(self.roll_limit(self.mpc_roll_limit_weight * scale))?)
+    }
+
+    /// The penalty on rolling past one turn with weight `weight` per step (None for 0), from the
+    /// first stage of this problem whose roll reference is past 270°.
+    fn roll_limit(&self, weight: f64) -> Option<RollLimit> {
+        let from_index = (0..=self.horizon())
+            .find(|k| self.roll_reference(self.from_s + *k as f64 * self.dt_s).0 >= 0.75 * TAU)
+            .unwrap_or(0);
+        (weight > 0.0).then_some(RollLimit {
+            upright_wb: Quat::identity(),
+            from_index,
+            margin_rad: self.roll_limit_margin_rad,
+            weight,
+        })
     }
 
     /// The position band about `start_p_w` with weight `weight` per step (None for 0).
