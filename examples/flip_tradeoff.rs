@@ -109,7 +109,7 @@ fn main() -> Result<(), String> {
         );
     }
     println!(
-        "trajectory optimisation (issue 17, planar model, no deviation limit): fastest 1.047 s; \
+        "trajectory optimisation (planar model, no deviation limit): fastest 1.047 s; \
          no loss from 1.049 s with a 0.67 m climb; 0.59 m loss if it may not climb"
     );
     // The claims: the default plan is inside the acceptance limits (loss 0.3, climb 1.0,

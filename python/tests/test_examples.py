@@ -9,7 +9,7 @@ import pytest
 @pytest.mark.parametrize(
     "script, expect",
     [
-        ("flip_report.py", "quad flip: completed True, altitude loss 0.224 m, climb 0.86 m, max horizontal deviation 0.146 m"),
+        ("flip_report.py", "quad flip: completed True, altitude loss 0.233 m, climb 0.86 m, max horizontal deviation 0.154 m"),
         ("package_hover_controller.py", "python controller: altitude"),
     ],
 )

@@ -84,7 +84,7 @@ const MIN_CLIMB_LEFT_S: f64 = 0.1;
 /// tell 720° from 360° — attitude errors live on the sphere of rotations.
 const MAX_ROLL_RAD: f64 = 2.0 * std::f64::consts::PI + std::f64::consts::FRAC_PI_6;
 
-/// What the plan from hover may use of the acceptance limits (issue 17: altitude loss 0.3 m,
+/// What the plan from hover may use of the acceptance limits (altitude loss 0.3 m,
 /// climb 1.0 m, deviation 0.15 m) for the gentle flip to be flown, [loss, climb, deviation], m:
 /// 0.05 m less each, the room the closed loop needs (estimator noise, mismatch, gusts).
 pub const NOMINAL_LIMITS: [f64; 3] = [0.25, 0.95, 0.1];

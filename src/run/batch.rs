@@ -36,7 +36,7 @@ pub struct FlipLimits {
 }
 
 impl Default for FlipLimits {
-    /// Issue 17's limits: loss ≤ 0.3 m, climb ≤ 1.0 m, deviation ≤ 0.15 m, over-rotation ≤ 10°,
+    /// The flip's acceptance limits: loss ≤ 0.3 m, climb ≤ 1.0 m, deviation ≤ 0.15 m, over-rotation ≤ 10°,
     /// re-stabilised ≤ 0.5 s after 360°.
     fn default() -> Self {
         FlipLimits {

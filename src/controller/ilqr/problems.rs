@@ -312,7 +312,7 @@ impl Default for FlipSetup {
 }
 
 impl FlipSetup {
-    /// The gentle flip (the default before issue 17's limits): a 0.6 s pre-climb, a 1.1 s roll
+    /// The gentle flip (the default before the position band): a 0.6 s pre-climb, a 1.1 s roll
     /// and a 0.6 s recovery with no position band — the height left free, so it climbs as much
     /// as the ballistic arc needs (1.66 m on the reference quad, 0.91 m on the x500, whose
     /// thrust/weight is 1.69 against 3.25). With little thrust to spare the longer pre-climb is
