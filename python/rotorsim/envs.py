@@ -105,9 +105,13 @@ class Task:
         self.target = np.asarray(target, dtype=np.float64)
         self.start = self.target
         self.start_spread_m = float(start_spread_m)
+        self._targets = np.zeros((0, 3))
 
     def targets(self, n):
-        return np.broadcast_to(self.target, (n, 3))
+        """Where each copy should be now (n, 3; world ENU, m)."""
+        if len(self._targets) != n:
+            self._targets = np.tile(self.target, (n, 1))
+        return self._targets
 
     def begin(self, rng, idx):
         """Start states (len(idx), 13) for copies ``idx``; task state is reset here too."""
@@ -117,21 +121,11 @@ class Task:
         s[:, 6] = 1.0
         return s
 
-    def hover_reward(self, e, raw):
-        return (
-            1.0
-            - np.linalg.norm(e, axis=1)
-            - 0.1 * np.linalg.norm(raw[:, 3:6], axis=1)
-            - 0.05 * np.linalg.norm(raw[:, 10:13], axis=1)
-        )
-
-    def extras(self, roll):
-        return np.zeros((len(roll), 0))
-
-    def reward(self, raw, e, roll, prev_roll):
-        """Reward and termination of this step for every copy."""
-        far = np.linalg.norm(e, axis=1) > 3.0
-        return self.hover_reward(e, raw), far
+    def reward(self, hover_reward, dist, roll, prev_roll, position):
+        """Reward and termination of this step for every copy, from the step's hover reward
+        and distance to the target (computed in Rust, ``VecSim.step_task``), the cumulative
+        roll after and before the step, and ``position()`` (n, 3: where the copies are)."""
+        return hover_reward, dist > 3.0
 
 
 class WaypointTask(Task):
@@ -166,8 +160,8 @@ class WaypointTask(Task):
             self.prev_dist[idx] = np.nan
         return s
 
-    def reward(self, raw, e, roll, prev_roll):
-        d = np.linalg.norm(e, axis=1)
+    def reward(self, hover_reward, dist, roll, prev_roll, position):
+        d = dist
         prev = np.where(np.isnan(self.prev_dist), d, self.prev_dist)
         r = 10.0 * (prev - d) - 0.01
         reached = d < self.radius_m
@@ -175,8 +169,11 @@ class WaypointTask(Task):
         self.index = self.index + reached
         done = self.index >= len(self.waypoints)
         # The next waypoint's distance starts the next progress term.
-        nxt = self.waypoints[np.minimum(self.index, len(self.waypoints) - 1)]
-        self.prev_dist = np.where(reached, np.linalg.norm(raw[:, 0:3] - nxt, axis=1), d)
+        if reached.any():
+            nxt = self.waypoints[np.minimum(self.index, len(self.waypoints) - 1)]
+            self.prev_dist = np.where(reached, np.linalg.norm(position() - nxt, axis=1), d)
+        else:
+            self.prev_dist = d
         return r, done | (d > 10.0)
 
 
@@ -190,14 +187,11 @@ class FlipTask(Task):
     def __init__(self, target=(0.0, 0.0, 3.0), start_spread_m=0.05):
         super().__init__(target, start_spread_m)
 
-    def extras(self, roll):
-        return (roll / (2.0 * math.pi))[:, None]
-
-    def reward(self, raw, e, roll, prev_roll):
+    def reward(self, hover_reward, dist, roll, prev_roll, position):
         flipping = prev_roll < 2.0 * math.pi
         progress = np.minimum(roll, 2.0 * math.pi) - np.minimum(prev_roll, 2.0 * math.pi)
-        r = np.where(flipping, progress - 0.1 * np.linalg.norm(e, axis=1), self.hover_reward(e, raw))
-        return r, np.linalg.norm(e, axis=1) > 3.0
+        r = np.where(flipping, progress - 0.1 * dist, hover_reward)
+        return r, dist > 3.0
 
 
 class _Engine:
@@ -224,12 +218,11 @@ class _Engine:
         self.observation_space = spaces.Box(-high, high, dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, (self.rotors,), dtype=np.float32)
 
-    def commands(self, action):
-        a = np.asarray(action, dtype=np.float64).reshape(self.n, self.rotors)
-        c = np.clip(a, -1.0, 1.0)
-        c += 1.0
-        c *= 0.5 * self.max_speed
-        return c
+    def actions(self, action):
+        a = np.asarray(action)
+        if a.dtype != np.float32 and a.dtype != np.float64:
+            a = a.astype(np.float64)
+        return a.reshape(self.n, self.rotors)
 
     def hover_action(self):
         return np.full(self.rotors, 2.0 * self.hover_speed / self.max_speed - 1.0, dtype=np.float32)
@@ -243,34 +236,30 @@ class _Engine:
         self.steps[idx] = 0
         self.roll[idx] = 0.0
 
-    def observe(self, raw, rng):
-        targets = self.task.targets(self.n)
-        r = self.rotors
-        obs = np.empty((self.n, self.observation_space.shape[0]), dtype=np.float32)
-        obs[:, 0:3] = raw[:, 0:3] - targets
-        obs[:, 3:13] = raw[:, 3:13]
-        obs[:, 13 : 13 + r] = raw[:, 13 : 13 + r] * (1.0 / self.max_speed)
-        if self.task.extra_obs:
-            obs[:, 13 + r :] = self.task.extras(self.roll)
+    def observe(self):
+        """The observation now (float32, n × obs), without noise."""
+        return self.sim.observe_task(self.task.targets(self.n), self.max_speed, self.task.extra_obs > 0)[0]
+
+    def noisy(self, obs, rng):
         if self.obs_noise > 0.0:
             obs += rng.normal(0.0, self.obs_noise, obs.shape).astype(np.float32)
         return obs
 
     def step(self, action):
-        raw = self.sim.step(self.commands(action))
-        r = self.rotors
+        """One control tick of every copy; the per-copy work (actions to rotor commands, 10
+        physics steps, observation, hover reward, distance, crash) is in Rust."""
+        obs, hover_reward, dist, crashed, roll = self.sim.step_task(
+            self.actions(action), self.task.targets(self.n), self.max_speed, self.task.extra_obs > 0
+        )
         prev_roll = self.roll
-        self.roll = raw[:, 13 + r]
-        e = raw[:, 0:3] - self.task.targets(self.n)
-        reward, done = self.task.reward(raw, e, self.roll, prev_roll)
-        # Below 0.1 m, touching something (the flags after the roll) or diverged.
-        crashed = (raw[:, 2] < 0.1) | (raw[:, 14 + r :].max(axis=1) > 0.0)
+        self.roll = roll
+        reward, done = self.task.reward(hover_reward, dist, roll, prev_roll, lambda: self.sim.observe()[:, 0:3])
         terminated = done | crashed
         self.steps += 1
         truncated = (self.steps >= self.max_steps) & ~terminated
         if not np.isfinite(reward).all():
             reward = np.where(np.isfinite(reward), reward, -10.0)
-        return raw, reward, terminated, truncated
+        return obs, reward, terminated, truncated
 
 
 class RotorsimEnv(gymnasium.Env):
@@ -292,11 +281,11 @@ class RotorsimEnv(gymnasium.Env):
     def reset(self, *, seed=None, options=None):
         super().reset(seed=seed)
         self._engine.reset(self.np_random, [0])
-        return self._engine.observe(self._engine.sim.observe(), self.np_random)[0], {}
+        return self._engine.noisy(self._engine.observe(), self.np_random)[0], {}
 
     def step(self, action):
-        raw, r, term, trunc = self._engine.step(np.asarray(action)[None, :])
-        obs = self._engine.observe(raw, self.np_random)[0]
+        obs, r, term, trunc = self._engine.step(np.asarray(action)[None, :])
+        obs = self._engine.noisy(obs, self.np_random)[0]
         return obs, float(r[0]), bool(term[0]), bool(trunc[0]), {}
 
 
@@ -328,21 +317,21 @@ class RotorsimVecEnv(VectorEnv):
             self._np_random, _ = gymnasium.utils.seeding.np_random(seed)
         self._engine.reset(self._np_random, np.arange(self.num_envs))
         self._autoreset[:] = False
-        return self._engine.observe(self._engine.sim.observe(), self._np_random), {}
+        return self._engine.noisy(self._engine.observe(), self._np_random), {}
 
     def step(self, actions):
         if self._np_random is None:
             raise gymnasium.error.ResetNeeded("call reset() before step()")
-        raw, reward, terminated, truncated = self._engine.step(actions)
-        again = np.flatnonzero(self._autoreset)
-        if len(again):
+        obs, reward, terminated, truncated = self._engine.step(actions)
+        if self._autoreset.any():
+            again = np.flatnonzero(self._autoreset)
             self._engine.reset(self._np_random, again)
-            raw = self._engine.sim.observe()
+            obs = self._engine.observe()
             reward[again] = 0.0
             terminated[again] = False
             truncated[again] = False
         self._autoreset = terminated | truncated
-        return self._engine.observe(raw, self._np_random), reward, terminated, truncated, {}
+        return self._engine.noisy(obs, self._np_random), reward, terminated, truncated, {}
 
 
 def _factory(task_cls, vector):

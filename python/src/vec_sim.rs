@@ -2,9 +2,10 @@
 //! released, no Python per environment), with batched numpy I/O and optional per-copy domain
 //! randomisation. The batch is what the gymnasium vector environment steps.
 
+use std::f64::consts::TAU;
 use std::sync::Arc;
 
-use numpy::{PyArray1, PyArray2, PyArrayMethods};
+use numpy::{PyArray1, PyArray2, PyArrayMethods, PyReadonlyArray2, PyUntypedArrayMethods};
 use pyo3::prelude::*;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -130,6 +131,122 @@ impl Env {
         self.roll
             .reset(&self.sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
     }
+
+    /// Sets vehicle 0's commands (rad/s; count and finiteness checked by the caller), unless
+    /// the copy diverged.
+    fn command(&mut self, commands: &[f64]) {
+        if !self.diverged {
+            self.sim
+                .set_motor_commands(0, commands)
+                .expect("count and finiteness checked");
+        }
+    }
+
+    /// Steps `steps` physics steps unless the copy diverged (it then stays where it stopped).
+    fn advance(&mut self, steps: u64) {
+        if self.diverged {
+            return;
+        }
+        let mut contacts = Vec::new();
+        if step_n(&mut self.sim, steps, &mut contacts).is_err() {
+            self.diverged = true;
+        }
+    }
+
+    /// Brings the cumulative roll up to the attitude now.
+    fn update_roll(&mut self) {
+        if !self.diverged {
+            self.roll
+                .update(&self.sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
+        }
+    }
+
+    /// The task observation row of this copy into `o` (float32: position minus `target`,
+    /// velocity, attitude, body rates, rotor speeds times `inv_max_speed`, then the cumulative
+    /// roll over 2π if `roll_obs`; each computed in f64 and rounded once, as numpy would) and
+    /// its per-step task figures.
+    fn task_row(&self, target: &[f64; 3], inv_max_speed: f64, roll_obs: bool, o: &mut [f32]) -> TaskRow {
+        let mut raw = [0.0; 13];
+        write_state_row(&self.sim, 0, &mut raw);
+        let v = self.sim.vehicle(0).expect("vehicle 0 checked");
+        let e = [raw[0] - target[0], raw[1] - target[1], raw[2] - target[2]];
+        for (k, x) in e.iter().chain(&raw[3..]).enumerate() {
+            o[k] = *x as f32;
+        }
+        let speeds = v.rotor_speeds();
+        for (k, w) in speeds.iter().enumerate() {
+            o[13 + k] = (w * inv_max_speed) as f32;
+        }
+        let roll = self.roll.total_rad();
+        if roll_obs {
+            o[13 + speeds.len()] = (roll / TAU) as f32;
+        }
+        let norm = |x: &[f64]| (x[0] * x[0] + x[1] * x[1] + x[2] * x[2]).sqrt();
+        let distance_m = norm(&e);
+        let reward = 1.0 - distance_m - 0.1 * norm(&raw[3..6]) - 0.05 * norm(&raw[10..13]);
+        TaskRow {
+            hover_reward: if reward.is_finite() { reward } else { DIVERGED_REWARD },
+            distance_m,
+            crashed: raw[2] < CRASH_ALTITUDE_M || v.in_contact() || self.diverged,
+            roll_rad: roll,
+        }
+    }
+}
+
+/// A task's per-copy figures of one step (see `VecSim.step_task`).
+#[derive(Debug, Clone, Copy, Default)]
+struct TaskRow {
+    hover_reward: f64,
+    distance_m: f64,
+    crashed: bool,
+    roll_rad: f64,
+}
+
+/// Below this altitude of the body origin (m) a task counts a crash.
+const CRASH_ALTITUDE_M: f64 = 0.1;
+
+/// The reward of a copy whose state is not finite (it diverged).
+const DIVERGED_REWARD: f64 = -10.0;
+
+/// Physics steps of all copies together (copies × steps) between two checks for a signal
+/// (Ctrl-C) during a long `step`: about 20 ms of stepping.
+const STEPS_BETWEEN_SIGNAL_CHECKS: u64 = 20_000;
+
+/// Runs `work` over every copy, in parallel from two copies on.
+fn for_each_env<T: Send>(envs: &mut [Env], items: Vec<T>, work: impl Fn(&mut Env, T) + Sync + Send) {
+    if envs.len() > 1 {
+        envs.par_iter_mut().zip(items).for_each(|(e, t)| work(e, t));
+    } else {
+        envs.iter_mut().zip(items).for_each(|(e, t)| work(e, t));
+    }
+}
+
+/// Normalised actions (n, rotors), float32 or float64, finite, as f64 values (row major).
+fn actions_matrix(obj: &Bound<'_, PyAny>, n: usize, rotors: usize) -> PyResult<Vec<f64>> {
+    let shape_err = |shape: &[usize]| errors::value(format!("actions: expected shape ({n}, {rotors}), got {shape:?}"));
+    let v: Vec<f64> = if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f32>>() {
+        if a.shape() != [n, rotors] {
+            return Err(shape_err(a.shape()));
+        }
+        a.as_array().iter().map(|&x| f64::from(x)).collect()
+    } else if let Ok(a) = obj.extract::<PyReadonlyArray2<'_, f64>>() {
+        if a.shape() != [n, rotors] {
+            return Err(shape_err(a.shape()));
+        }
+        a.as_array().iter().copied().collect()
+    } else {
+        return Err(errors::value(format!(
+            "actions: expected a float32 or float64 array of shape ({n}, {rotors})"
+        )));
+    };
+    if let Some((idx, x)) = v.iter().enumerate().find(|(_, x)| !x.is_finite()) {
+        return Err(errors::value(format!(
+            "actions[{}, {}] = {x}: must be finite",
+            idx / rotors,
+            idx % rotors
+        )));
+    }
+    Ok(v)
 }
 
 /// N copies of a world's physics (vehicle 0 of each is the one commanded and observed):
@@ -170,6 +287,111 @@ impl VecSim {
         } else {
             self.envs.iter().zip(out.chunks_mut(w)).for_each(|(e, o)| fill(e, o));
         }
+    }
+
+    /// Sets every copy's commands (`flat`: n × rotors, row major, rad/s, finite) and steps
+    /// them `steps` physics steps, in parallel with the GIL released. Between chunks of about
+    /// [`STEPS_BETWEEN_SIGNAL_CHECKS`] copy-steps it takes the GIL to check for a signal: a
+    /// Ctrl-C then raises KeyboardInterrupt (the copies part-way). Chunking changes nothing
+    /// else: each copy takes the same physics steps in the same order.
+    fn command_and_advance(&mut self, py: Python<'_>, flat: &[f64], steps: u64) -> PyResult<()> {
+        let rotors = self.rotors;
+        let envs = &mut self.envs;
+        let chunk = (STEPS_BETWEEN_SIGNAL_CHECKS / envs.len() as u64).max(1);
+        let (mut left, mut first) = (steps, true);
+        loop {
+            let k = left.min(chunk);
+            let last = k == left;
+            let rows: Vec<&[f64]> = flat.chunks(rotors).collect();
+            py.detach(|| {
+                for_each_env(envs, rows, |e, c| {
+                    if first {
+                        e.command(c);
+                    }
+                    e.advance(k);
+                    if last {
+                        e.update_roll();
+                    }
+                })
+            });
+            if last {
+                return Ok(());
+            }
+            left -= k;
+            first = false;
+            py.check_signals()?;
+        }
+    }
+
+    /// The task outputs of every copy now (see `step_task`).
+    fn task_outputs<'py>(
+        &self,
+        py: Python<'py>,
+        targets: &[[f64; 3]],
+        max_speed_rad_s: f64,
+        roll_obs: bool,
+    ) -> PyResult<TaskOutputs<'py>> {
+        let n = self.envs.len();
+        let width = 13 + self.rotors + usize::from(roll_obs);
+        let inv_max = 1.0 / max_speed_rad_s;
+        let mut obs = vec![0.0f32; n * width];
+        let mut rows = vec![TaskRow::default(); n];
+        py.detach(|| {
+            let work = |((e, o), (t, r)): ((&Env, &mut [f32]), (&[f64; 3], &mut TaskRow))| {
+                *r = e.task_row(t, inv_max, roll_obs, o);
+            };
+            if n > 1 {
+                self.envs
+                    .par_iter()
+                    .zip(obs.par_chunks_mut(width))
+                    .zip(targets.par_iter().zip(rows.par_iter_mut()))
+                    .for_each(work);
+            } else {
+                self.envs
+                    .iter()
+                    .zip(obs.chunks_mut(width))
+                    .zip(targets.iter().zip(rows.iter_mut()))
+                    .for_each(work);
+            }
+        });
+        Ok((
+            PyArray1::from_vec(py, obs).reshape([n, width])?,
+            PyArray1::from_vec(py, rows.iter().map(|r| r.hover_reward).collect()),
+            PyArray1::from_vec(py, rows.iter().map(|r| r.distance_m).collect()),
+            PyArray1::from_vec(py, rows.iter().map(|r| r.crashed).collect()),
+            PyArray1::from_vec(py, rows.iter().map(|r| r.roll_rad).collect()),
+        ))
+    }
+}
+
+/// What `VecSim.step_task` and `observe_task` return: observation (float32, n × width),
+/// hover reward, distance to the target (m), crashed, cumulative roll (rad).
+type TaskOutputs<'py> = (
+    Bound<'py, PyArray2<f32>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<f64>>,
+    Bound<'py, PyArray1<bool>>,
+    Bound<'py, PyArray1<f64>>,
+);
+
+/// Task targets (n, 3; world ENU, m; finite) as rows.
+fn target_rows(obj: &Bound<'_, PyAny>, n: usize) -> PyResult<Vec<[f64; 3]>> {
+    let t = f64_matrix(obj, "targets", n, 3)?;
+    let rows: Vec<[f64; 3]> = t.as_array().rows().into_iter().map(|r| [r[0], r[1], r[2]]).collect();
+    if let Some(i) = rows.iter().position(|r| !r.iter().all(|x| x.is_finite())) {
+        return Err(errors::value(format!("targets[{i}] = {:?}: must be finite", rows[i])));
+    }
+    Ok(rows)
+}
+
+/// A maximum rotor speed for normalised actions: finite and positive, rad/s.
+fn max_speed(v: f64) -> PyResult<f64> {
+    if v.is_finite() && v > 0.0 {
+        Ok(v)
+    } else {
+        Err(errors::value(format!(
+            "max_speed_rad_s = {v}: must be finite and positive"
+        )))
     }
 }
 
@@ -250,7 +472,8 @@ impl VecSim {
     /// released. Returns the observation (n, 13 + rotors + 3): `STATE_COLUMNS`, the rotor
     /// speeds (rad/s), the cumulative roll since the reset (rad), 1.0 if the vehicle touched
     /// something with impulse in the last step, 1.0 if its state diverged (the copy then
-    /// stops until reset).
+    /// stops until reset). A long step checks for Ctrl-C now and then: KeyboardInterrupt,
+    /// the copies left part-way.
     #[pyo3(signature = (commands, steps = None))]
     fn step<'py>(
         &mut self,
@@ -261,8 +484,8 @@ impl VecSim {
         let n = self.envs.len();
         let rotors = self.rotors;
         let cmds = f64_matrix(commands, "commands", n, rotors)?;
-        let view = cmds.as_array();
-        if let Some((idx, v)) = view.iter().enumerate().find(|(_, v)| !v.is_finite()) {
+        let flat: Vec<f64> = cmds.as_array().iter().copied().collect();
+        if let Some((idx, v)) = flat.iter().enumerate().find(|(_, v)| !v.is_finite()) {
             return Err(errors::value(format!(
                 "commands[{}, {}] = {v}: must be finite",
                 idx / rotors,
@@ -270,40 +493,51 @@ impl VecSim {
             )));
         }
         let steps = steps.unwrap_or(self.world.sitl().control_steps);
-        let width = self.obs_width();
-        let mut out = vec![0.0; n * width];
-        let owned;
-        // Zero-copy when the caller's array is C-contiguous; a copy of the view otherwise.
-        let flat: &[f64] = match cmds.as_slice() {
-            Ok(s) => s,
-            Err(_) => {
-                owned = view.iter().copied().collect::<Vec<f64>>();
-                &owned
-            }
-        };
-        let envs = &mut self.envs;
-        py.detach(|| {
-            let work = |(e, c): (&mut Env, &[f64])| {
-                if e.diverged {
-                    return;
-                }
-                e.sim.set_motor_commands(0, c).expect("count and finiteness checked");
-                let mut contacts = Vec::new();
-                if step_n(&mut e.sim, steps, &mut contacts).is_err() {
-                    e.diverged = true;
-                    return;
-                }
-                e.roll
-                    .update(&e.sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
-            };
-            if envs.len() > 1 {
-                envs.par_iter_mut().zip(flat.par_chunks(rotors)).for_each(work);
-            } else {
-                envs.iter_mut().zip(flat.chunks(rotors)).for_each(work);
-            }
-        });
-        py.detach(|| self.observe_into(&mut out));
-        PyArray1::from_vec(py, out).reshape([n, width])
+        self.command_and_advance(py, &flat, steps)?;
+        self.observe(py)
+    }
+
+    /// One control tick of a gymnasium task (python/rotorsim/envs.py), with everything per
+    /// copy in Rust: `actions` (n, rotors; float32 or float64, finite) are normalised rotor
+    /// commands, clipped to [-1, 1] (-1: 0 rad/s, +1: `max_speed_rad_s`, linear between);
+    /// every copy steps one control tick; `targets` (n, 3; world ENU, m) are read before the
+    /// step. Returns, as `observe_task`: the observation (float32, n × (13 + rotors [+ 1])):
+    /// position minus target, velocity, attitude (w, x, y, z), body rates, rotor speeds over
+    /// `max_speed_rad_s`, then, if `roll_obs`, the cumulative roll over 2π; the hover reward
+    /// 1 - |e_p| - 0.1 |v| - 0.05 |w| (-10 for a diverged copy); the distance to the target
+    /// (m); crashed (below 0.1 m, touching something, or diverged); the cumulative roll (rad).
+    #[pyo3(signature = (actions, targets, max_speed_rad_s, roll_obs = false))]
+    fn step_task<'py>(
+        &mut self,
+        py: Python<'py>,
+        actions: &Bound<'py, PyAny>,
+        targets: &Bound<'py, PyAny>,
+        max_speed_rad_s: f64,
+        roll_obs: bool,
+    ) -> PyResult<TaskOutputs<'py>> {
+        let n = self.envs.len();
+        let a = actions_matrix(actions, n, self.rotors)?;
+        let targets = target_rows(targets, n)?;
+        let max = max_speed(max_speed_rad_s)?;
+        // As numpy did it: (clip(a, -1, 1) + 1) * (0.5 max), in f64.
+        let half = 0.5 * max;
+        let cmds: Vec<f64> = a.iter().map(|&x| (x.clamp(-1.0, 1.0) + 1.0) * half).collect();
+        self.command_and_advance(py, &cmds, self.world.sitl().control_steps)?;
+        self.task_outputs(py, &targets, max, roll_obs)
+    }
+
+    /// The task figures now, as `step_task` returns them (for the first observation after a
+    /// reset).
+    #[pyo3(signature = (targets, max_speed_rad_s, roll_obs = false))]
+    fn observe_task<'py>(
+        &self,
+        py: Python<'py>,
+        targets: &Bound<'py, PyAny>,
+        max_speed_rad_s: f64,
+        roll_obs: bool,
+    ) -> PyResult<TaskOutputs<'py>> {
+        let targets = target_rows(targets, self.envs.len())?;
+        self.task_outputs(py, &targets, max_speed(max_speed_rad_s)?, roll_obs)
     }
 
     /// The observation (n, 13 + rotors + 3) now, as `step` returns it.
@@ -369,13 +603,21 @@ impl VecSim {
             .map(|s| f64_matrix(s, "rotor_speeds", k, self.rotors))
             .transpose()?;
         let (world, r) = (self.world.clone(), self.randomization);
-        let envs = &mut self.envs;
-        let mut picked: Vec<(usize, &mut Env)> = envs
+        // Row of each copy picked (linear in n: a vector env resets its finished copies at
+        // almost every step).
+        let mut row_of = vec![None; n];
+        for (row, &i) in indices.iter().enumerate() {
+            if row_of[i].replace(row).is_some() {
+                return Err(errors::value(format!("indices: {i} given twice")));
+            }
+        }
+        let mut picked: Vec<(usize, &mut Env)> = self
+            .envs
             .iter_mut()
-            .enumerate()
-            .filter(|(i, _)| indices.contains(i))
+            .zip(row_of)
+            .filter_map(|(e, row)| row.map(|r| (r, e)))
             .collect();
-        picked.sort_by_key(|(i, _)| indices.iter().position(|j| j == i));
+        picked.sort_by_key(|(row, _)| *row);
         py.detach(|| picked.par_iter_mut().try_for_each(|(_, e)| e.reset(&world, &r)))
             .map_err(errors::WorldError::new_err)?;
         for (row, (_, e)) in picked.iter_mut().enumerate() {

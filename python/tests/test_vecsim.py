@@ -31,6 +31,44 @@ def test_parallel_copies_equal_separate_sims_bit_for_bit(world):
     assert np.array_equal(vs.observe(), obs)
 
 
+def test_a_task_step_in_rust_equals_a_sim_alone_and_the_numpy_formulas_bit_for_bit(world):
+    # What the gymnasium environments step: normalised float32 actions to rotor commands, one
+    # control tick, the float32 observation and the hover figures, all per copy in Rust.
+    n, max_speed = 4, world.vehicle_info(0)["max_rotor_speed_rad_s"]
+    vs = rotorsim.VecSim(world, n)
+    sims = [rotorsim.Sim(world) for _ in range(n)]
+    rng = np.random.default_rng(1)
+    targets = rng.uniform(-1.0, 3.0, (n, 3))
+    for _ in range(25):
+        actions = rng.uniform(-1.2, 1.2, (n, 4)).astype(np.float32)
+        obs, reward, dist, crashed, roll = vs.step_task(actions, targets, max_speed, roll_obs=True)
+        cmds = (np.clip(actions.astype(np.float64), -1.0, 1.0) + 1.0) * (0.5 * max_speed)
+        for i, s in enumerate(sims):
+            s.set_motor_commands(0, cmds[i])
+            s.step(vs.control_steps)
+            raw = s.state_vector(0)
+            speeds = np.asarray(s.state(0)["rotor_speeds"])
+            want = np.concatenate([raw[:3] - targets[i], raw[3:], speeds * (1.0 / max_speed), [roll[i] / (2 * np.pi)]])
+            assert np.array_equal(obs[i], want.astype(np.float32))
+            e = np.linalg.norm(raw[:3] - targets[i])
+            assert dist[i] == pytest.approx(e, rel=1e-15)
+            hover = 1.0 - e - 0.1 * np.linalg.norm(raw[3:6]) - 0.05 * np.linalg.norm(raw[10:13])
+            assert reward[i] == pytest.approx(hover, rel=1e-12, abs=1e-12)
+            assert crashed[i] == (raw[2] < 0.1)
+    assert obs.dtype == np.float32 and obs.shape == (n, 18)
+    assert np.array_equal(roll, vs.cumulative_roll())
+    again = vs.observe_task(targets, max_speed, roll_obs=True)
+    assert all(np.array_equal(a, b) for a, b in zip(again, (obs, reward, dist, crashed, roll)))
+    with pytest.raises(ValueError, match="actions"):
+        vs.step_task(np.full((n, 4), np.nan, dtype=np.float32), targets, max_speed)
+    with pytest.raises(ValueError, match="actions"):
+        vs.step_task(np.zeros((n, 3), dtype=np.float32), targets, max_speed)
+    with pytest.raises(ValueError, match="targets"):
+        vs.step_task(np.zeros((n, 4), dtype=np.float32), np.zeros((n, 2)), max_speed)
+    with pytest.raises(ValueError, match="max_speed"):
+        vs.step_task(np.zeros((n, 4), dtype=np.float32), targets, 0.0)
+
+
 def test_randomisation_is_per_copy_seeded_and_redrawn_at_reset(world):
     a = rotorsim.VecSim(world, 64, 7, mass=0.1, inertia=0.2, kf=0.05, wind_m_s=2.0)
     b = rotorsim.VecSim(world, 64, 7, mass=0.1, inertia=0.2, kf=0.05, wind_m_s=2.0)
