@@ -37,18 +37,18 @@ class RotorsimSB3(VecEnv):
         self._actions = actions
 
     def step_wait(self):
-        e = self.env._engine
-        raw, reward, term, trunc = e.step(self._actions)
-        obs = e.observe(raw, self.env._np_random)
+        e, rng = self.env._engine, self.env._np_random
+        obs, reward, term, trunc = e.step(self._actions)
+        obs = e.noisy(obs, rng)
         done = term | trunc
         infos = [{} for _ in range(self.num_envs)]
         idx = np.flatnonzero(done)
         if len(idx):
             for i in idx:
                 infos[i]["terminal_observation"] = obs[i].copy()
-                infos[i]["TimeLimit.truncated"] = bool(trunc[i])
-            e.reset(self.env._np_random, idx)
-            obs = e.observe(e.sim.observe(), self.env._np_random)
+                infos[i]["TimeLimit.truncated"] = bool(trunc[i] and not term[i])
+            e.reset(rng, idx)
+            obs[idx] = e.noisy(e.observe(), rng)[idx]
         return obs, reward.astype(np.float32), done, infos
 
     def close(self):

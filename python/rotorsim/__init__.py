@@ -74,7 +74,8 @@ def run(world, estimator="ekf", controller="mission", *, log=False, log_path=Non
     ``velocity_m_s``, ``q_wxyz``, ``angular_velocity_rad_s`` as numpy arrays, world ENU / body
     FLU, plus the message's other fields) and returning the vehicle's rotor speed commands
     (rad/s, motor order). Stepping runs in Rust with the GIL released; an exception in the
-    controller stops its commands and is raised when the run ends.
+    controller stops the run at the next control tick and is raised (the log up to then is
+    written), and so does Ctrl-C (KeyboardInterrupt).
 
     Returns a ``RunResult``: the summary dict (``vehicles``, ``estimator``, ``flip``, ...) with
     the log's columns in ``.log`` if ``log``; ``log_path`` also writes log.csv there.

@@ -4,6 +4,10 @@
 //! from their results. Every run is `run_variation` of the same variations, so both give the
 //! CLI's per-run figures bit for bit.
 
+use std::sync::atomic::{AtomicBool, Ordering};
+use std::sync::mpsc::{self, RecvTimeoutError};
+use std::sync::Mutex;
+
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rotorsim::run::batch::{self as engine, BatchOptions, BatchRun, ConditionChanges};
@@ -11,6 +15,9 @@ use rotorsim::run::components::{ControllerKind, EstimatorKind, UnknownKind};
 
 use crate::errors;
 use crate::world::World;
+
+/// How often a long call (a batch, a run) takes the GIL to check for Ctrl-C.
+pub const SIGNAL_CHECK_PERIOD: std::time::Duration = std::time::Duration::from_millis(50);
 
 /// The batch's options from a dict (keys as `rotorsim batch`'s flags: runs, seed, controllers,
 /// estimator, condition (a standard condition's name), mismatch, gust_m_s, wind_m_s, vehicle
@@ -31,30 +38,7 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
         .iter()
         .map(|c| c.parse::<ControllerKind>().map_err(kind))
         .collect::<PyResult<Vec<_>>>()?;
-    if controllers.contains(&ControllerKind::Hold) {
-        return Err(errors::value(
-            "controllers: `hold` flies no flip (use mission and/or clover)",
-        ));
-    }
     let estimator: EstimatorKind = get(d, "estimator", "ekf".to_string())?.parse().map_err(kind)?;
-    let w = &world.inner;
-    match w.vehicles().first() {
-        Some(v) if v.mission.flip.is_some() => {}
-        Some(v) => {
-            return Err(errors::value(format!(
-                "{}: vehicle {:?} has no [vehicles.mission.flip], and a batch evaluates flips",
-                w.source().display(),
-                v.name
-            )))
-        }
-        None => return Err(errors::value(format!("{}: no vehicle", w.source().display()))),
-    }
-    for &c in &controllers {
-        for v in 0..w.vehicles().len() {
-            rotorsim::run::components::check_controller(c, w, v)
-                .map_err(|e| errors::value(format!("{}: {e}", w.source().display())))?;
-        }
-    }
     let default_jobs = std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1);
     let runs: usize = get(d, "runs", 100usize)?;
     let jobs: usize = get(d, "jobs", default_jobs)?;
@@ -62,28 +46,6 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
     let gust_m_s: Option<f64> = get(d, "gust_m_s", None)?;
     let wind_m_s: Option<[f64; 3]> = get(d, "wind_m_s", None)?;
     let vehicle: Option<std::path::PathBuf> = get(d, "vehicle", None)?;
-    // The CLI's ranges (its flags refuse the same values).
-    if runs == 0 {
-        return Err(errors::value("runs: at least 1"));
-    }
-    if jobs == 0 {
-        return Err(errors::value("jobs: at least 1"));
-    }
-    if let Some(m) = mismatch.filter(|m| !(m.is_finite() && (0.0..0.5).contains(m))) {
-        return Err(errors::value(format!("mismatch = {m}: must be in [0, 0.5)")));
-    }
-    if let Some(g) = gust_m_s.filter(|g| !(g.is_finite() && *g >= 0.0)) {
-        return Err(errors::value(format!(
-            "gust_m_s = {g}: must be finite and not negative"
-        )));
-    }
-    if let Some(w) = wind_m_s.filter(|w| !w.iter().all(|x| x.is_finite())) {
-        return Err(errors::value(format!("wind_m_s = {w:?}: must be finite")));
-    }
-    if let Some(v) = &vehicle {
-        rotorsim::model::load_vehicle(v)
-            .map_err(|e| errors::WorldError::new_err(format!("vehicle: {}: {e}", v.display())))?;
-    }
     let base: String = get(d, "condition", "default".to_string())?;
     let condition = engine::standard_condition(&base).ok_or_else(|| {
         let names: Vec<String> = engine::standard_conditions().into_iter().map(|c| c.name).collect();
@@ -98,7 +60,7 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
     if let Some(name) = get::<Option<String>>(d, "name", None)? {
         condition.name = name;
     }
-    Ok(BatchOptions {
+    let opts = BatchOptions {
         runs,
         seed: get(d, "seed", 1u64)?,
         controllers,
@@ -106,7 +68,14 @@ fn options(world: &World, d: &Bound<'_, PyDict>) -> PyResult<BatchOptions> {
         condition,
         jobs,
         log_dir: None,
-    })
+    };
+    // The library's checks, as `rotorsim batch`'s.
+    opts.check(&world.inner).map_err(|e| match e.field {
+        None => errors::value(format!("{}: {}", world.inner.source().display(), e.message)),
+        Some("vehicle") => errors::WorldError::new_err(e.to_string()),
+        Some(_) => errors::value(e.to_string()),
+    })?;
+    Ok(opts)
 }
 
 /// The world the batch's condition flies in (its vehicle, its wind).
@@ -181,19 +150,52 @@ pub fn batch_local(
 ) -> PyResult<(String, String)> {
     let opts = options(world, options_)?;
     let w = &world.inner;
-    let report = py
-        .detach(|| {
-            engine::batch(w, &opts, &|done, total| {
-                if let Some(p) = &progress {
-                    Python::attach(|py| {
+    // The batch runs on a thread of its own; this (the main) thread relays its progress to
+    // Python and checks for Ctrl-C, which stops the batch within a control tick of each run
+    // under way (KeyboardInterrupt).
+    let stop = AtomicBool::new(false);
+    let (tx, rx) = mpsc::channel::<(usize, usize)>();
+    // Behind a mutex so that a GIL-free wait may borrow it (a Receiver is not Sync).
+    let rx = Mutex::new(rx);
+    let (report, interrupt) = std::thread::scope(|scope| {
+        let worker = scope.spawn(|| {
+            let tx = Mutex::new(tx);
+            engine::batch_until_stopped(
+                w,
+                &opts,
+                &|done, total| {
+                    let _ = tx.lock().expect("not poisoned").send((done, total));
+                },
+                &stop,
+            )
+        });
+        let mut interrupt = None;
+        loop {
+            match py.detach(|| rx.lock().expect("not poisoned").recv_timeout(SIGNAL_CHECK_PERIOD)) {
+                Ok((done, total)) => {
+                    if let Some(p) = &progress {
                         if let Err(e) = p.call1(py, (done, total)) {
                             e.print(py);
                         }
-                    });
+                    }
                 }
-            })
-        })
-        .map_err(errors::run)?;
+                Err(RecvTimeoutError::Timeout) => {}
+                Err(RecvTimeoutError::Disconnected) => break,
+            }
+            if interrupt.is_none() {
+                if let Err(e) = py.check_signals() {
+                    stop.store(true, Ordering::SeqCst);
+                    interrupt = Some(e);
+                }
+            }
+        }
+        let report = py.detach(|| worker.join()).expect("the batch thread does not panic");
+        (report, interrupt)
+    });
+    if let Some(e) = interrupt {
+        return Err(e);
+    }
+    let report = report.map_err(errors::run)?;
     let text = serde_json::to_string(&report).map_err(|e| errors::value(e.to_string()))?;
     Ok((text, engine::table(&report)))
 }

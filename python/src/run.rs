@@ -1,27 +1,34 @@
 //! `run`: a world flown in one process with the built-in estimator and controller or a
-//! Python controller, over [`rotorsim::run::run_observed`]. The loop runs with the GIL
-//! released; a Python controller takes it for its own call only.
+//! Python controller, over [`rotorsim::run::run_observed_until_stopped`]. The loop runs with
+//! the GIL released; a Python controller takes it for its own call only, and the loop takes it
+//! now and then to check for Ctrl-C.
 
 use std::path::PathBuf;
+use std::sync::atomic::{AtomicBool, Ordering};
 use std::sync::{Arc, Mutex};
+use std::time::Instant;
 
 use numpy::PyArray1;
 use pyo3::prelude::*;
 use pyo3::types::PyDict;
 use rotorsim::prelude::*;
+use rotorsim::run::run_observed_until_stopped;
 
+use crate::batch::SIGNAL_CHECK_PERIOD;
 use crate::convert::{f64_vec, to_py};
 use crate::errors;
 use crate::world::World;
 
 /// A controller written in Python: called with the estimate of each tick (a dict), returns the
-/// vehicle's rotor speed commands (rad/s, motor order). An exception (or a wrong answer) is
-/// kept and raised by `run` when the run ends; from then on the rotors are commanded to 0.
+/// vehicle's rotor speed commands (rad/s, motor order). An exception (or a wrong answer) stops
+/// the run at the next control tick (its rotors commanded to 0 for the tick it failed in), and
+/// `run` raises it.
 struct PyController {
     call: Py<PyAny>,
     vehicle: String,
     rotors: usize,
     error: Arc<Mutex<Option<PyErr>>>,
+    stop: Arc<AtomicBool>,
 }
 
 impl PyController {
@@ -53,7 +60,10 @@ impl Controller for PyController {
             let answer = Python::attach(|py| self.answer(py, est));
             match answer {
                 Ok(c) => return ActuatorMotors::new(est.stamp, &c, true).into(),
-                Err(e) => *self.error.lock().expect("not poisoned") = Some(e),
+                Err(e) => {
+                    *self.error.lock().expect("not poisoned") = Some(e);
+                    self.stop.store(true, Ordering::SeqCst);
+                }
             }
         }
         ActuatorMotors::new(est.stamp, &vec![0.0; self.rotors], false).into()
@@ -71,13 +81,7 @@ struct LogColumns {
 impl LogColumns {
     fn new(world: &WorldModel) -> Self {
         let rotors = world.vehicles().iter().map(|v| v.model.rotors.len()).max().unwrap_or(0);
-        let mut names: Vec<String> = "tick,t,vehicle,px,py,pz,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,est_px,est_py,est_pz,est_vx,est_vy,est_vz,est_qw,est_qx,est_qy,est_qz,est_health"
-            .split(',')
-            .map(String::from)
-            .collect();
-        names.extend((1..=rotors).map(|i| format!("cmd{i}")));
-        names.extend((1..=rotors).map(|i| format!("r{i}")));
-        names.extend(["phase", "cum_roll", "adaptive_gain", "iterations"].map(String::from));
+        let names = rotorsim::record::log::columns(rotors);
         LogColumns {
             names,
             rows: Vec::new(),
@@ -151,7 +155,8 @@ pub fn run<'py>(
     let est: EstimatorKind = estimator
         .parse()
         .map_err(|e: rotorsim::run::components::UnknownKind| errors::value(e.to_string()))?;
-    let error = Arc::new(Mutex::new(None));
+    let error: Arc<Mutex<Option<PyErr>>> = Arc::new(Mutex::new(None));
+    let stop = Arc::new(AtomicBool::new(false));
     let components = match controller {
         None => Components::built_in(&w, est, ControllerKind::Mission).map_err(errors::run)?,
         Some(c) if c.is_instance_of::<pyo3::types::PyString>() => {
@@ -178,6 +183,7 @@ pub fn run<'py>(
                     vehicle: spec.name.clone(),
                     rotors: spec.model.rotors.len(),
                     error: error.clone(),
+                    stop: stop.clone(),
                 });
                 Ok((make_estimator(est, &w, v)?, ctl))
             })
@@ -189,12 +195,28 @@ pub fn run<'py>(
         ..Default::default()
     };
     let mut columns = log.then(|| LogColumns::new(&w));
+    // The run is on this thread with the GIL released; every SIGNAL_CHECK_PERIOD it takes the
+    // GIL to check for Ctrl-C (KeyboardInterrupt, raised once the run has stopped).
+    let mut checked = Instant::now();
     let outcome = py.detach(|| {
-        run_observed(w, components, &paths, &mut |t| {
-            if let Some(c) = columns.as_mut() {
-                c.observe(t)
-            }
-        })
+        run_observed_until_stopped(
+            w,
+            components,
+            &paths,
+            &mut |t| {
+                if let Some(c) = columns.as_mut() {
+                    c.observe(t)
+                }
+                if checked.elapsed() >= SIGNAL_CHECK_PERIOD {
+                    checked = Instant::now();
+                    if let Err(e) = Python::attach(|py| py.check_signals()) {
+                        error.lock().expect("not poisoned").get_or_insert(e);
+                        stop.store(true, Ordering::SeqCst);
+                    }
+                }
+            },
+            &stop,
+        )
     });
     if let Some(e) = error.lock().expect("not poisoned").take() {
         return Err(e);

@@ -10,6 +10,9 @@ use crate::convert::{f64_vec, to_py, vec3};
 use crate::errors;
 use crate::world::World;
 
+/// Physics steps between two checks for Ctrl-C during a long `Sim.step` (about 20 ms).
+const STEPS_BETWEEN_SIGNAL_CHECKS: u64 = 20_000;
+
 /// Columns of a state row (`Sim.state_vector`, `VecSim.state`): position (world ENU, m),
 /// velocity (world, m/s), attitude quaternion body FLU → world (w, x, y, z), body rates (FLU,
 /// rad/s).
@@ -137,12 +140,26 @@ impl Sim {
     }
 
     /// Advances `n` physics steps with the GIL released; the contact events of these steps are
-    /// then in `contact_events()`. Raises RunError if the state diverges.
+    /// then in `contact_events()`. Raises RunError if the state diverges. A long step checks
+    /// for Ctrl-C every `STEPS_BETWEEN_SIGNAL_CHECKS` steps (KeyboardInterrupt, the simulation
+    /// left where it got to).
     #[pyo3(signature = (n = 1))]
     fn step(&mut self, py: Python<'_>, n: u64) -> PyResult<()> {
         let (sim, contacts) = (&mut self.inner, &mut self.contacts);
-        py.detach(|| step_n(sim, n, contacts))
-            .map_err(errors::RunError::new_err)
+        let mut chunk = Vec::new();
+        contacts.clear();
+        let mut left = n;
+        loop {
+            let k = left.min(STEPS_BETWEEN_SIGNAL_CHECKS);
+            let stepped = py.detach(|| step_n(sim, k, &mut chunk));
+            contacts.extend_from_slice(&chunk);
+            stepped.map_err(errors::RunError::new_err)?;
+            left -= k;
+            if left == 0 {
+                return Ok(());
+            }
+            py.check_signals()?;
+        }
     }
 
     /// Rotor speed commands (rad/s, motor order; clamped to [0, ω_max]) of `vehicle` (index or

@@ -94,7 +94,7 @@ def test_a_python_controller_flies_the_hover_world_in_lockstep(repo):
     assert s["estimator"][0]["position_m"]["rms"] < 0.5
 
 
-def test_a_plain_callable_works_and_its_exception_is_raised_after_the_run(repo):
+def test_a_plain_callable_works_and_its_exception_stops_the_run_at_once(repo, tmp_path):
     world = rotorsim.World.load(repo / "worlds" / "hover.toml")
     calls = []
 
@@ -105,8 +105,13 @@ def test_a_plain_callable_works_and_its_exception_is_raised_after_the_run(repo):
         return np.full(4, world.vehicle_info(0)["hover_speed_rad_s"])
 
     with pytest.raises(RuntimeError, match="controller bug at tick 10"):
-        rotorsim.run(world, controller=broken)
+        rotorsim.run(world, controller=broken, log_path=tmp_path / "log.csv")
     assert calls[-1] == 10, "not called again after the exception"
+    # The run stopped at once: its log (complete up to the stop) ends at the failing tick, not
+    # at the world's end (2501 ticks).
+    with open(tmp_path / "log.csv") as f:
+        ticks = [int(r["tick"]) for r in csv.DictReader(f)]
+    assert ticks == calls and len(calls) < 20
     with pytest.raises(ValueError, match="controller output for quad: expected 4 values"):
         rotorsim.run(world, controller=lambda est: [1.0, 2.0])
     with pytest.raises(ValueError, match="unknown controller"):

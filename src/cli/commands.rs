@@ -531,12 +531,6 @@ fn batch_condition(a: &BatchArgs) -> Result<rotorsim::run::batch::BatchCondition
         let names: Vec<String> = standard_conditions().into_iter().map(|c| c.name).collect();
         Failure::BadInput(format!("--condition {base:?}: not one of {}", names.join(", ")))
     })?;
-    if let Some(v) = &a.vehicle {
-        if !v.is_file() {
-            return Err(Failure::BadInput(format!("--vehicle {}: no such file", v.display())));
-        }
-        load_vehicle(v).map_err(|e| Failure::BadInput(format!("--vehicle: {e}")))?;
-    }
     let mut c = c.changed(&rotorsim::run::batch::ConditionChanges {
         mismatch: a.mismatch,
         gust_m_s: a.gust,
@@ -567,27 +561,43 @@ fn write_json(path: &Path, value: &impl serde::Serialize) -> Outcome {
     std::fs::write(path, text + "\n").map_err(|e| Failure::Run(format!("{}: {e}", path.display())))
 }
 
+/// A batch option refused by `BatchOptions::check`, worded with the CLI's flags (the world's
+/// own faults named by its file).
+fn batch_option_failure(world: &Path, e: rotorsim::run::batch::BatchOptionError) -> Failure {
+    Failure::BadInput(match e.field {
+        None => format!("{}: {}", world.display(), e.message),
+        // The message starts with the file.
+        Some("vehicle") => format!("--vehicle {}", e.message),
+        Some(f) => {
+            let flag = match f {
+                "gust_m_s" => "gust",
+                "wind_m_s" => "wind",
+                f => f,
+            };
+            format!("--{flag}: {}", e.message)
+        }
+    })
+}
+
 pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     use rotorsim::run::batch::{
         batch, standard_conditions, suite_table, table, BatchCondition, BatchOptions, SuiteBatch,
     };
     let w = load_world(&a.world)?;
-    // Every figure of a batch is about the flip: refuse a batch that cannot fly one.
-    if w.vehicles()[0].mission.flip.is_none() {
-        return Err(Failure::BadInput(format!(
-            "{}: vehicle {:?} has no [vehicles.mission.flip], and a batch evaluates flips",
-            a.world.display(),
-            w.vehicles()[0].name
-        )));
-    }
-    if a.controllers.contains(&ControllerKind::Hold) {
-        return Err(Failure::BadInput(
-            "--controllers: `hold` flies no flip (use mission and/or clover)".into(),
-        ));
-    }
-    for &kind in &a.controllers {
-        check_controller(&a.world, &w, kind, 0..w.vehicles().len())?;
-    }
+    let options = |condition: BatchCondition, jobs: usize, log_dir: Option<PathBuf>| BatchOptions {
+        runs: a.runs,
+        seed: a.seed,
+        controllers: a.controllers.clone(),
+        estimator: a.estimator,
+        condition,
+        jobs,
+        log_dir,
+    };
+    // Every figure of a batch is about the flip: refuse a batch that cannot fly one (the
+    // library's checks, as the Python package's), before anything is written.
+    options(BatchCondition::default(), 1, None)
+        .check(&w)
+        .map_err(|e| batch_option_failure(&a.world, e))?;
     // The suite: every standard condition for the world's vehicle, then for the x500 beside it.
     let conditions: Vec<(String, BatchCondition)> = if a.suite {
         let x500 = w.vehicles()[0].model.source.with_file_name("x500.urdf");
@@ -625,6 +635,11 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
     let jobs = a
         .jobs
         .unwrap_or_else(|| std::thread::available_parallelism().map(|n| n.get()).unwrap_or(1));
+    for (_, c) in &conditions {
+        options(c.clone(), jobs, None)
+            .check(&w)
+            .map_err(|e| batch_option_failure(&a.world, e))?;
+    }
     let tag = if a.suite { "suite" } else { "batch" };
     let dir = create_run_dir(a.run_dir.as_deref(), &format!("{}-{tag}", w.name()))?;
     let mut batches = Vec::new();
@@ -644,15 +659,7 @@ pub fn batch(a: BatchArgs, verbosity: Verbosity) -> Outcome {
         } else {
             None
         };
-        let opts = BatchOptions {
-            runs: a.runs,
-            seed: a.seed,
-            controllers: a.controllers.clone(),
-            estimator: a.estimator,
-            condition,
-            jobs,
-            log_dir,
-        };
+        let opts = options(condition, jobs, log_dir);
         let done_before = (k * a.runs * a.controllers.len()) as u64;
         let report = batch(&w, &opts, &|done, _| bar.set_position(done_before + done as u64))
             .map_err(|e| Failure::BadInput(e.to_string()))?;

@@ -15,6 +15,47 @@ use std::path::{Path, PathBuf};
 
 use crate::messages::{ActuatorMotors, FlightPhase, SensorFrame, VehicleStateEstimate};
 
+/// The log's column names in order (the header of `log.csv`, module docs) for `max_rotors`
+/// command and speed columns: the one definition the CSV and the Python package's log
+/// columns share.
+pub fn columns(max_rotors: usize) -> Vec<String> {
+    let mut names: Vec<String> = [
+        "tick",
+        "t",
+        "vehicle",
+        "px",
+        "py",
+        "pz",
+        "vx",
+        "vy",
+        "vz",
+        "qw",
+        "qx",
+        "qy",
+        "qz",
+        "wx",
+        "wy",
+        "wz",
+        "est_px",
+        "est_py",
+        "est_pz",
+        "est_vx",
+        "est_vy",
+        "est_vz",
+        "est_qw",
+        "est_qx",
+        "est_qy",
+        "est_qz",
+        "est_health",
+    ]
+    .map(String::from)
+    .to_vec();
+    names.extend((1..=max_rotors).map(|i| format!("cmd{i}")));
+    names.extend((1..=max_rotors).map(|i| format!("r{i}")));
+    names.extend(["phase", "cum_roll", "adaptive_gain", "iterations"].map(String::from));
+    names
+}
+
 /// An open run log (`log.csv`) and its `timing.csv`.
 pub struct RunLog {
     out: BufWriter<File>,
@@ -30,15 +71,7 @@ impl RunLog {
     /// with `max_rotors` command and speed columns; writes the headers.
     pub fn create(path: &Path, vehicle_names: &[String], max_rotors: usize) -> std::io::Result<RunLog> {
         let mut out = BufWriter::new(File::create(path)?);
-        let mut header = String::from("tick,t,vehicle,px,py,pz,vx,vy,vz,qw,qx,qy,qz,wx,wy,wz,est_px,est_py,est_pz,est_vx,est_vy,est_vz,est_qw,est_qx,est_qy,est_qz,est_health");
-        for i in 1..=max_rotors {
-            header.push_str(&format!(",cmd{i}"));
-        }
-        for i in 1..=max_rotors {
-            header.push_str(&format!(",r{i}"));
-        }
-        header.push_str(",phase,cum_roll,adaptive_gain,iterations");
-        writeln!(out, "{header}")?;
+        writeln!(out, "{}", columns(max_rotors).join(","))?;
         out.flush()?;
         let timing_path = timing_path(path);
         let mut timing = BufWriter::new(File::create(timing_path)?);

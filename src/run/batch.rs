@@ -10,7 +10,7 @@
 //! depends only on the batch seed, its index and the condition — never on which thread ran it or
 //! when — so a batch can be reproduced run for run elsewhere.
 
-use std::sync::atomic::{AtomicUsize, Ordering};
+use std::sync::atomic::{AtomicBool, AtomicUsize, Ordering};
 use std::sync::Mutex;
 
 use rand::{Rng, SeedableRng};
@@ -18,7 +18,7 @@ use serde::Serialize;
 
 use super::components::{Components, ControllerKind, EstimatorKind};
 use super::recorder::RecordPaths;
-use super::{run_in_process, RunError};
+use super::{run_in_process, run_until_stopped, RunError};
 use crate::math::Vec3;
 use crate::model::ModelOverrides;
 use crate::record::flip::FlipReport;
@@ -201,6 +201,97 @@ pub struct BatchOptions {
     pub jobs: usize,
     /// Write each run's log (`log.csv` columns) here as `<controller>-<variation>.csv`.
     pub log_dir: Option<std::path::PathBuf>,
+}
+
+/// A batch that cannot run as asked: `field` is the option at fault (`runs`, `jobs`,
+/// `controllers`, `mismatch`, `gust_m_s`, `wind_m_s`, `vehicle`), or None for the world itself
+/// (the caller names its file). The CLI and the Python package word their flags and keywords
+/// from `field`; the reason is the same for both.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{}{message}", field.map(|f| format!("{f}: ")).unwrap_or_default())]
+pub struct BatchOptionError {
+    /// The option at fault, None for the world.
+    pub field: Option<&'static str>,
+    /// Why, in one line.
+    pub message: String,
+}
+
+impl BatchOptions {
+    /// Refuses a batch of `world` that cannot run or would not measure flips: no vehicle or
+    /// no `[vehicles.mission.flip]`, `hold` among the controllers, a controller that cannot
+    /// fly a vehicle of the world, no runs or jobs, a condition out of range (mismatch in
+    /// [0, [`MAX_MISMATCH`]), gust in [0, [`MAX_GUST_M_S`]] m/s, wind components within
+    /// ±[`MAX_WIND_M_S`] m/s) or a vehicle file that does not load. One home for what both
+    /// `rotorsim batch` and `rotorsim.batch` (Python) check before starting.
+    pub fn check(&self, world: &WorldModel) -> Result<(), BatchOptionError> {
+        let bad = |field: Option<&'static str>, message: String| Err(BatchOptionError { field, message });
+        match world.vehicles().first() {
+            None => return bad(None, "no vehicle, and a batch evaluates flips".into()),
+            Some(v) if v.mission.flip.is_none() => {
+                return bad(
+                    None,
+                    format!(
+                        "vehicle {:?} has no [vehicles.mission.flip], and a batch evaluates flips",
+                        v.name
+                    ),
+                )
+            }
+            Some(_) => {}
+        }
+        if self.controllers.contains(&ControllerKind::Hold) {
+            return bad(
+                Some("controllers"),
+                "`hold` flies no flip (use mission and/or clover)".into(),
+            );
+        }
+        if self.controllers.is_empty() {
+            return bad(Some("controllers"), "at least one (mission and/or clover)".into());
+        }
+        for &kind in &self.controllers {
+            for v in 0..world.vehicles().len() {
+                if let Err(e) = super::components::check_controller(kind, world, v) {
+                    return bad(None, e.to_string());
+                }
+            }
+        }
+        if self.runs == 0 {
+            return bad(Some("runs"), "at least 1".into());
+        }
+        if self.jobs == 0 {
+            return bad(Some("jobs"), "at least 1".into());
+        }
+        let c = &self.condition;
+        if !(0.0..MAX_MISMATCH).contains(&c.mismatch) {
+            return bad(
+                Some("mismatch"),
+                format!("{}: must be in [0, {MAX_MISMATCH})", c.mismatch),
+            );
+        }
+        if !(0.0..=MAX_GUST_M_S).contains(&c.gust_m_s) {
+            return bad(
+                Some("gust_m_s"),
+                format!("{}: must be in [0, {MAX_GUST_M_S}] m/s", c.gust_m_s),
+            );
+        }
+        if !c.wind_m_s.iter().all(|w| (-MAX_WIND_M_S..=MAX_WIND_M_S).contains(w)) {
+            return bad(
+                Some("wind_m_s"),
+                format!(
+                    "{:?}: each component must be in [-{MAX_WIND_M_S}, {MAX_WIND_M_S}] m/s",
+                    c.wind_m_s
+                ),
+            );
+        }
+        if let Some(v) = &c.vehicle {
+            if !v.is_file() {
+                return bad(Some("vehicle"), format!("{}: no such file", v.display()));
+            }
+            if let Err(e) = crate::model::load_vehicle(v) {
+                return bad(Some("vehicle"), e.to_string());
+            }
+        }
+        Ok(())
+    }
 }
 
 /// The variation of one run (the same for every controller).
@@ -425,6 +516,30 @@ pub fn batch_with(
     progress: &(dyn Fn(usize, usize) + Sync),
     make: &MakeComponents<'_>,
 ) -> Result<BatchReport, RunError> {
+    drive_batch(world, opts, progress, make, None)
+}
+
+/// [`batch`], stopping once `stop` is set (a Ctrl-C seen by the caller): no run starts after
+/// it, the runs under way end at their next control tick, and the batch ends with
+/// [`RunError::Interrupted`] (no report: a part of a batch is not its statistics).
+pub fn batch_until_stopped(
+    world: &WorldModel,
+    opts: &BatchOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    stop: &AtomicBool,
+) -> Result<BatchReport, RunError> {
+    let make = |w: &WorldModel, kind| Components::built_in(w, opts.estimator, kind);
+    drive_batch(world, opts, progress, &make, Some(stop))
+}
+
+fn drive_batch(
+    world: &WorldModel,
+    opts: &BatchOptions,
+    progress: &(dyn Fn(usize, usize) + Sync),
+    make: &MakeComponents<'_>,
+    stop: Option<&AtomicBool>,
+) -> Result<BatchReport, RunError> {
+    let stopped = || stop.is_some_and(|s| s.load(Ordering::SeqCst));
     let source = world.source().display().to_string();
     let world = &condition_world(world, &opts.condition)?;
     let vars = variations(world, opts);
@@ -443,12 +558,18 @@ pub fn batch_with(
                 let Some(&(i, controller)) = jobs.get(k) else {
                     break;
                 };
-                let run = run_variation_with(world, opts, &vars[i], controller, make);
+                if stopped() {
+                    break;
+                }
+                let run = fly_variation(world, opts, &vars[i], controller, make, stop);
                 results.lock().expect("no poisoned runs").push(run);
                 progress(done.fetch_add(1, Ordering::SeqCst) + 1, jobs.len());
             });
         }
     });
+    if stopped() {
+        return Err(RunError::Interrupted { t_s: 0.0 });
+    }
     Ok(report(
         source,
         opts,
@@ -476,6 +597,17 @@ pub fn run_variation_with(
     controller: ControllerKind,
     make: &MakeComponents<'_>,
 ) -> BatchRun {
+    fly_variation(world, opts, v, controller, make, None)
+}
+
+fn fly_variation(
+    world: &WorldModel,
+    opts: &BatchOptions,
+    v: &Variation,
+    controller: ControllerKind,
+    make: &MakeComponents<'_>,
+    stop: Option<&AtomicBool>,
+) -> BatchRun {
     let i = v.index;
     let paths = RecordPaths {
         log: opts
@@ -486,7 +618,10 @@ pub fn run_variation_with(
     };
     let outcome = varied_world(world, v).and_then(|w| {
         let components = make(&w, controller)?;
-        run_in_process(w, components, &paths)
+        match stop {
+            Some(stop) => run_until_stopped(w, components, &paths, stop),
+            None => run_in_process(w, components, &paths),
+        }
     });
     match outcome {
         Ok(summary) => {
@@ -794,5 +929,42 @@ mod tests {
         assert_eq!(counts["re-stabilise"], 1, "{counts:?}");
         assert_eq!(counts["handed over before back in hover"], 1, "{counts:?}");
         assert!(!counts.contains_key("never turned"));
+    }
+
+    #[test]
+    fn a_batch_that_cannot_measure_flips_is_refused_naming_the_option() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let flip = WorldModel::load(&root.join("worlds/default.toml")).unwrap();
+        let hover = WorldModel::load(&root.join("worlds/hover.toml")).unwrap();
+        let ok = BatchOptions {
+            runs: 2,
+            seed: 1,
+            controllers: vec![ControllerKind::Mission, ControllerKind::Clover],
+            estimator: EstimatorKind::Ekf,
+            condition: BatchCondition::default(),
+            jobs: 1,
+            log_dir: None,
+        };
+        assert_eq!(ok.check(&flip), Ok(()));
+        let field = |o: BatchOptions, w: &WorldModel| o.check(w).unwrap_err().field;
+        assert_eq!(field(ok.clone(), &hover), None, "no flip in the world");
+        let with = |f: &dyn Fn(&mut BatchOptions)| {
+            let mut o = ok.clone();
+            f(&mut o);
+            field(o, &flip)
+        };
+        assert_eq!(
+            with(&|o| o.controllers = vec![ControllerKind::Hold]),
+            Some("controllers")
+        );
+        assert_eq!(with(&|o| o.runs = 0), Some("runs"));
+        assert_eq!(with(&|o| o.jobs = 0), Some("jobs"));
+        assert_eq!(with(&|o| o.condition.mismatch = MAX_MISMATCH), Some("mismatch"));
+        assert_eq!(with(&|o| o.condition.gust_m_s = f64::NAN), Some("gust_m_s"));
+        assert_eq!(with(&|o| o.condition.wind_m_s = [0.0, 31.0, 0.0]), Some("wind_m_s"));
+        assert_eq!(
+            with(&|o| o.condition.vehicle = Some("/no/such.urdf".into())),
+            Some("vehicle")
+        );
     }
 }

@@ -57,6 +57,19 @@ pub fn run_until_stopped(
     drive(world, components, paths, &mut |_| {}, Some(stop))
 }
 
+/// [`run_observed`] and [`run_until_stopped`] at once: `observe` (or anything else) may set
+/// `stop` to end the run at the next control tick with [`RunError::Interrupted`] (the Python
+/// package's hook for a controller that raised and for Ctrl-C).
+pub fn run_observed_until_stopped(
+    world: WorldModel,
+    components: Components,
+    paths: &RecordPaths,
+    observe: &mut dyn FnMut(&TickView),
+    stop: &AtomicBool,
+) -> Result<RunSummary, RunError> {
+    drive(world, components, paths, observe, Some(stop))
+}
+
 fn drive(
     world: WorldModel,
     mut components: Components,

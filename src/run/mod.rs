@@ -9,5 +9,5 @@ pub mod in_process;
 pub mod recorder;
 pub mod runner;
 
-pub use in_process::{run_in_process, run_observed, run_until_stopped, TickView};
+pub use in_process::{run_in_process, run_observed, run_observed_until_stopped, run_until_stopped, TickView};
 pub use runner::{ComponentError, LockstepError, RunError, WorldRunner};
