@@ -337,7 +337,7 @@ impl VecSim {
         let mut obs = vec![0.0f32; n * width];
         let mut rows = vec![TaskRow::default(); n];
         py.detach(|| {
-            let work = |((e, o), (t, r)): ((&Env, &mut [f32]), (&[f64; 3], &mut TaskRow))| {
+            let work = |((e, o), (t, r)): TaskItem<'_>| {
                 *r = e.task_row(t, inv_max, roll_obs, o);
             };
             if n > 1 {
@@ -363,6 +363,10 @@ impl VecSim {
         ))
     }
 }
+
+/// One copy's share of `task_outputs`: the copy and its observation row, its target and its
+/// figures.
+type TaskItem<'a> = ((&'a Env, &'a mut [f32]), (&'a [f64; 3], &'a mut TaskRow));
 
 /// What `VecSim.step_task` and `observe_task` return: observation (float32, n × width),
 /// hover reward, distance to the target (m), crashed, cumulative roll (rad).
