@@ -81,7 +81,7 @@ struct LogColumns {
 impl LogColumns {
     fn new(world: &WorldModel) -> Self {
         let rotors = world.vehicles().iter().map(|v| v.model.rotors.len()).max().unwrap_or(0);
-        let names = rotorsim::record::log::columns(rotors);
+        let names = rotorsim::record::log_columns(rotors);
         LogColumns {
             names,
             rows: Vec::new(),

@@ -14,7 +14,7 @@ mod rundir;
 mod summary;
 
 pub use cycle_times::CycleTimes;
-pub use log::{timing_path, RunLog};
+pub use log::{columns as log_columns, timing_path, RunLog};
 #[cfg(feature = "cli")]
 pub use rundir::RunDir;
 
