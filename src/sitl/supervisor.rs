@@ -256,8 +256,11 @@ fn spawn(exe: &Path, label: &str, args: &[String], forward: bool) -> Result<Proc
     })
 }
 
-/// How long stopped children get to leave before they are killed.
-const STOP_GRACE: Duration = Duration::from_secs(3);
+/// How long stopped children get to leave before they are killed. Leaving includes writing the
+/// records' ends (the CSV flush, the MCAP summary and footer), which on a loaded machine took
+/// longer than 3 s and left a recording without its footer; a child that hangs is still
+/// killed.
+const STOP_GRACE: Duration = Duration::from_secs(10);
 
 fn terminate(procs: &mut [Proc]) {
     for p in procs.iter_mut().filter(|p| p.done.is_none()) {
