@@ -277,12 +277,17 @@ fn every_malformed_file_gives_its_expected_error_and_never_a_panic() {
     assert!(failures.is_empty(), "{}", failures.join("\n"));
 }
 
+/// `rotorsim check FILE`, its output captured.
+fn rotorsim_check(file: &std::path::Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+        .args(["check", file.to_str().unwrap()])
+        .output()
+        .unwrap()
+}
+
 #[test]
 fn the_cli_reports_bad_input_in_one_line_with_exit_code_2() {
-    let out = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args(["check", repo_path("tests/data/bad/negative_dt.toml").to_str().unwrap()])
-        .output()
-        .unwrap();
+    let out = rotorsim_check(&repo_path("tests/data/bad/negative_dt.toml"));
     assert_eq!(out.status.code(), Some(2));
     let err = String::from_utf8_lossy(&out.stderr);
     assert_eq!(err.lines().count(), 1, "one line, no backtrace: {err}");
@@ -450,11 +455,7 @@ fn log_and_summary_may_point_into_the_run_directory_the_run_creates() {
 /// would, and a flip it can fly is reported.
 #[test]
 fn check_reports_a_flip_the_planner_refuses_and_accepts_one_it_can_fly() {
-    let rotorsim = env!("CARGO_BIN_EXE_rotorsim");
-    let ok = std::process::Command::new(rotorsim)
-        .args(["check", repo_path("worlds/default.toml").to_str().unwrap()])
-        .output()
-        .unwrap();
+    let ok = rotorsim_check(&repo_path("worlds/default.toml"));
     let out = String::from_utf8_lossy(&ok.stdout);
     assert!(ok.status.success(), "{out}");
     assert!(
@@ -471,10 +472,7 @@ fn check_reports_a_flip_the_planner_refuses_and_accepts_one_it_can_fly() {
     ) + "\n[vehicles.mission.flip]\naltitude = 4.0\nduration = 1.1\n";
     let world = dir.join("hexa_flip.toml");
     std::fs::write(&world, text).unwrap();
-    let refused = std::process::Command::new(rotorsim)
-        .args(["check", world.to_str().unwrap()])
-        .output()
-        .unwrap();
+    let refused = rotorsim_check(&world);
     assert_eq!(refused.status.code(), Some(2));
     let err = String::from_utf8_lossy(&refused.stderr);
     assert_eq!(err.lines().count(), 1, "one line: {err}");
