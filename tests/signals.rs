@@ -38,17 +38,20 @@ fn hover(dir: &TempDir, duration: f64, command_timeout: f64) -> PathBuf {
     path
 }
 
-/// `rotorsim sitl` of `world` paced to real time, logging to `log`; `group`: in a process group
+/// `rotorsim sitl` of `world` paced to real time (unless `extra` sets `--speed`), logging to `log`; `group`: in a process group
 /// of its own (to signal the whole group as a terminal's job control does).
 fn start_sitl(world: &Path, inst: &TestInstance, log: &Path, extra: &[&str], group: bool) -> Child {
     let mut cmd = rotorsim();
-    cmd.args(["sitl", world.to_str().unwrap(), "--instance", inst.id(), "--speed", "1"])
+    cmd.args(["sitl", world.to_str().unwrap(), "--instance", inst.id()])
         .args(["--log", log.to_str().unwrap()])
         .args(extra)
         .stdout(Stdio::null())
         .stderr(Stdio::piped());
     if !extra.contains(&"--run-dir") {
         cmd.arg("--no-record");
+    }
+    if !extra.contains(&"--speed") {
+        cmd.args(["--speed", "1"]);
     }
     if group {
         cmd.process_group(0);
@@ -258,13 +261,14 @@ fn sigterm_to_sitl_stops_every_process_finishes_the_records_and_cleans_up() {
     );
 }
 
-#[test]
-fn killing_the_supervisor_takes_its_children_and_their_shared_memory_with_it() {
-    let dir = TempDir::new("ksup");
-    let inst = TestInstance::new("ksup");
-    let world = hover(&dir, 120.0, 2.0);
+/// SIGKILL of a `sitl` run at `speed` once under way: the children are told by the kernel
+/// (SIGTERM), stop and leave nothing behind.
+fn kill_the_supervisor(tag: &str, speed: &str) {
+    let dir = TempDir::new(tag);
+    let inst = TestInstance::new(tag);
+    let world = hover(&dir, 3600.0, 2.0);
     let log = dir.join("log.csv");
-    let sitl = start_sitl(&world, &inst, &log, &[], false);
+    let sitl = start_sitl(&world, &inst, &log, &["--speed", speed], false);
     when_under_way(&log, &inst, "world", 50);
     assert_eq!(
         find_processes(&["--instance", inst.id()]).len(),
@@ -276,6 +280,19 @@ fn killing_the_supervisor_takes_its_children_and_their_shared_memory_with_it() {
     assert!(!status.success());
     assert_clean(&inst);
     assert!(log_rows(&log).len() > 50, "the log written so far stays readable");
+}
+
+#[test]
+fn killing_the_supervisor_takes_its_children_and_their_shared_memory_with_it() {
+    kill_the_supervisor("ksup", "1");
+}
+
+/// Unpaced, the processes seldom block: the signal mostly arrives while a process computes or
+/// polls for its next message, and must stop it all the same (it was once noticed only by a
+/// blocking wait, and such children flew on).
+#[test]
+fn killing_the_supervisor_of_an_unpaced_run_takes_its_children_with_it() {
+    kill_the_supervisor("ksupf", "1000000");
 }
 
 /// `run` of a long world, stopped by `sig` once under way.

@@ -121,6 +121,17 @@ fn interrupted() -> RunError {
     .into()
 }
 
+/// Ends the run if a termination signal has arrived. A signal that comes while the process
+/// computes or polls for its next message (not blocked in a wait, which it ends) is only seen
+/// here: once, every message of an unpaced run arrived during the poll, no wait ever blocked,
+/// and a SIGTERMed process flew on.
+fn stop_if_signalled() -> Result<(), RunError> {
+    match signals::requested() {
+        Some(_) => Err(interrupted()),
+        None => Ok(()),
+    }
+}
+
 /// Whether process `pid` exists.
 fn process_alive(pid: u32) -> bool {
     // SAFETY: signal 0 only checks that the process exists and may be signalled.
@@ -548,6 +559,7 @@ fn collect_commands(
     // The poll before each blocking wait is bounded (sitl::handoff) and not counted as waiting.
     let handoff = Handoff::for_this_process();
     loop {
+        stop_if_signalled()?;
         let complete = handoff.poll(|| {
             for (i, sub) in motors.iter().enumerate() {
                 if got[i].is_none() {
@@ -601,6 +613,7 @@ fn collect_acks(
     let mut pids: Vec<u32> = Vec::with_capacity(expected);
     let mut waited = Duration::ZERO;
     loop {
+        stop_if_signalled()?;
         while let Some(a) = acks.receive().map_err(t)? {
             if a.stamp.tick == tick && !pids.contains(&a.pid) {
                 pids.push(a.pid);
@@ -645,6 +658,7 @@ fn next<T: crate::transport::ipc::Message>(
     let limit = if served == 0 { PEER_SILENCE_LIMIT } else { limit };
     let handoff = Handoff::for_this_process();
     loop {
+        stop_if_signalled()?;
         if let Some(m) = handoff.poll(|| sub.receive().map_err(t))? {
             return Ok(m);
         }

@@ -512,6 +512,10 @@ impl Waiter {
     /// Blocks until notified, `timeout` passes, or a termination signal arrives. Any other
     /// signal (SIGCONT after the process was stopped) only interrupts the wait, which resumes.
     pub fn wait(&self, timeout: Duration) -> Result<Woke, TransportError> {
+        // A termination signal that arrived before the wait blocks would not interrupt it.
+        if super::signals::requested().is_some() {
+            return Ok(Woke::Interrupted);
+        }
         // A notification that arrived before we wait is still pending in the listener.
         let mut woke = false;
         self.listener
@@ -526,6 +530,9 @@ impl Waiter {
         // on a controller 60 s too early).
         let deadline = std::time::Instant::now() + timeout;
         loop {
+            if super::signals::requested().is_some() {
+                return Ok(Woke::Interrupted);
+            }
             let guard = self
                 .waitset
                 .attach_notification(&self.listener)

@@ -24,7 +24,13 @@ impl TestInstance {
 }
 
 impl Drop for TestInstance {
+    /// Kills what a failed test left running of the instance, then removes its files.
     fn drop(&mut self) {
+        let needle = format!("--instance {} ", self.id());
+        for pid in find_processes(&[&needle]) {
+            // SAFETY: signalling a process of this test's own instance.
+            unsafe { libc::kill(pid, libc::SIGKILL) };
+        }
         remove_instance(&self.0);
     }
 }
