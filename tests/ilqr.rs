@@ -307,7 +307,7 @@ fn model_is_only_built_for_quadrotors_with_sane_parameters() {
 }
 
 #[test]
-fn thesis_cost_as_written_reproduces_the_issue_finding() {
+fn thesis_cost_as_written_converges_to_its_cost_and_never_flips() {
     let settings = IlqrSettings {
         cost_tolerance: 1e-8,
         max_iterations: 200,

@@ -185,9 +185,11 @@ fn a_run_without_a_valid_estimate_fails_run_and_sitl_with_the_same_line() {
     let dir = TempDir::new("novalid");
     let world = never_aligned(&dir);
     let inst = TestInstance::new("nv");
+    let summaries = [dir.join("run.json"), dir.join("sitl.json")];
     let lines: Vec<(Option<i32>, String)> = [vec!["run"], vec!["sitl", "--instance", inst.id()]]
         .iter()
-        .map(|mode| {
+        .zip(&summaries)
+        .map(|(mode, summary)| {
             let out = output_within(
                 rotorsim().args(mode).args([
                     world.to_str().unwrap(),
@@ -195,6 +197,8 @@ fn a_run_without_a_valid_estimate_fails_run_and_sitl_with_the_same_line() {
                     "--quiet",
                     "--controller",
                     "hold",
+                    "--summary",
+                    summary.to_str().unwrap(),
                 ]),
                 Duration::from_secs(300),
             );
@@ -211,4 +215,12 @@ fn a_run_without_a_valid_estimate_fails_run_and_sitl_with_the_same_line() {
         lines[0].1
     );
     assert_eq!(lines[0], lines[1], "run and sitl fail alike");
+    // The summary the user asked for is kept: it says what the failed run did.
+    for summary in &summaries {
+        let s: rotorsim::record::RunSummary = serde_json::from_str(
+            &std::fs::read_to_string(summary).unwrap_or_else(|e| panic!("{}: {e}", summary.display())),
+        )
+        .unwrap();
+        assert_eq!(s.estimator[0].valid_ticks, 0, "{}", summary.display());
+    }
 }

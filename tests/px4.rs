@@ -667,7 +667,7 @@ fn a_stalled_px4_fails_the_run_with_its_log_intact() {
     }
     // Stop answering; keep the connection open.
     let failed = b.join().err().expect("a stall fails the run");
-    assert!(matches!(failed.error, BridgeError::Stalled(_)), "{}", failed.error);
+    assert!(matches!(failed.error, BridgeError::Stalled { .. }), "{}", failed.error);
     let text = failed.error.to_string();
     assert!(text.starts_with("PX4 stalled") && !text.contains('\n'), "{text}");
     assert!(failed.report.lockstep_steps >= 100);

@@ -186,11 +186,15 @@ fn stall(role: &str, tag: &str, command_timeout: f64) -> String {
     let inst = TestInstance::new(tag);
     let world = hover(&dir, 120.0, command_timeout);
     let log = dir.join("log.csv");
-    let sitl = start_sitl(&world, &inst, &log, &[], false);
+    // A summary file the user named is theirs: a failed run does not delete it.
+    let summary = dir.join("summary.json");
+    std::fs::write(&summary, "{}").unwrap();
+    let sitl = start_sitl(&world, &inst, &log, &["--summary", summary.to_str().unwrap()], false);
     let victim = when_under_way(&log, &inst, role, 50);
     signal(victim, libc::SIGSTOP);
     let (status, err) = finish(sitl, Duration::from_secs(60));
     assert_eq!(status.code(), Some(1), "{err}");
+    assert!(summary.exists(), "the named summary file is kept");
     let last = err.lines().last().unwrap_or("").to_string();
     assert!(
         last.contains(&format!("(pid {victim}, stopped) stopped answering")),

@@ -4,3 +4,39 @@
 pub mod ardupilot;
 #[cfg(feature = "px4")]
 pub mod px4;
+
+use std::net::SocketAddr;
+
+/// A setting a bridge refuses before it starts: which one (a world file's field, after the
+/// file's name, or a command-line option with its value) and why. Shown as `setting: problem`.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{setting}: {problem}")]
+pub struct RefusedSetting {
+    /// The field or option, e.g. `worlds/x.toml: vehicles[0].autopilot.channels` or `timeout 0 s`.
+    pub setting: String,
+    /// Why it is refused.
+    pub problem: String,
+}
+
+impl RefusedSetting {
+    /// `setting` refused because of `problem`.
+    pub fn new(setting: impl Into<String>, problem: impl Into<String>) -> RefusedSetting {
+        RefusedSetting {
+            setting: setting.into(),
+            problem: problem.into(),
+        }
+    }
+}
+
+/// A bridge's socket could not be set up, or failed while serving.
+#[derive(Debug, thiserror::Error)]
+#[error("{action} {address}: {source}")]
+pub struct SocketError {
+    /// What the bridge was doing: "cannot listen on", "setting up", "accepting on", "receiving on".
+    pub action: &'static str,
+    /// The address of the socket.
+    pub address: SocketAddr,
+    /// The operating system's error.
+    #[source]
+    pub source: std::io::Error,
+}

@@ -303,7 +303,7 @@ pub fn run(world: &Path, c: &Components, rec: &Recording, verbosity: Verbosity) 
 /// The control ticks between two records for `--log-rate` (1 without it).
 fn log_every(w: &WorldModel, rec: &Recording) -> Result<u64, Failure> {
     match rec.log_rate {
-        Some(hz) => rotorsim::run::every_ticks_for(w, hz).map_err(Failure::BadInput),
+        Some(hz) => rotorsim::run::every_ticks_for(w, hz).map_err(|e| Failure::BadInput(e.to_string())),
         None => Ok(1),
     }
 }
@@ -347,7 +347,7 @@ pub fn sitl(world: &Path, c: &Components, rec: &Recording, a: SitlArgs, verbosit
     let w = load_world(world)?;
     check_controller(world, &w, c.controller, 0..w.vehicles().len())?;
     rotorsim::sitl::check_limits(world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
-    processes::check_pacing(&w, live.speed(pacing)).map_err(Failure::BadInput)?;
+    processes::check_pacing(&w, live.speed(pacing)).map_err(|e| Failure::BadInput(e.to_string()))?;
     let every_ticks = log_every(&w, rec)?;
     let (dir, mut paths, summary) = recording_paths(rec, w.name())?;
     paths.every_ticks = every_ticks;
@@ -427,7 +427,7 @@ pub struct WorldArgs<'a> {
 pub fn world_process(a: WorldArgs, verbosity: Verbosity) -> Outcome {
     let w = load_world(a.world)?;
     rotorsim::sitl::check_limits(a.world, &w).map_err(|e| Failure::BadInput(e.to_string()))?;
-    processes::check_pacing(&w, a.speed).map_err(Failure::BadInput)?;
+    processes::check_pacing(&w, a.speed).map_err(|e| Failure::BadInput(e.to_string()))?;
     let i = instance(a.instance)?;
     let opts = processes::WorldOptions {
         log: a.log,
@@ -733,7 +733,7 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
         echo: verbosity != Verbosity::Quiet,
     };
     let bridge = Bridge::new(w, opts, &paths).map_err(|e| match e {
-        BridgeError::Config(m) => Failure::BadInput(m),
+        e @ (BridgeError::Config(_) | BridgeError::World(_)) => Failure::BadInput(e.to_string()),
         other => Failure::Run(other.to_string()),
     })?;
     if verbosity != Verbosity::Quiet {

@@ -8,7 +8,8 @@ use crate::controller::Mission;
 use crate::controller::{Controller, PositionHold};
 use crate::estimator::{DeadReckoning, Ekf, EkfConfig, Estimator, GroundTruth};
 use crate::math::STANDARD_GRAVITY;
-use crate::world::WorldModel;
+use crate::sim::SimError;
+use crate::world::{VehicleSpec, WorldModel};
 
 /// Which estimator a run uses.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, serde::Serialize)]
@@ -34,11 +35,11 @@ pub enum ControllerKind {
     Hold,
 }
 
-/// The built-in estimator `kind` for vehicle `vehicle` (an index into `world`'s vehicles; panics
-/// if out of range), configured from its sensors and nominal model: what `rotorsim estimator
+/// The built-in estimator `kind` for vehicle `vehicle` (an index into `world`'s vehicles; one it
+/// does not have is [`SimError::NoVehicle`]), configured from its sensors and nominal model: what `rotorsim estimator
 /// --estimator KIND` runs.
 pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -> Result<Box<dyn Estimator>, RunError> {
-    let v = &world.vehicles()[vehicle];
+    let v = vehicle_spec(world, vehicle)?;
     Ok(match kind {
         EstimatorKind::Ekf => Box::new(Ekf::new(EkfConfig::new(
             &v.sensors,
@@ -49,6 +50,14 @@ pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -
         EstimatorKind::DeadReckoning => Box::new(DeadReckoning::new(&v.sensors, world.gravity_w())),
         EstimatorKind::GroundTruth => Box::new(GroundTruth),
     })
+}
+
+/// Vehicle `vehicle` of `world`, or [`SimError::NoVehicle`].
+fn vehicle_spec(world: &WorldModel, vehicle: usize) -> Result<&VehicleSpec, RunError> {
+    world
+        .vehicles()
+        .get(vehicle)
+        .ok_or(RunError::Sim(SimError::NoVehicle(vehicle)))
 }
 
 /// The period of a vehicle's IMU messages, ns: the EKF checks every IMU interval against it. At
@@ -134,7 +143,7 @@ named_kinds!(ControllerKind, "controller",
 /// over the weight its gains and hover feed-forward would only saturate (or overflow to NaN for
 /// absurd models).
 pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize) -> Result<(), RunError> {
-    let v = &world.vehicles()[vehicle];
+    let v = vehicle_spec(world, vehicle)?;
     let thrust_to_weight = v.nominal.thrust_to_weight() * STANDARD_GRAVITY / world.gravity_w().norm();
     if thrust_to_weight.is_nan() || thrust_to_weight <= 1.0 {
         return Err(RunError::Component {
@@ -148,8 +157,8 @@ pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize
     Ok(())
 }
 
-/// The built-in controller `kind` for vehicle `vehicle` (an index into `world`'s vehicles;
-/// panics if out of range), tuned from its nominal model at the world's control period, flying
+/// The built-in controller `kind` for vehicle `vehicle` (an index into `world`'s vehicles; one
+/// it does not have is [`SimError::NoVehicle`]), tuned from its nominal model at the world's control period, flying
 /// its mission from its start pose: what `rotorsim controller --controller KIND` runs. Fails
 /// with [`check_controller`]'s error, or if the iLQR flip cannot be planned for the vehicle.
 pub fn make_controller(
@@ -158,7 +167,7 @@ pub fn make_controller(
     vehicle: usize,
 ) -> Result<Box<dyn Controller>, RunError> {
     check_controller(kind, world, vehicle)?;
-    let v = &world.vehicles()[vehicle];
+    let v = vehicle_spec(world, vehicle)?;
     let g = world.gravity_w().norm();
     let dt = world.control_period_ns() as f64 * 1e-9;
     let yaw = v.pose.rotation.euler_angles().2;
@@ -268,5 +277,32 @@ impl Components {
         let e = self.estimators.get_mut(vehicle)?;
         let c = self.controllers.get_mut(vehicle)?;
         Some((e.as_mut(), c.as_mut()))
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_vehicle_index_the_world_does_not_have_is_an_error_not_a_panic() {
+        let root = std::path::Path::new(env!("CARGO_MANIFEST_DIR"));
+        let world = WorldModel::load(&root.join("worlds/hover.toml")).unwrap();
+        let n = world.vehicles().len();
+        let no_vehicle = RunError::Sim(SimError::NoVehicle(n));
+        assert_eq!(
+            make_estimator(EstimatorKind::Ekf, &world, n)
+                .err()
+                .map(|e| e.to_string()),
+            Some(no_vehicle.to_string())
+        );
+        assert_eq!(
+            make_controller(ControllerKind::Mission, &world, n)
+                .err()
+                .map(|e| e.to_string()),
+            Some(no_vehicle.to_string())
+        );
+        assert!(make_estimator(EstimatorKind::Ekf, &world, n - 1).is_ok());
+        assert!(make_controller(ControllerKind::Mission, &world, n - 1).is_ok());
     }
 }

@@ -10,5 +10,5 @@ mod recorder;
 mod runner;
 
 pub use in_process::{run_in_process, run_observed, run_observed_until_stopped, run_until_stopped, TickView};
-pub use recorder::{every_ticks_for, RecordPaths, Recorder};
+pub use recorder::{every_ticks_for, LogRateError, RecordPaths, Recorder};
 pub use runner::{ComponentError, LockstepError, RunError, WorldRunner, PARALLEL_VEHICLES};

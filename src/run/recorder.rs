@@ -32,16 +32,29 @@ pub struct RecordPaths {
     pub every_ticks: u64,
 }
 
+/// A log rate that does not divide the control rate into whole ticks.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "--log-rate {log_rate_hz}: must divide the control rate {control_hz} Hz into whole ticks (at most {control_hz})"
+)]
+pub struct LogRateError {
+    /// The rate asked for, Hz.
+    pub log_rate_hz: f64,
+    /// The world's control rate, Hz.
+    pub control_hz: f64,
+}
+
 /// [`RecordPaths::every_ticks`] for `--log-rate HZ`: the control ticks between two records,
 /// which must be whole (the rate divides the control rate).
-pub fn every_ticks_for(world: &WorldModel, log_rate_hz: f64) -> Result<u64, String> {
+pub fn every_ticks_for(world: &WorldModel, log_rate_hz: f64) -> Result<u64, LogRateError> {
     let control_hz = 1e9 / world.control_period_ns() as f64;
     let ratio = control_hz / log_rate_hz;
     let n = ratio.round();
     if !(log_rate_hz.is_finite() && log_rate_hz > 0.0) || n < 1.0 || (ratio - n).abs() > 1e-9 * ratio {
-        return Err(format!(
-            "--log-rate {log_rate_hz}: must divide the control rate {control_hz} Hz into whole ticks (at most {control_hz})"
-        ));
+        return Err(LogRateError {
+            log_rate_hz,
+            control_hz,
+        });
     }
     Ok(n as u64)
 }

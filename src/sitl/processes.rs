@@ -95,16 +95,33 @@ pub fn peer_stall_limit(world: &WorldModel) -> Duration {
     Duration::from_secs_f64(2.0 * world.sitl().command_timeout_s)
 }
 
+/// A pacing under which the world would sit longer between two ticks than its peers wait
+/// before they report it as stalled.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error(
+    "--speed {speed}: one control tick would take {gap_s:.3} s of wall time, longer than sitl.command_timeout = {command_timeout_s} s after which the processes report each other as stalled"
+)]
+pub struct PacingError {
+    /// The factor of real time asked for.
+    pub speed: f64,
+    /// Wall time between two control ticks at that pace, s.
+    pub gap_s: f64,
+    /// The world's `sitl.command_timeout`, s.
+    pub command_timeout_s: f64,
+}
+
 /// Refuses a pacing under which the world would sit longer between two ticks than its peers
 /// wait before they report it as stalled (`--speed` far below 1 on a short command timeout).
-pub fn check_pacing(world: &WorldModel, speed: Option<f64>) -> Result<(), String> {
+pub fn check_pacing(world: &WorldModel, speed: Option<f64>) -> Result<(), PacingError> {
     let Some(speed) = speed else { return Ok(()) };
     let gap_s = world.control_period_ns() as f64 * 1e-9 / speed;
-    let timeout = world.sitl().command_timeout_s;
-    if gap_s > timeout {
-        return Err(format!(
-            "--speed {speed}: one control tick would take {gap_s:.3} s of wall time, longer than sitl.command_timeout = {timeout} s after which the processes report each other as stalled"
-        ));
+    let command_timeout_s = world.sitl().command_timeout_s;
+    if gap_s > command_timeout_s {
+        return Err(PacingError {
+            speed,
+            gap_s,
+            command_timeout_s,
+        });
     }
     Ok(())
 }

@@ -454,9 +454,11 @@ pub fn sitl(opts: &SitlOptions) -> Result<RunSummary, SitlError> {
     };
     terminate(&mut procs);
     if let Some(f) = failure {
-        let _ = std::fs::remove_file(&summary_path)
-            .ok()
-            .filter(|_| opts.summary.is_none());
+        // The temporary summary goes; a file the user named stays (it is theirs, and the world
+        // may have written it before the run failed).
+        if opts.summary.is_none() {
+            let _ = std::fs::remove_file(&summary_path);
+        }
         return Err(f);
     }
     let text = std::fs::read_to_string(&summary_path).map_err(|e| SitlError::Summary {

@@ -226,10 +226,10 @@ pub(super) fn validate(w: &WorldModel) -> Result<(), WorldError> {
         return err("scenario.duration".into(), "must be at least one physics step".into());
     }
     if let Err(e) = check_command_timeout(w.sitl.command_timeout_s) {
-        return err("sitl.command_timeout".into(), e);
+        return err("sitl.command_timeout".into(), e.to_string());
     }
     if let Err(e) = check_dt(w.dt_ns) {
-        return err("physics.dt".into(), e);
+        return err("physics.dt".into(), e.to_string());
     }
     if w.sitl.control_steps == 0 {
         return err("sitl.control_rate".into(), "must be at least one physics step".into());

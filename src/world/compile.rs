@@ -63,29 +63,52 @@ pub(super) const MIN_COMMAND_TIMEOUT_S: f64 = 0.05;
 /// below it, and a simulated second already takes 10⁵ steps (a 1 ns step ran for hours).
 pub(super) const MIN_DT_NS: u64 = 10_000;
 
-/// Why a physics step is too short, if it is.
-pub(super) fn check_dt(dt_ns: u64) -> Result<(), String> {
+/// A setting outside the range the models and the SITL processes work with (shown as the rest
+/// of a field's message: `physics.dt = 1e-9 s: must be …`).
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub(super) enum OutOfRange {
+    /// The physics step is below [`MIN_DT_NS`].
+    #[error(
+        "= {} s: must be at least {} s (finer steps add nothing to the models, and a simulated second would take over 10^5 steps)",
+        *dt_ns as f64 * 1e-9,
+        MIN_DT_NS as f64 * 1e-9
+    )]
+    Dt {
+        /// The step given, ns.
+        dt_ns: u64,
+    },
+    /// The command timeout is not within [`MIN_COMMAND_TIMEOUT_S`, `MAX_COMMAND_TIMEOUT_S`].
+    #[error(
+        "= {}: must be at least {MIN_COMMAND_TIMEOUT_S} s (a process's wake-up on a loaded machine takes milliseconds: less reports healthy peers as stalled) and at most {MAX_COMMAND_TIMEOUT_S} s",
+        shown(*timeout_s)
+    )]
+    CommandTimeout {
+        /// The timeout given, s.
+        timeout_s: f64,
+    },
+}
+
+/// A number as the message quotes it: huge ones in exponent form.
+fn shown(v: f64) -> String {
+    if v.abs() >= 1e6 {
+        format!("{v:e}")
+    } else {
+        v.to_string()
+    }
+}
+
+/// Whether a physics step is long enough.
+pub(super) fn check_dt(dt_ns: u64) -> Result<(), OutOfRange> {
     if dt_ns < MIN_DT_NS {
-        return Err(format!(
-            "= {} s: must be at least {} s (finer steps add nothing to the models, and a simulated second would take over 10^5 steps)",
-            dt_ns as f64 * 1e-9,
-            MIN_DT_NS as f64 * 1e-9
-        ));
+        return Err(OutOfRange::Dt { dt_ns });
     }
     Ok(())
 }
 
-/// Why a command timeout is out of range, if it is.
-pub(super) fn check_command_timeout(timeout_s: f64) -> Result<(), String> {
+/// Whether a command timeout is in range.
+pub(super) fn check_command_timeout(timeout_s: f64) -> Result<(), OutOfRange> {
     if !(timeout_s.is_finite() && (MIN_COMMAND_TIMEOUT_S..=MAX_COMMAND_TIMEOUT_S).contains(&timeout_s)) {
-        let shown = if timeout_s.abs() >= 1e6 {
-            format!("{timeout_s:e}")
-        } else {
-            timeout_s.to_string()
-        };
-        return Err(format!(
-            "= {shown}: must be at least {MIN_COMMAND_TIMEOUT_S} s (a process's wake-up on a loaded machine takes milliseconds: less reports healthy peers as stalled) and at most {MAX_COMMAND_TIMEOUT_S} s"
-        ));
+        return Err(OutOfRange::CommandTimeout { timeout_s });
     }
     Ok(())
 }
@@ -155,13 +178,13 @@ impl<'a> Compiler<'a> {
     fn compile(&self, path: &Path, w: &WorldFile) -> Result<WorldModel, WorldError> {
         use Seg::*;
         let dt_ns = step_ns(w.physics.dt).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e.to_string()))?;
-        check_dt(dt_ns).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e))?;
+        check_dt(dt_ns).map_err(|e| self.invalid(&[Key("physics"), Key("dt")], e.to_string()))?;
         self.gravity(&[Key("physics"), Key("gravity")], &w.physics.gravity)?;
         let control_steps = crate::time::steps_per_period(dt_ns, w.sitl.control_rate)
             .map_err(|e| self.invalid(&[Key("sitl"), Key("control_rate")], e.to_string()))?;
         let command_timeout_s = w.sitl.command_timeout;
         check_command_timeout(command_timeout_s)
-            .map_err(|e| self.invalid(&[Key("sitl"), Key("command_timeout")], e))?;
+            .map_err(|e| self.invalid(&[Key("sitl"), Key("command_timeout")], e.to_string()))?;
         let duration = w.scenario.duration.unwrap_or(10.0);
         self.positive_up_to(&[Key("scenario"), Key("duration")], duration, MAX_DURATION_S)?;
 

@@ -26,6 +26,7 @@ use super::frames::{attitude_to_ned_frd, enu_to_ned, euler_ned_frd, flu_to_frd};
 use super::mapping::MotorMap;
 use super::packet::{self, ServoPacket};
 use super::reply::Reply;
+use crate::bridge::{RefusedSetting, SocketError};
 use crate::controller::ControlOutput;
 use crate::estimator::Estimator;
 use crate::estimator::GroundTruth;
@@ -81,11 +82,14 @@ impl Default for BridgeOptions {
 #[derive(Debug, Error)]
 pub enum BridgeError {
     /// The world, vehicle or options cannot be served (user input).
-    #[error("{0}")]
-    Config(String),
+    #[error(transparent)]
+    Config(#[from] RefusedSetting),
+    /// The world adapted for the bridge (its control rate, duration) does not build.
+    #[error(transparent)]
+    World(#[from] crate::world::WorldError),
     /// The UDP socket could not be bound or set up, or receiving on it failed.
-    #[error("{0}")]
-    Socket(String),
+    #[error(transparent)]
+    Socket(#[from] SocketError),
     /// The world side of the run failed (records, numerical divergence).
     #[error(transparent)]
     Run(#[from] RunError),
@@ -225,20 +229,22 @@ impl Bridge {
     pub fn new(world: WorldModel, opts: BridgeOptions, paths: &RecordPaths) -> Result<Bridge, BridgeError> {
         let file = world.source().display().to_string();
         let vehicle = match &opts.vehicle {
-            Some(name) => world
-                .vehicle_index(name)
-                .ok_or_else(|| BridgeError::Config(format!("{file}: no vehicle named {name:?}")))?,
+            Some(name) => world.vehicle_index(name).ok_or_else(|| {
+                BridgeError::from(RefusedSetting::new(file.clone(), format!("no vehicle named {name:?}")))
+            })?,
             None => 0,
         };
         if !(opts.timeout_s.is_finite() && opts.timeout_s > 0.0 && opts.timeout_s <= 86_400.0) {
-            return Err(BridgeError::Config(format!(
-                "timeout {} s: must be a positive number of seconds, at most a day",
-                opts.timeout_s
-            )));
+            return Err(RefusedSetting::new(
+                format!("timeout {} s", opts.timeout_s),
+                "must be a positive number of seconds, at most a day",
+            )
+            .into());
         }
         let spec = &world.vehicles()[vehicle];
-        let map = MotorMap::new(&spec.model, &spec.autopilot)
-            .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].autopilot.channels: {e}")))?;
+        let map = MotorMap::new(&spec.model, &spec.autopilot).map_err(|e| {
+            RefusedSetting::new(format!("{file}: vehicles[{vehicle}].autopilot.channels"), e.to_string())
+        })?;
         let bind = match opts.bind.or(spec.autopilot.bind) {
             Some(a) => a,
             None => DEFAULT_BIND.parse().expect("valid default address"),
@@ -274,25 +280,32 @@ impl Bridge {
         let end_tick = match opts.duration_s {
             Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns(), d)),
             Some(d) => {
-                return Err(BridgeError::Config(format!(
-                    "duration {d} s: must be a positive number of seconds"
-                )))
+                return Err(
+                    RefusedSetting::new(format!("duration {d} s"), "must be a positive number of seconds").into(),
+                )
             }
             None => None,
         };
         // The scenario's own duration does not end an autopilot session.
         bridged.duration_ticks(end_tick.unwrap_or(u64::MAX / 4));
-        let world = bridged.build().map_err(|e| BridgeError::Config(e.to_string()))?;
+        let world = bridged.build()?;
         let gravity_w = world.gravity_w();
         let name = world.vehicles()[vehicle].name.clone();
         let n = world.vehicles().len();
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
-        let socket = UdpSocket::bind(bind).map_err(|e| BridgeError::Socket(format!("cannot listen on {bind}: {e}")))?;
-        socket
-            .set_read_timeout(Some(POLL))
-            .map_err(|e| BridgeError::Socket(e.to_string()))?;
-        let addr = socket.local_addr().map_err(|e| BridgeError::Socket(e.to_string()))?;
+        let socket = UdpSocket::bind(bind).map_err(|source| SocketError {
+            action: "cannot listen on",
+            address: bind,
+            source,
+        })?;
+        let setting_up = |source| SocketError {
+            action: "setting up",
+            address: bind,
+            source,
+        };
+        socket.set_read_timeout(Some(POLL)).map_err(setting_up)?;
+        let addr = socket.local_addr().map_err(setting_up)?;
         let commands = runner
             .sim()
             .vehicle(vehicle)
@@ -626,7 +639,14 @@ impl Bridge {
                             | std::io::ErrorKind::ConnectionRefused
                             | std::io::ErrorKind::ConnectionReset
                     ) => {}
-                Err(e) => break Err(BridgeError::Socket(format!("receiving on {}: {e}", self.addr))),
+                Err(source) => {
+                    break Err(SocketError {
+                        action: "receiving on",
+                        address: self.addr,
+                        source,
+                    }
+                    .into())
+                }
             }
         };
         let wall = start.elapsed().as_secs_f64();

@@ -33,6 +33,7 @@ use thiserror::Error;
 use super::controls::ControlMap;
 use super::hil;
 use super::link::{Link, Received};
+use crate::bridge::{RefusedSetting, SocketError};
 use crate::controller::ControlOutput;
 use crate::estimator::Estimator;
 use crate::estimator::GroundTruth;
@@ -105,14 +106,38 @@ impl Default for BridgeOptions {
 #[derive(Debug, Error)]
 pub enum BridgeError {
     /// The world, vehicle or options cannot be served (user input).
-    #[error("{0}")]
-    Config(String),
+    #[error(transparent)]
+    Config(#[from] RefusedSetting),
+    /// The world adapted for the bridge (its control rate, duration) does not build.
+    #[error(transparent)]
+    World(#[from] crate::world::WorldError),
     /// The TCP listener could not be bound or set up, or accepting a connection failed.
-    #[error("{0}")]
-    Socket(String),
+    #[error(transparent)]
+    Socket(#[from] SocketError),
     /// PX4 stopped answering in lockstep.
-    #[error("{0}")]
-    Stalled(String),
+    #[error(
+        "PX4 stalled: no HIL_ACTUATOR_CONTROLS for the HIL_SENSOR of t = {t_s:.3} s within {timeout_s} s \
+         (the connection from {peer} is still open; {replies} steps were answered)"
+    )]
+    Stalled {
+        /// Simulated time of the HIL_SENSOR left unanswered, s.
+        t_s: f64,
+        /// How long the bridge waited, wall s.
+        timeout_s: f64,
+        /// PX4's address.
+        peer: String,
+        /// Steps PX4 had answered.
+        replies: u64,
+    },
+    /// The bridged vehicle's IMU did not publish on a tick (the bridge makes the IMU period the
+    /// tick: a defect of the bridge, not of the input).
+    #[error("vehicle {vehicle}: no IMU message at t = {t_s} s (the IMU period is the tick)")]
+    NoImu {
+        /// The vehicle's name.
+        vehicle: String,
+        /// Simulated time of the tick, s.
+        t_s: f64,
+    },
     /// The world side of the run failed (records, numerical divergence).
     #[error(transparent)]
     Run(#[from] RunError),
@@ -256,64 +281,75 @@ impl Bridge {
     pub fn new(world: WorldModel, opts: BridgeOptions, paths: &RecordPaths) -> Result<Bridge, BridgeError> {
         let file = world.source().display().to_string();
         let vehicle = match &opts.vehicle {
-            Some(name) => world
-                .vehicle_index(name)
-                .ok_or_else(|| BridgeError::Config(format!("{file}: no vehicle named {name:?}")))?,
+            Some(name) => world.vehicle_index(name).ok_or_else(|| {
+                BridgeError::from(RefusedSetting::new(file.clone(), format!("no vehicle named {name:?}")))
+            })?,
             None => {
                 let v = opts.instance as usize;
                 if v >= world.vehicles().len() {
-                    return Err(BridgeError::Config(format!(
-                        "{file}: PX4 instance {v} flies vehicle {v} by default, but the world has {} vehicle{} (name one with --vehicle)",
-                        world.vehicles().len(),
-                        if world.vehicles().len() == 1 { "" } else { "s" }
-                    )));
+                    return Err(RefusedSetting::new(
+                        file,
+                        format!(
+                            "PX4 instance {v} flies vehicle {v} by default, but the world has {} vehicle{} (name one with --vehicle)",
+                            world.vehicles().len(),
+                            if world.vehicles().len() == 1 { "" } else { "s" }
+                        ),
+                    )
+                    .into());
                 }
                 v
             }
         };
         if !(opts.timeout_s.is_finite() && opts.timeout_s > 0.0 && opts.timeout_s <= 86_400.0) {
-            return Err(BridgeError::Config(format!(
-                "timeout {} s: must be a positive number of seconds, at most a day",
-                opts.timeout_s
-            )));
+            return Err(RefusedSetting::new(
+                format!("timeout {} s", opts.timeout_s),
+                "must be a positive number of seconds, at most a day",
+            )
+            .into());
         }
         if !(opts.free_run_speed.is_finite() && opts.free_run_speed > 0.0) {
-            return Err(BridgeError::Config(format!(
-                "free-run speed {}: must be a positive factor of real time",
-                opts.free_run_speed
-            )));
+            return Err(RefusedSetting::new(
+                format!("free-run speed {}", opts.free_run_speed),
+                "must be a positive factor of real time",
+            )
+            .into());
         }
         let system_id = match opts.system_id {
             Some(id) => id,
             None => u8::try_from(opts.instance + 1).map_err(|_| {
-                BridgeError::Config(format!(
-                    "instance {}: PX4's system id (instance + 1) must be at most 255",
-                    opts.instance
-                ))
+                RefusedSetting::new(
+                    format!("instance {}", opts.instance),
+                    "PX4's system id (instance + 1) must be at most 255",
+                )
             })?,
         };
         let spec = &world.vehicles()[vehicle];
         let spec_rotors = spec.model.rotors.len();
-        let map = ControlMap::new(&spec.model, &spec.autopilot)
-            .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].autopilot.channels: {e}")))?;
+        let map = ControlMap::new(&spec.model, &spec.autopilot).map_err(|e| {
+            RefusedSetting::new(format!("{file}: vehicles[{vehicle}].autopilot.channels"), e.to_string())
+        })?;
         let imu_hz = spec.sensors.imu.rate_hz;
         if imu_hz > MAX_IMU_RATE_HZ {
-            return Err(BridgeError::Config(format!(
-                "{file}: vehicles[{vehicle}].sensors.imu.rate = {imu_hz} Hz: PX4 answers HIL_SENSOR at most at its inner-loop rate \
-                 (IMU_GYRO_RATEMAX, {MAX_IMU_RATE_HZ} Hz for multicopters), so lockstep needs an IMU rate up to that (PX4's own is 250 Hz)"
-            )));
+            return Err(RefusedSetting::new(
+                format!("{file}: vehicles[{vehicle}].sensors.imu.rate = {imu_hz} Hz"),
+                format!(
+                    "PX4 answers HIL_SENSOR at most at its inner-loop rate (IMU_GYRO_RATEMAX, {MAX_IMU_RATE_HZ} Hz for \
+                     multicopters), so lockstep needs an IMU rate up to that (PX4's own is 250 Hz)"
+                ),
+            )
+            .into());
         }
         let steps_per_tick = crate::time::steps_per_period(world.dt_ns(), imu_hz)
-            .map_err(|e| BridgeError::Config(format!("{file}: vehicles[{vehicle}].sensors.imu.rate: {e}")))?;
+            .map_err(|e| RefusedSetting::new(format!("{file}: vehicles[{vehicle}].sensors.imu.rate"), e.to_string()))?;
         let port = opts
             .instance
             .checked_add(DEFAULT_PORT as u32)
             .and_then(|p| u16::try_from(p).ok())
             .ok_or_else(|| {
-                BridgeError::Config(format!(
-                    "instance {}: port 4560 + instance exceeds 65535",
-                    opts.instance
-                ))
+                RefusedSetting::new(
+                    format!("instance {}", opts.instance),
+                    "port 4560 + instance exceeds 65535",
+                )
             })?;
         let bind = opts.bind.unwrap_or_else(|| SocketAddr::from(([127, 0, 0, 1], port)));
         let home = spec.sensors.home;
@@ -340,25 +376,31 @@ impl Bridge {
         let end_tick = match opts.duration_s {
             Some(d) if d.is_finite() && d > 0.0 => Some(crate::time::step_at_or_after(world.dt_ns(), d)),
             Some(d) => {
-                return Err(BridgeError::Config(format!(
-                    "duration {d} s: must be a positive number of seconds"
-                )))
+                return Err(
+                    RefusedSetting::new(format!("duration {d} s"), "must be a positive number of seconds").into(),
+                )
             }
             None => None,
         };
         // The scenario's own duration does not end an autopilot session.
         bridged.duration_ticks(end_tick.unwrap_or(u64::MAX / 4));
-        let world = bridged.build().map_err(|e| BridgeError::Config(e.to_string()))?;
+        let world = bridged.build()?;
         let wind_w = world.wind_w();
         let name = world.vehicles()[vehicle].name.clone();
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
-        let listener =
-            TcpListener::bind(bind).map_err(|e| BridgeError::Socket(format!("cannot listen on {bind}: {e}")))?;
-        listener
-            .set_nonblocking(true)
-            .map_err(|e| BridgeError::Socket(e.to_string()))?;
-        let addr = listener.local_addr().map_err(|e| BridgeError::Socket(e.to_string()))?;
+        let listener = TcpListener::bind(bind).map_err(|source| SocketError {
+            action: "cannot listen on",
+            address: bind,
+            source,
+        })?;
+        let setting_up = |source| SocketError {
+            action: "setting up",
+            address: bind,
+            source,
+        };
+        listener.set_nonblocking(true).map_err(setting_up)?;
+        let addr = listener.local_addr().map_err(setting_up)?;
         let commands = vec![0.0; spec_rotors];
         let tick_us = (runner.world().dt_ns() * steps_per_tick) as f64 / 1e3;
         let mut bridge = Bridge {
@@ -486,11 +528,10 @@ impl Bridge {
         let f = &frames[self.vehicle];
         let t_us = self.time_us();
         let Some(imu) = &f.imu else {
-            return Err(BridgeError::Config(format!(
-                "vehicle {}: no IMU message at t = {} s (the IMU period is the tick)",
-                self.report.vehicle,
-                self.t_s()
-            )));
+            return Err(BridgeError::NoImu {
+                vehicle: self.report.vehicle.clone(),
+                t_s: self.t_s(),
+            });
         };
         let sensor = hil::hil_sensor(t_us, imu, f.mag.as_ref(), f.baro.as_ref());
         let finite = [
@@ -811,11 +852,12 @@ impl Bridge {
                         }
                         if waited.elapsed() > self.timeout() {
                             let t = self.t_s();
-                            return Err(BridgeError::Stalled(format!(
-                                "PX4 stalled: no HIL_ACTUATOR_CONTROLS for the HIL_SENSOR of t = {t:.3} s within {} s \
-                                 (the connection from {peer} is still open; {} steps were answered)",
-                                self.opts.timeout_s, self.report.replies
-                            )));
+                            return Err(BridgeError::Stalled {
+                                t_s: t,
+                                timeout_s: self.opts.timeout_s,
+                                peer: peer.to_string(),
+                                replies: self.report.replies,
+                            });
                         }
                     }
                     Received::Closed(e) => {
@@ -892,7 +934,14 @@ impl Bridge {
                 {
                     std::thread::sleep(POLL)
                 }
-                Err(e) => return Err(BridgeError::Socket(format!("accepting on {}: {e}", self.addr))),
+                Err(source) => {
+                    return Err(SocketError {
+                        action: "accepting on",
+                        address: self.addr,
+                        source,
+                    }
+                    .into())
+                }
             }
         }
     }
