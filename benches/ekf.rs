@@ -91,7 +91,7 @@ fn bench(c: &mut Criterion) {
     let mut runner = rotorsim::run::WorldRunner::new(world.clone()).unwrap();
     let mut frames = Vec::new();
     for _ in 0..2500 {
-        frames.push(runner.frame(0));
+        frames.push(runner.frame(0).unwrap());
         let cmd = rotorsim::messages::ActuatorMotors::new(
             frames.last().unwrap().clock.stamp,
             runner.sim().vehicle(0).expect("a vehicle of the world").rotor_speeds(),

@@ -73,7 +73,7 @@ impl Flight {
 
     /// One tick: the frame the estimators see, then the pilot's command, then physics.
     fn tick(&mut self) -> SensorFrame {
-        let frame = self.runner.frame(0);
+        let frame = self.runner.frame(0).unwrap();
         let truth = GroundTruth.update(&frame);
         let s = flight_state(&truth);
         let t = frame.clock.stamp.time_ns as f64 * 1e-9;
@@ -142,7 +142,7 @@ impl Flight {
     }
 
     fn biases(&self) -> (Vec3, Vec3) {
-        self.runner.true_imu_biases(0)
+        self.runner.true_imu_biases(0).unwrap()
     }
 }
 
@@ -173,7 +173,7 @@ fn the_ekf_aligns_at_rest_from_accelerometer_and_magnetometer() {
     // Motors off: the pilot's commands are overridden by a zero command.
     let mut aligned_at = None;
     for k in 0..250 {
-        let frame = flight.runner.frame(0);
+        let frame = flight.runner.frame(0).unwrap();
         let est = ekf.update(&frame);
         flight
             .runner

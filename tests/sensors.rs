@@ -54,10 +54,14 @@ fn allan_deviation(x: &[f64], m: usize) -> f64 {
 fn imu_at_rest_measures_plus_g_up() {
     let mut runner = WorldRunner::new(resting_world("")).unwrap();
     for _ in 0..500 {
-        runner.frame(0);
+        runner.frame(0).unwrap();
         runner.advance().unwrap();
     }
-    let imu = runner.frame(0).imu.expect("an IMU message every tick at 250 Hz");
+    let imu = runner
+        .frame(0)
+        .unwrap()
+        .imu
+        .expect("an IMU message every tick at 250 Hz");
     let dt = imu.integral_dt_ns as f64 * 1e-9;
     assert_eq!(imu.samples, 4);
     let f = Vec3::from(imu.delta_velocity_m_s) / dt;
@@ -169,8 +173,8 @@ fn baro_altitude_inverts_the_isa_formula() {
     let home = SensorConfig::default().home.altitude_m;
     for _ in 0..30 {
         runner.advance().unwrap();
-        if let Some(b) = runner.frame(0).baro {
-            let z = runner.frame(0).odometry.position_m[2];
+        if let Some(b) = runner.frame(0).unwrap().baro {
+            let z = runner.frame(0).unwrap().odometry.position_m[2];
             assert!((altitude_from_pressure(b.pressure_pa) - home - z).abs() < 1e-6);
             return;
         }
@@ -184,7 +188,7 @@ fn gps_fixes_arrive_exactly_the_configured_delay_after_measurement() {
         let mut runner = WorldRunner::new(resting_world(&format!("gps.delay = {delay}\ngps.rate = 10.0"))).unwrap();
         let mut seen = 0;
         while !runner.finished() {
-            let f = runner.frame(0);
+            let f = runner.frame(0).unwrap();
             if let Some(g) = f.gps {
                 assert_eq!(f.clock.stamp.time_ns - g.timestamp_sample_ns, (delay * 1e9) as u64);
                 seen += 1;
@@ -204,7 +208,7 @@ fn imu_trace_of(world: WorldModel) -> Vec<[f64; 3]> {
     (0..200)
         .map(|_| {
             runner.advance().unwrap();
-            runner.frame(0).imu.unwrap().delta_velocity_m_s
+            runner.frame(0).unwrap().imu.unwrap().delta_velocity_m_s
         })
         .collect()
 }
@@ -233,7 +237,7 @@ fn the_rangefinder_measures_height_above_the_ground() {
     let mut runner = WorldRunner::new(w.build().unwrap()).unwrap();
     for _ in 0..5 {
         runner.advance().unwrap();
-        if let Some(r) = runner.frame(0).range {
+        if let Some(r) = runner.frame(0).unwrap().range {
             assert_eq!(r.signal_quality, 100);
             assert!((r.distance_m - 3.0).abs() < 1e-6, "{r:?}");
             return;

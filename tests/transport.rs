@@ -95,10 +95,68 @@ fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
         dead.iter().any(|d| d.name == "world" && d.pid == child.id()),
         "{dead:?}"
     );
-    bus.cleanup_dead_nodes();
-    assert!(bus.dead_nodes().is_empty());
+    // The world may have been killed while making a segment: then the cleanup declines (it
+    // would wait for good on it) and removing the instance still leaves nothing.
+    if bus.cleanup_dead_nodes() {
+        assert!(bus.dead_nodes().is_empty());
+    }
     drop(bus);
     rotorsim::transport::ipc::remove_instance(&inst.0);
     assert!(inst.shm_files().is_empty(), "{:?}", inst.shm_files());
     assert!(!inst.0.root().exists());
+}
+
+/// A process killed while it made a segment leaves it empty: iceoryx2's cleanup of dead nodes
+/// would wait for it for good. Joining the instance, cleaning up and leaving must not hang.
+#[test]
+fn a_segment_left_half_made_by_a_killed_process_hangs_nobody() {
+    let inst = TestInstance::new("tph");
+    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+        .args([
+            "world",
+            common::repo_path("worlds/hover.toml").to_str().unwrap(),
+            "--instance",
+            inst.id(),
+            "--quiet",
+        ])
+        .stdout(std::process::Stdio::null())
+        .stderr(std::process::Stdio::null())
+        .spawn()
+        .unwrap();
+    let start = std::time::Instant::now();
+    // The world waits for its peers once every segment of its services is made.
+    while inst.shm_files().len() < 10 {
+        assert!(start.elapsed() < Duration::from_secs(30), "the world sets up");
+        std::thread::sleep(Duration::from_millis(10));
+    }
+    std::thread::sleep(Duration::from_millis(500));
+    child.kill().unwrap();
+    child.wait().unwrap();
+    // Its services' dynamic configurations (what the cleanup opens) as a kill between creating
+    // and sizing a segment leaves it.
+    for f in inst.shm_files().iter().filter(|f| f.ends_with(".dynamic")) {
+        let path = std::path::Path::new("/dev/shm").join(f);
+        std::fs::OpenOptions::new()
+            .write(true)
+            .open(&path)
+            .unwrap()
+            .set_len(0)
+            .unwrap();
+    }
+    let id = inst.0.clone();
+    let (done, finished) = std::sync::mpsc::channel();
+    std::thread::spawn(move || {
+        let bus = Bus::open(&id, "observer", false).unwrap();
+        let cleaned = bus.cleanup_dead_nodes();
+        let dead = bus.dead_nodes().len();
+        drop(bus);
+        let _ = done.send((cleaned, dead));
+    });
+    let (cleaned, dead) = finished
+        .recv_timeout(Duration::from_secs(30))
+        .expect("joining, cleaning up and leaving returned");
+    assert!(!cleaned, "the cleanup declines while a segment is half made");
+    assert_eq!(dead, 1, "the killed world is still seen dead");
+    rotorsim::transport::ipc::remove_instance(&inst.0);
+    assert!(inst.shm_files().is_empty(), "{:?}", inst.shm_files());
 }

@@ -62,7 +62,10 @@ impl Runner {
     /// docs/messages.md.
     fn frame<'py>(&mut self, py: Python<'py>, vehicle: &Bound<'py, PyAny>) -> PyResult<Bound<'py, PyDict>> {
         let v = self.world.vehicle_index(vehicle)?;
-        let f = self.inner.frame(v);
+        let f = self
+            .inner
+            .frame(v)
+            .ok_or_else(|| pyo3::exceptions::PyValueError::new_err(format!("no vehicle with index {v}")))?;
         let d = PyDict::new(py);
         d.set_item("clock", to_py(py, &f.clock)?)?;
         d.set_item("odometry", to_py(py, &f.odometry)?)?;

@@ -155,7 +155,11 @@ impl Recorder {
             let name = &self.names[vehicle];
             self.evaluators[vehicle]
                 .get_or_insert_with(|| Evaluator::new(name, estimator_name(est.source)))
-                .observe(&frame.odometry, est, runner.true_imu_biases(vehicle));
+                .observe(
+                    &frame.odometry,
+                    est,
+                    runner.true_imu_biases(vehicle).expect("a vehicle of the run"),
+                );
         }
         let due = frame.clock.stamp.tick.is_multiple_of(self.every_ticks.max(1)) || runner.finished();
         if let Some(log) = self.log.as_mut().filter(|_| due) {

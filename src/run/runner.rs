@@ -335,13 +335,16 @@ impl WorldRunner {
         self.tick >= self.end_tick
     }
 
-    /// The sensor frame of `vehicle` for the current tick.
-    pub fn frame(&mut self, vehicle: usize) -> SensorFrame {
-        let mut f = self.suites[vehicle].frame(self.tick, &truth(&self.sim, vehicle));
-        if self.finished() {
+    /// The sensor frame of `vehicle` for the current tick; `None` for a vehicle the world does
+    /// not have.
+    pub fn frame(&mut self, vehicle: usize) -> Option<SensorFrame> {
+        let end = self.finished();
+        let suite = self.suites.get_mut(vehicle)?;
+        let mut f = suite.frame(self.tick, &truth(&self.sim, vehicle));
+        if end {
             f.clock.flags |= clock_flags::END;
         }
-        f
+        Some(f)
     }
 
     /// The sensor frames of every vehicle for the current tick (in parallel from
@@ -363,17 +366,21 @@ impl WorldRunner {
         }
     }
 
-    /// True IMU biases of a vehicle now (accelerometer, gyroscope), for estimator evaluation.
-    pub fn true_imu_biases(&self, vehicle: usize) -> (crate::math::Vec3, crate::math::Vec3) {
-        self.suites[vehicle].imu_biases()
+    /// True IMU biases of a vehicle now (accelerometer, gyroscope), for estimator evaluation;
+    /// `None` for a vehicle the world does not have.
+    pub fn true_imu_biases(&self, vehicle: usize) -> Option<(crate::math::Vec3, crate::math::Vec3)> {
+        self.suites.get(vehicle).map(|s| s.imu_biases())
     }
 
     /// Latches a vehicle's motor command for the current tick. A command without the
     /// [`motor_flags::ARMED`] bit commands every rotor to zero, whatever its speeds say (the
     /// contract of `ActuatorMotors.flags` in docs/messages.md).
     pub fn apply(&mut self, vehicle: usize, cmd: &ActuatorMotors) -> Result<(), RunError> {
+        let Some(spec) = self.world().vehicles().get(vehicle) else {
+            return Err(RunError::Sim(crate::sim::SimError::NoVehicle(vehicle)));
+        };
         if cmd.stamp.tick != self.tick {
-            let name = self.world().vehicles()[vehicle].name.clone();
+            let name = spec.name.clone();
             return Err(RunError::WrongTick {
                 vehicle: name,
                 expected: self.tick,

@@ -500,7 +500,7 @@ pub fn world_process(world: WorldModel, instance: &Instance, opts: &WorldOptions
             let mut frames = Vec::with_capacity(names.len());
             let cycle_start = Instant::now();
             for (i, p) in pubs.iter().enumerate() {
-                let f = runner.frame(i);
+                let f = runner.frame(i).expect("a vehicle of the world");
                 p.send(&f)?;
                 wake_estimator[i].notify().map_err(t)?;
                 frames.push(f);
@@ -730,6 +730,15 @@ pub fn estimator_process(
     serve_estimator(world, vehicle, make_estimator(kind, world, vehicle)?, instance)
 }
 
+/// The name of vehicle `vehicle` of `world`, or [`crate::sim::SimError::NoVehicle`].
+fn vehicle_name(world: &WorldModel, vehicle: usize) -> Result<String, RunError> {
+    world
+        .vehicles()
+        .get(vehicle)
+        .map(|v| v.name.clone())
+        .ok_or(RunError::Sim(crate::sim::SimError::NoVehicle(vehicle)))
+}
+
 /// Serves any [`crate::estimator::Estimator`] as the estimator peer of `vehicle` in a SITL run
 /// (your own filter in your own process); returns the ticks served.
 pub fn serve_estimator(
@@ -738,7 +747,7 @@ pub fn serve_estimator(
     mut estimator: Box<dyn crate::estimator::Estimator>,
     instance: &Instance,
 ) -> Result<u64, RunError> {
-    let name = &world.vehicles()[vehicle].name;
+    let name = &vehicle_name(world, vehicle)?;
     let bus = Membership::join(instance, &Instance::node_name("estimator", Some(name)))?;
     let subs = SensorSubs::new(&bus, name)?;
     let waiter = bus.waiter(name, Wake::Estimator).map_err(t)?;
@@ -781,7 +790,7 @@ pub fn serve_controller(
     mut controller: Box<dyn crate::controller::Controller>,
     instance: &Instance,
 ) -> Result<u64, RunError> {
-    let name = &world.vehicles()[vehicle].name;
+    let name = &vehicle_name(world, vehicle)?;
     let bus = Membership::join(instance, &Instance::node_name("controller", Some(name)))?;
     let estimates = bus
         .subscriber::<VehicleStateEstimate>(name, Topic::Estimate)

@@ -201,6 +201,14 @@ fn limits(vehicle: &str) -> (usize, usize) {
 /// The iceoryx2 configuration of an instance.
 pub fn config(instance: &Instance) -> Result<Config, TransportError> {
     let mut cfg = Config::default();
+    // iceoryx2 cleans up after dead nodes when a node is created or dropped and when a service
+    // is opened, and that cleanup waits for good on a segment whose maker was killed before it
+    // had sized it (a process SIGKILLed while joining: a test hung there for 18 minutes). The
+    // bus does the same cleanup itself, only when no segment of the instance is half made
+    // ([`Bus::cleanup_dead_nodes`]).
+    cfg.global.node.cleanup_dead_nodes_on_creation = false;
+    cfg.global.node.cleanup_dead_nodes_on_destruction = false;
+    cfg.global.service.cleanup_dead_nodes_on_open = false;
     let prefix = instance.prefix();
     cfg.global.prefix = FileName::new(prefix.as_bytes()).map_err(|e| invalid_name("prefix", &prefix, e))?;
     let root = instance.root();
@@ -253,11 +261,14 @@ impl Bus {
                 name: name.to_string(),
                 source,
             })?;
-        Ok(Bus {
+        let bus = Bus {
             node,
             cfg,
             instance: instance.clone(),
-        })
+        };
+        // What a dead predecessor (a killed peer restarted by hand) left in the services.
+        bus.cleanup_dead_nodes();
+        Ok(bus)
     }
 
     /// The instance this bus belongs to.
@@ -406,10 +417,40 @@ impl Bus {
             .map(|n| n.pid)
     }
 
-    /// Frees what dead nodes of this instance left behind.
-    pub fn cleanup_dead_nodes(&self) {
+    /// Frees what dead nodes of this instance left behind, unless a segment of the instance is
+    /// half made (then it waits for a later call): iceoryx2's cleanup opens the dead nodes'
+    /// segments and would wait for good on one whose maker died before finishing it. Returns
+    /// whether it cleaned up.
+    pub fn cleanup_dead_nodes(&self) -> bool {
+        if has_half_made_segment(&self.instance) {
+            return false;
+        }
         let _ = self.node.try_cleanup_dead_nodes();
+        true
     }
+}
+
+impl Drop for Bus {
+    fn drop(&mut self) {
+        self.cleanup_dead_nodes();
+    }
+}
+
+/// Whether a shared-memory segment of `instance` is not made yet: empty (not sized) or not yet
+/// readable (iceoryx2 makes a segment readable once it is initialised). Such a segment is either
+/// being made by a live process, which finishes it in moments, or was left by a killed one.
+fn has_half_made_segment(instance: &Instance) -> bool {
+    use std::os::unix::fs::PermissionsExt;
+    let prefix = instance.prefix();
+    let Ok(entries) = std::fs::read_dir("/dev/shm") else {
+        return false;
+    };
+    entries.flatten().any(|e| {
+        e.file_name().to_string_lossy().starts_with(&prefix)
+            && e.metadata()
+                .map(|m| m.len() == 0 || m.permissions().mode() & 0o400 == 0)
+                .unwrap_or(false)
+    })
 }
 
 /// A typed publisher of one service ([`Bus::publisher`]). Every send copies the value into shared

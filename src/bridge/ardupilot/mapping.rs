@@ -14,8 +14,6 @@
 //!
 //! (angles as ArduPilot draws them: from the nose, clockwise seen from above).
 
-use std::fmt;
-
 use crate::model::{Spin, VehicleModel};
 use crate::world::{AutopilotConfig, ThrottleCurve};
 
@@ -45,17 +43,99 @@ pub struct MotorMap {
     max_speed_rad_s: Vec<f64>,
 }
 
-/// Why a vehicle's rotors cannot be mapped to ArduCopter's motors.
-#[derive(Debug, Clone, PartialEq)]
-pub struct MappingError(pub String);
+/// The world file setting that gives the servo of each rotor by hand, named by every error that
+/// a derived mapping cannot resolve.
+const CHANNELS_HINT: &str =
+    "set [vehicles.autopilot] channels = [servo of rotor 0, servo of rotor 1, ...] in the world file";
 
-impl fmt::Display for MappingError {
-    fn fmt(&self, f: &mut fmt::Formatter<'_>) -> fmt::Result {
-        f.write_str(&self.0)
-    }
+/// Why a vehicle's rotors cannot be mapped to an autopilot's motor outputs.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum MappingError {
+    /// The default mapping is a quad X, and the vehicle has another rotor count.
+    #[error(
+        "{model} has {rotors} rotors; the default servo mapping is ArduCopter's quad X (4 rotors): {CHANNELS_HINT}"
+    )]
+    NotFourRotors {
+        /// The model's name.
+        model: String,
+        /// Rotors it has.
+        rotors: usize,
+    },
+    /// A rotor is tilted: the vehicle is not a flat quad X.
+    #[error("{model}: rotor {motor_number} ({joint}) does not thrust along body +z, so it is not a flat quad X: {CHANNELS_HINT}")]
+    NotFlat {
+        /// The model's name.
+        model: String,
+        /// The rotor's motor number.
+        motor_number: usize,
+        /// Its joint in the model file.
+        joint: String,
+    },
+    /// No rotor near a quad X motor's place.
+    #[error("{model}: no rotor sits {place} (ArduCopter servo {servo}); the nearest, rotor {nearest}, is {off_deg:.0} deg off: {CHANNELS_HINT}")]
+    NoRotorAt {
+        /// The model's name.
+        model: String,
+        /// "front-right", "rear-left", ...
+        place: &'static str,
+        /// ArduCopter's servo for that place.
+        servo: usize,
+        /// The nearest rotor.
+        nearest: usize,
+        /// How far off its bearing is, degrees.
+        off_deg: f64,
+    },
+    /// The rotor at a motor's place turns the other way.
+    #[error("{model}: rotor {rotor} sits {place} but turns {turns}, while ArduCopter's servo {servo} motor turns {expected}: {CHANNELS_HINT}")]
+    WrongSpin {
+        /// The model's name.
+        model: String,
+        /// The rotor.
+        rotor: usize,
+        /// Its place.
+        place: &'static str,
+        /// "ccw" or "cw": how it turns.
+        turns: &'static str,
+        /// ArduCopter's servo for that place.
+        servo: usize,
+        /// How that servo's motor turns.
+        expected: &'static str,
+    },
+    /// One rotor is the nearest to two motor places.
+    #[error("{model}: rotor {rotor} is the nearest to both servo {first} and servo {second}: {CHANNELS_HINT}")]
+    Ambiguous {
+        /// The model's name.
+        model: String,
+        /// The rotor.
+        rotor: usize,
+        /// The servo it was given first.
+        first: usize,
+        /// The other servo it is nearest to.
+        second: usize,
+    },
+    /// Parameter files are estimated for quad X vehicles only.
+    #[error("{model} has {rotors} rotors: parameter files are estimated for quad X vehicles only")]
+    ParamsNeedQuad {
+        /// The model's name.
+        model: String,
+        /// Rotors it has.
+        rotors: usize,
+    },
+    /// PX4's default output order is ArduCopter's quad X, which this vehicle cannot take.
+    #[error("PX4's quad X motor order (ArduCopter's): {0}")]
+    Px4QuadX(Box<MappingError>),
+    /// A PX4 output beyond those HIL_ACTUATOR_CONTROLS carries.
+    #[error("output {output}: HIL_ACTUATOR_CONTROLS carries outputs 1 to {outputs}")]
+    Px4Output {
+        /// The output given.
+        output: usize,
+        /// Outputs the message carries.
+        outputs: usize,
+    },
+    /// The world has no vehicle with this index.
+    #[error("no vehicle with index {0}")]
+    NoVehicle(usize),
 }
-
-impl std::error::Error for MappingError {}
 
 /// Where a rotor sits: front/rear, left/right (for messages).
 pub fn describe_position(model: &VehicleModel, rotor: usize) -> String {
@@ -63,28 +143,32 @@ pub fn describe_position(model: &VehicleModel, rotor: usize) -> String {
     let p = r.position_b - model.com_b;
     let fore = if p.x >= 0.0 { "front" } else { "rear" };
     let side = if p.y >= 0.0 { "left" } else { "right" };
-    let spin = match r.spin {
+    format!("{fore}-{side} {}", spin_name(r.spin))
+}
+
+/// "ccw" or "cw".
+fn spin_name(spin: Spin) -> &'static str {
+    match spin {
         Spin::Ccw => "ccw",
         Spin::Cw => "cw",
-    };
-    format!("{fore}-{side} {spin}")
+    }
 }
 
 /// Assigns ArduCopter's quad X servos to the model's rotors by position and spin.
 pub fn quad_x_channels(model: &VehicleModel) -> Result<Vec<usize>, MappingError> {
     let name = &model.name;
-    let hint = "set [vehicles.autopilot] channels = [servo of rotor 0, servo of rotor 1, ...] in the world file";
     if model.rotors.len() != 4 {
-        return Err(MappingError(format!(
-            "{name} has {} rotors; the default servo mapping is ArduCopter's quad X (4 rotors): {hint}",
-            model.rotors.len()
-        )));
+        return Err(MappingError::NotFourRotors {
+            model: name.clone(),
+            rotors: model.rotors.len(),
+        });
     }
     if let Some(r) = model.rotors.iter().find(|r| r.axis_b.z < 0.9) {
-        return Err(MappingError(format!(
-            "{name}: rotor {} ({}) does not thrust along body +z, so it is not a flat quad X: {hint}",
-            r.motor_number, r.joint
-        )));
+        return Err(MappingError::NotFlat {
+            model: name.clone(),
+            motor_number: r.motor_number,
+            joint: r.joint.clone(),
+        });
     }
     let mut servo_of_rotor = vec![0; 4];
     for (servo, angle_deg, spin) in ARDUCOPTER_QUAD_X {
@@ -105,22 +189,31 @@ pub fn quad_x_channels(model: &VehicleModel) -> Result<Vec<usize>, MappingError>
             .expect("four rotors");
         let place = ["front-right", "rear-left", "front-left", "rear-right"][servo - 1];
         if off_deg > MATCH_TOLERANCE_DEG {
-            return Err(MappingError(format!(
-                "{name}: no rotor sits {place} (ArduCopter servo {servo}); the nearest, rotor {best}, is {off_deg:.0} deg off: {hint}"
-            )));
+            return Err(MappingError::NoRotorAt {
+                model: name.clone(),
+                place,
+                servo,
+                nearest: best,
+                off_deg,
+            });
         }
         if model.rotors[best].spin != spin {
-            return Err(MappingError(format!(
-                "{name}: rotor {best} sits {place} but turns {}, while ArduCopter's servo {servo} motor turns {}: {hint}",
-                describe_position(model, best).rsplit(' ').next().unwrap_or(""),
-                if spin == Spin::Ccw { "ccw" } else { "cw" }
-            )));
+            return Err(MappingError::WrongSpin {
+                model: name.clone(),
+                rotor: best,
+                place,
+                turns: spin_name(model.rotors[best].spin),
+                servo,
+                expected: spin_name(spin),
+            });
         }
         if servo_of_rotor[best] != 0 {
-            return Err(MappingError(format!(
-                "{name}: rotor {best} is the nearest to both servo {} and servo {servo}: {hint}",
-                servo_of_rotor[best]
-            )));
+            return Err(MappingError::Ambiguous {
+                model: name.clone(),
+                rotor: best,
+                first: servo_of_rotor[best],
+                second: servo,
+            });
         }
         servo_of_rotor[best] = servo;
     }

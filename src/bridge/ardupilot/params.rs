@@ -232,13 +232,12 @@ impl ArduCopterParams {
 /// tuned on; a `mismatch` only changes the physics), its servo mapping, the world's gravity and
 /// physics step.
 pub fn parm_for_vehicle(world: &WorldModel, vehicle: usize) -> Result<String, MappingError> {
-    let spec = &world.vehicles()[vehicle];
+    let spec = world.vehicles().get(vehicle).ok_or(MappingError::NoVehicle(vehicle))?;
     if spec.nominal.rotors.len() != 4 {
-        return Err(MappingError(format!(
-            "{} has {} rotors: parameter files are estimated for quad X vehicles only",
-            spec.nominal.name,
-            spec.nominal.rotors.len()
-        )));
+        return Err(MappingError::ParamsNeedQuad {
+            model: spec.nominal.name.clone(),
+            rotors: spec.nominal.rotors.len(),
+        });
     }
     let map = MotorMap::new(&spec.nominal, &spec.autopilot)?;
     let p = ArduCopterParams::estimate(&spec.nominal, &map, world.gravity_w().norm());

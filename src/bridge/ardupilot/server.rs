@@ -370,7 +370,7 @@ impl Bridge {
     fn observe_tick(&mut self) -> Result<(), RunError> {
         let tick = self.runner.tick();
         for v in 0..self.pending.len() {
-            let f = self.runner.frame(v);
+            let f = self.runner.frame(v).expect("a vehicle of the world");
             if v == self.vehicle {
                 if let Some(r) = &f.range {
                     // ArduPilot's SITL rangefinder reads a negative distance as "no data".

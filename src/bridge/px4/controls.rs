@@ -80,13 +80,13 @@ impl ControlMap {
     pub fn new(model: &VehicleModel, cfg: &AutopilotConfig) -> Result<ControlMap, MappingError> {
         let output_of_rotor = match &cfg.channels {
             Some(c) => c.clone(),
-            None => quad_x_channels(model)
-                .map_err(|e| MappingError(format!("PX4's quad X motor order (ArduCopter's): {e}")))?,
+            None => quad_x_channels(model).map_err(|e| MappingError::Px4QuadX(Box::new(e)))?,
         };
         if let Some(&c) = output_of_rotor.iter().find(|&&c| c > OUTPUTS) {
-            return Err(MappingError(format!(
-                "output {c}: HIL_ACTUATOR_CONTROLS carries outputs 1 to {OUTPUTS}"
-            )));
+            return Err(MappingError::Px4Output {
+                output: c,
+                outputs: OUTPUTS,
+            });
         }
         Ok(ControlMap {
             output_of_rotor,

@@ -294,7 +294,7 @@ fn fmt(v: f64, decimals: usize) -> String {
 /// autopilot is tuned on; a `mismatch` only changes the physics), its output mapping, the
 /// world's gravity and GPS delay.
 pub fn rc_params_for_vehicle(world: &WorldModel, vehicle: usize) -> Result<String, MappingError> {
-    let spec = &world.vehicles()[vehicle];
+    let spec = world.vehicles().get(vehicle).ok_or(MappingError::NoVehicle(vehicle))?;
     let map = ControlMap::new(&spec.nominal, &spec.autopilot)?;
     let p = Px4Params::estimate(&spec.nominal, &map, world.gravity_w().norm(), spec.sensors.gps.delay_s);
     Ok(p.rc_file(&spec.nominal, &map))

@@ -430,7 +430,7 @@ impl Bridge {
             intro,
         };
         let frames: Vec<SensorFrame> = (0..bridge.runner.world().vehicles().len())
-            .map(|v| bridge.runner.frame(v))
+            .filter_map(|v| bridge.runner.frame(v))
             .collect();
         bridge.record(&frames)?;
         Ok(bridge)
@@ -520,7 +520,7 @@ impl Bridge {
         self.runner.apply(self.vehicle, &cmd)?;
         self.runner.advance()?;
         let frames: Vec<SensorFrame> = (0..self.runner.world().vehicles().len())
-            .map(|v| self.runner.frame(v))
+            .filter_map(|v| self.runner.frame(v))
             .collect();
         self.record(&frames)?;
         self.report.steps += 1;
