@@ -243,8 +243,10 @@ fn variations_mismatch_the_physics_only_and_add_a_gust() {
 #[test]
 fn with_a_log_dir_every_run_leaves_its_log() {
     let world = WorldModel::load(&repo_path("worlds/default.toml")).unwrap();
-    let dir = std::env::temp_dir().join(format!("rotorsim-batch-logs-{}", std::process::id()));
-    std::fs::create_dir_all(&dir).unwrap();
+    let root = std::env::temp_dir().join(format!("rotorsim-batch-logs-{}", std::process::id()));
+    let _ = std::fs::remove_dir_all(&root);
+    // A directory that does not exist yet: the batch makes it.
+    let dir = root.join("runs");
     let opts = BatchOptions {
         controllers: vec![ControllerKind::Mission],
         log_dir: Some(dir.clone()),
@@ -255,7 +257,7 @@ fn with_a_log_dir_every_run_leaves_its_log() {
         .map(|i| std::fs::read_to_string(dir.join(format!("mission-{i}.csv"))))
         .collect::<Result<_, _>>()
         .unwrap_or_default();
-    std::fs::remove_dir_all(&dir).ok();
+    std::fs::remove_dir_all(&root).ok();
     assert_eq!(logs.len(), 2, "one log per run");
     for (r, log) in report.runs.iter().zip(&logs) {
         let mut lines = log.lines();

@@ -29,17 +29,20 @@ pub fn write_state_row(sim: &rotorsim::sim::Sim, v: usize, out: &mut [f64]) {
     out[10..13].copy_from_slice(s.omega_b.as_slice());
 }
 
-/// Steps `sim` `n` times, collecting the contact events that begin; a divergence is an error
-/// naming the vehicle and time.
-pub fn step_n(sim: &mut rotorsim::sim::Sim, n: u64, contacts: &mut Vec<ContactEvent>) -> Result<(), String> {
+/// Steps `sim` `n` times, collecting the contact events that begin; a divergence is the
+/// library's [`rotorsim::run::RunError::Diverged`], naming the vehicle and time.
+pub fn step_n(
+    sim: &mut rotorsim::sim::Sim,
+    n: u64,
+    contacts: &mut Vec<ContactEvent>,
+) -> Result<(), rotorsim::run::RunError> {
     contacts.clear();
     for _ in 0..n {
         if let StepOutcome::Diverged { vehicle } = sim.step() {
-            let name = sim.world().vehicles()[vehicle].name.clone();
-            return Err(format!(
-                "vehicle {name} diverged (non-finite state) at t = {} s",
-                sim.time_s()
-            ));
+            return Err(rotorsim::run::RunError::Diverged {
+                vehicle: sim.world().vehicles()[vehicle].name.clone(),
+                t_s: sim.time_s(),
+            });
         }
         contacts.extend_from_slice(sim.contact_events());
     }
@@ -153,7 +156,7 @@ impl Sim {
             let k = left.min(STEPS_BETWEEN_SIGNAL_CHECKS);
             let stepped = py.detach(|| step_n(sim, k, &mut chunk));
             contacts.extend_from_slice(&chunk);
-            stepped.map_err(errors::RunError::new_err)?;
+            stepped.map_err(|e| errors::RunError::new_err(e.to_string()))?;
             left -= k;
             if left == 0 {
                 return Ok(());

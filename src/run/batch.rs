@@ -219,7 +219,8 @@ pub struct BatchOptions {
     pub condition: BatchCondition,
     /// Worker threads (0 counts as 1). Results do not depend on it.
     pub jobs: usize,
-    /// Write each run's log (`log.csv` columns) here as `<controller>-<variation>.csv`.
+    /// Write each run's log (`log.csv` columns) here as `<controller>-<variation>.csv` (the
+    /// directory is made if missing).
     pub log_dir: Option<std::path::PathBuf>,
 }
 
@@ -598,6 +599,12 @@ fn drive_batch(
     stop: Option<&AtomicBool>,
 ) -> Result<BatchReport, RunError> {
     let stopped = || stop.is_some_and(|s| s.load(Ordering::SeqCst));
+    if let Some(dir) = &opts.log_dir {
+        std::fs::create_dir_all(dir).map_err(|source| RunError::Io {
+            path: dir.clone(),
+            source,
+        })?;
+    }
     let source = world.source().display().to_string();
     let world = &condition_world(world, &opts.condition)?;
     let vars = variations(world, opts);
