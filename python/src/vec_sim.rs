@@ -13,6 +13,7 @@ use rayon::prelude::*;
 use rotorsim::math::attitude::RollCounter;
 use rotorsim::math::Vec3;
 use rotorsim::model::ModelOverrides;
+use rotorsim::run::RunError;
 use rotorsim::sim::{RigidState, Sim, Snapshot};
 use rotorsim::world::WorldModel;
 
@@ -75,7 +76,7 @@ fn draw(rng: &mut ChaCha8Rng, r: &Randomization) -> [f64; PARAM_COLUMNS] {
 
 /// The world of one draw: every vehicle's physics scaled (its nominal model unchanged), wind
 /// added to the world's.
-fn varied(world: &Arc<WorldModel>, p: &[f64; PARAM_COLUMNS]) -> Result<Arc<WorldModel>, String> {
+fn varied(world: &Arc<WorldModel>, p: &[f64; PARAM_COLUMNS]) -> Result<Arc<WorldModel>, RunError> {
     if p[..3] == [1.0, 1.0, 1.0] && p[3..] == [0.0, 0.0, 0.0] {
         return Ok(world.clone());
     }
@@ -88,18 +89,19 @@ fn varied(world: &Arc<WorldModel>, p: &[f64; PARAM_COLUMNS]) -> Result<Arc<World
         ..Default::default()
     };
     for spec in b.vehicles_mut() {
-        spec.model = o
-            .apply(&spec.model)
-            .map_err(|e| format!("randomised {}: {}: {}", spec.name, e.field, e.message))?;
+        spec.model = o.apply(&spec.model).map_err(|error| RunError::Mismatch {
+            vehicle: spec.name.clone(),
+            error,
+        })?;
     }
-    Ok(Arc::new(b.build().map_err(|e| e.to_string())?))
+    Ok(Arc::new(b.build()?))
 }
 
 impl Env {
-    fn new(world: &Arc<WorldModel>, seed: u64, r: &Randomization) -> Result<Env, String> {
+    fn new(world: &Arc<WorldModel>, seed: u64, r: &Randomization) -> Result<Env, RunError> {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
         let params = draw(&mut rng, r);
-        let sim = Sim::new(varied(world, &params)?).map_err(|e| e.to_string())?;
+        let sim = Sim::new(varied(world, &params)?)?;
         let start = sim.snapshot();
         let mut roll = RollCounter::default();
         roll.reset(&sim.vehicle(0).expect("vehicle 0 checked").state().q_wb);
@@ -114,12 +116,12 @@ impl Env {
     }
 
     /// Back to the start; with randomisation, a new draw (a new simulation of it).
-    fn reset(&mut self, world: &Arc<WorldModel>, r: &Randomization) -> Result<(), String> {
+    fn reset(&mut self, world: &Arc<WorldModel>, r: &Randomization) -> Result<(), RunError> {
         if r.is_none() {
             self.sim.restore(&self.start);
         } else {
             self.params = draw(&mut self.rng, r);
-            self.sim = Sim::new(varied(world, &self.params)?).map_err(|e| e.to_string())?;
+            self.sim = Sim::new(varied(world, &self.params)?)?;
             self.start = self.sim.snapshot();
         }
         self.diverged = false;
@@ -445,7 +447,7 @@ impl VecSim {
                     .map(|i| Env::new(&w, seed.wrapping_add(i as u64), &randomization))
                     .collect::<Result<Vec<_>, _>>()
             })
-            .map_err(errors::WorldError::new_err)?;
+            .map_err(|e| errors::WorldError::new_err(e.to_string()))?;
         Ok(VecSim {
             world: world.inner.clone(),
             envs,
@@ -623,7 +625,7 @@ impl VecSim {
             .collect();
         picked.sort_by_key(|(row, _)| *row);
         py.detach(|| picked.par_iter_mut().try_for_each(|(_, e)| e.reset(&world, &r)))
-            .map_err(errors::WorldError::new_err)?;
+            .map_err(|e| errors::WorldError::new_err(e.to_string()))?;
         for (row, (_, e)) in picked.iter_mut().enumerate() {
             if let Some(s) = &state {
                 let s = s.as_array();

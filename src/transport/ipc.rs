@@ -239,9 +239,9 @@ pub struct DeadNode {
 }
 
 impl Bus {
-    /// Joins `instance` as node `name`. iceoryx2 cleans up dead nodes of the instance here.
-    /// `handle_signals`: let SIGINT/SIGTERM/SIGHUP end waits instead of the process
-    /// ([`super::signals`]).
+    /// Joins `instance` as node `name`, cleaning up what the instance's dead nodes left
+    /// ([`Bus::cleanup_dead_nodes`]). `handle_signals`: let SIGINT/SIGTERM/SIGHUP end waits
+    /// instead of the process ([`super::signals`]).
     pub fn open(instance: &Instance, name: &str, handle_signals: bool) -> Result<Bus, TransportError> {
         if handle_signals {
             super::signals::install();
