@@ -303,6 +303,8 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
     let w = world.to_str().unwrap();
     let flip_world = repo_path("worlds/default.toml");
     let d = flip_world.to_str().unwrap();
+    let hexa_world = repo_path("worlds/hexa_plus.toml");
+    let hexa = hexa_world.to_str().unwrap();
     let cases: &[(&[&str], &str)] = &[
         (&["sitl", w, "--speed", "0"], "--speed"),
         (&["sitl", w, "--speed=-1"], "--speed"),
@@ -313,6 +315,15 @@ fn out_of_range_arguments_are_refused_by_name_before_anything_runs() {
         ),
         (&["batch", w, "--runs", "18446744073709551615"], "--runs"),
         (&["ardupilot", w, "--timeout", "1e30"], "--timeout"),
+        // A vehicle the autopilot's default motor order cannot take, named by file and field.
+        (
+            &["ardupilot", hexa, "--duration", "1"],
+            "hexa_plus.toml: vehicles[0].autopilot.channels: hexa_plus has 6 rotors",
+        ),
+        (
+            &["px4", hexa, "--duration", "1"],
+            "hexa_plus.toml: vehicles[0].autopilot.channels: PX4's quad X motor order",
+        ),
         // A batch evaluates flips: a world without one, or only the controller that does none.
         (&["batch", w, "--runs", "2"], "has no [vehicles.mission.flip]"),
         (

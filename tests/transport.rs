@@ -66,11 +66,9 @@ fn instances_do_not_see_each_other() {
     assert!(sub.receive().unwrap().is_none());
 }
 
-#[test]
-fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
-    let inst = TestInstance::new("tpd");
-    // A world process waiting for peers that never come.
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
+/// A world process of `inst` waiting for peers that never come.
+fn world_waiting_for_peers(inst: &TestInstance) -> std::process::Child {
+    std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
         .args([
             "world",
             common::repo_path("worlds/hover.toml").to_str().unwrap(),
@@ -81,7 +79,13 @@ fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
         .stdout(std::process::Stdio::null())
         .stderr(std::process::Stdio::null())
         .spawn()
-        .unwrap();
+        .unwrap()
+}
+
+#[test]
+fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
+    let inst = TestInstance::new("tpd");
+    let mut child = world_waiting_for_peers(&inst);
     let bus = Bus::open(&inst.0, "observer", false).unwrap();
     let start = std::time::Instant::now();
     while !bus.alive_nodes().iter().any(|n| n == "world") {
@@ -111,18 +115,7 @@ fn a_killed_node_is_reported_dead_and_removing_the_instance_leaves_nothing() {
 #[test]
 fn a_segment_left_half_made_by_a_killed_process_hangs_nobody() {
     let inst = TestInstance::new("tph");
-    let mut child = std::process::Command::new(env!("CARGO_BIN_EXE_rotorsim"))
-        .args([
-            "world",
-            common::repo_path("worlds/hover.toml").to_str().unwrap(),
-            "--instance",
-            inst.id(),
-            "--quiet",
-        ])
-        .stdout(std::process::Stdio::null())
-        .stderr(std::process::Stdio::null())
-        .spawn()
-        .unwrap();
+    let mut child = world_waiting_for_peers(&inst);
     let start = std::time::Instant::now();
     // The world waits for its peers once every segment of its services is made.
     while inst.shm_files().len() < 10 {

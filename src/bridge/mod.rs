@@ -12,7 +12,7 @@ use std::net::SocketAddr;
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{setting}: {problem}")]
 pub struct RefusedSetting {
-    /// The field or option, e.g. `worlds/x.toml: vehicles[0].autopilot.channels` or `timeout 0 s`.
+    /// The field or option, e.g. `worlds/x.toml: vehicles[0].sensors.imu.rate` or `timeout 0 s`.
     pub setting: String,
     /// Why it is refused.
     pub problem: String,
@@ -39,4 +39,15 @@ pub struct SocketError {
     /// The operating system's error.
     #[source]
     pub source: std::io::Error,
+}
+
+impl SocketError {
+    /// The error of `action` on the socket at `address`, for `map_err`.
+    pub fn on(action: &'static str, address: SocketAddr) -> impl Fn(std::io::Error) -> SocketError + Copy {
+        move |source| SocketError {
+            action,
+            address,
+            source,
+        }
+    }
 }

@@ -733,7 +733,9 @@ pub fn ardupilot(a: ArdupilotArgs, rec: &Recording, verbosity: Verbosity) -> Out
         echo: verbosity != Verbosity::Quiet,
     };
     let bridge = Bridge::new(w, opts, &paths).map_err(|e| match e {
-        e @ (BridgeError::Config(_) | BridgeError::World(_)) => Failure::BadInput(e.to_string()),
+        e @ (BridgeError::Config(_) | BridgeError::Channels { .. } | BridgeError::World(_)) => {
+            Failure::BadInput(e.to_string())
+        }
         other => Failure::Run(other.to_string()),
     })?;
     if verbosity != Verbosity::Quiet {

@@ -102,7 +102,9 @@ pub fn px4(a: Px4Args, rec: &Recording, verbosity: Verbosity) -> Outcome {
         ..Default::default()
     };
     let bridge = Bridge::new(w, opts, &paths).map_err(|e| match e {
-        e @ (BridgeError::Config(_) | BridgeError::World(_)) => Failure::BadInput(e.to_string()),
+        e @ (BridgeError::Config(_) | BridgeError::Channels { .. } | BridgeError::World(_)) => {
+            Failure::BadInput(e.to_string())
+        }
         other => Failure::Run(other.to_string()),
     })?;
     if verbosity != Verbosity::Quiet {

@@ -35,9 +35,9 @@ pub enum ControllerKind {
     Hold,
 }
 
-/// The built-in estimator `kind` for vehicle `vehicle` (an index into `world`'s vehicles; one it
-/// does not have is [`SimError::NoVehicle`]), configured from its sensors and nominal model: what `rotorsim estimator
-/// --estimator KIND` runs.
+/// The built-in estimator `kind` for vehicle `vehicle` (an index into `world`'s vehicles; one
+/// it does not have is [`SimError::NoVehicle`]), configured from its sensors and nominal model:
+/// what `rotorsim estimator --estimator KIND` runs.
 pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -> Result<Box<dyn Estimator>, RunError> {
     let v = vehicle_spec(world, vehicle)?;
     Ok(match kind {
@@ -53,7 +53,7 @@ pub fn make_estimator(kind: EstimatorKind, world: &WorldModel, vehicle: usize) -
 }
 
 /// Vehicle `vehicle` of `world`, or [`SimError::NoVehicle`].
-fn vehicle_spec(world: &WorldModel, vehicle: usize) -> Result<&VehicleSpec, RunError> {
+pub(crate) fn vehicle_spec(world: &WorldModel, vehicle: usize) -> Result<&VehicleSpec, RunError> {
     world
         .vehicles()
         .get(vehicle)
@@ -158,9 +158,10 @@ pub fn check_controller(kind: ControllerKind, world: &WorldModel, vehicle: usize
 }
 
 /// The built-in controller `kind` for vehicle `vehicle` (an index into `world`'s vehicles; one
-/// it does not have is [`SimError::NoVehicle`]), tuned from its nominal model at the world's control period, flying
-/// its mission from its start pose: what `rotorsim controller --controller KIND` runs. Fails
-/// with [`check_controller`]'s error, or if the iLQR flip cannot be planned for the vehicle.
+/// it does not have is [`SimError::NoVehicle`]), tuned from its nominal model at the world's
+/// control period, flying its mission from its start pose: what `rotorsim controller
+/// --controller KIND` runs. Fails with [`check_controller`]'s error, or if the iLQR flip cannot
+/// be planned for the vehicle.
 pub fn make_controller(
     kind: ControllerKind,
     world: &WorldModel,
@@ -302,6 +303,14 @@ mod tests {
                 .map(|e| e.to_string()),
             Some(no_vehicle.to_string())
         );
+        let mut runner = crate::run::WorldRunner::new(world.clone()).unwrap();
+        assert!(runner.frame(n).is_none() && runner.true_imu_biases(n).is_none());
+        let cmd = crate::messages::ActuatorMotors::new(crate::messages::Stamp::default(), &[0.0; 4], true);
+        assert_eq!(
+            runner.apply(n, &cmd).err().map(|e| e.to_string()),
+            Some(no_vehicle.to_string())
+        );
+        assert!(runner.frame(n - 1).is_some() && runner.apply(n - 1, &cmd).is_ok());
         assert!(make_estimator(EstimatorKind::Ekf, &world, n - 1).is_ok());
         assert!(make_controller(ControllerKind::Mission, &world, n - 1).is_ok());
     }

@@ -730,15 +730,6 @@ pub fn estimator_process(
     serve_estimator(world, vehicle, make_estimator(kind, world, vehicle)?, instance)
 }
 
-/// The name of vehicle `vehicle` of `world`, or [`crate::sim::SimError::NoVehicle`].
-fn vehicle_name(world: &WorldModel, vehicle: usize) -> Result<String, RunError> {
-    world
-        .vehicles()
-        .get(vehicle)
-        .map(|v| v.name.clone())
-        .ok_or(RunError::Sim(crate::sim::SimError::NoVehicle(vehicle)))
-}
-
 /// Serves any [`crate::estimator::Estimator`] as the estimator peer of `vehicle` in a SITL run
 /// (your own filter in your own process); returns the ticks served.
 pub fn serve_estimator(
@@ -747,7 +738,7 @@ pub fn serve_estimator(
     mut estimator: Box<dyn crate::estimator::Estimator>,
     instance: &Instance,
 ) -> Result<u64, RunError> {
-    let name = &vehicle_name(world, vehicle)?;
+    let name = &crate::run::components::vehicle_spec(world, vehicle)?.name;
     let bus = Membership::join(instance, &Instance::node_name("estimator", Some(name)))?;
     let subs = SensorSubs::new(&bus, name)?;
     let waiter = bus.waiter(name, Wake::Estimator).map_err(t)?;
@@ -790,7 +781,7 @@ pub fn serve_controller(
     mut controller: Box<dyn crate::controller::Controller>,
     instance: &Instance,
 ) -> Result<u64, RunError> {
-    let name = &vehicle_name(world, vehicle)?;
+    let name = &crate::run::components::vehicle_spec(world, vehicle)?.name;
     let bus = Membership::join(instance, &Instance::node_name("controller", Some(name)))?;
     let estimates = bus
         .subscriber::<VehicleStateEstimate>(name, Topic::Estimate)

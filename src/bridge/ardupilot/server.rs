@@ -23,7 +23,7 @@ use std::time::{Duration, Instant};
 use thiserror::Error;
 
 use super::frames::{attitude_to_ned_frd, enu_to_ned, euler_ned_frd, flu_to_frd};
-use super::mapping::MotorMap;
+use super::mapping::{MappingError, MotorMap};
 use super::packet::{self, ServoPacket};
 use super::reply::Reply;
 use crate::bridge::{RefusedSetting, SocketError};
@@ -84,6 +84,15 @@ pub enum BridgeError {
     /// The world, vehicle or options cannot be served (user input).
     #[error(transparent)]
     Config(#[from] RefusedSetting),
+    /// The vehicle's rotors cannot be mapped to the autopilot's outputs (user input).
+    #[error("{field}: {source}")]
+    Channels {
+        /// The world file and field, `FILE: vehicles[N].autopilot.channels`.
+        field: String,
+        /// Why not.
+        #[source]
+        source: MappingError,
+    },
     /// The world adapted for the bridge (its control rate, duration) does not build.
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
@@ -242,8 +251,9 @@ impl Bridge {
             .into());
         }
         let spec = &world.vehicles()[vehicle];
-        let map = MotorMap::new(&spec.model, &spec.autopilot).map_err(|e| {
-            RefusedSetting::new(format!("{file}: vehicles[{vehicle}].autopilot.channels"), e.to_string())
+        let map = MotorMap::new(&spec.model, &spec.autopilot).map_err(|source| BridgeError::Channels {
+            field: format!("{file}: vehicles[{vehicle}].autopilot.channels"),
+            source,
         })?;
         let bind = match opts.bind.or(spec.autopilot.bind) {
             Some(a) => a,
@@ -294,16 +304,8 @@ impl Bridge {
         let n = world.vehicles().len();
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
-        let socket = UdpSocket::bind(bind).map_err(|source| SocketError {
-            action: "cannot listen on",
-            address: bind,
-            source,
-        })?;
-        let setting_up = |source| SocketError {
-            action: "setting up",
-            address: bind,
-            source,
-        };
+        let socket = UdpSocket::bind(bind).map_err(SocketError::on("cannot listen on", bind))?;
+        let setting_up = SocketError::on("setting up", bind);
         socket.set_read_timeout(Some(POLL)).map_err(setting_up)?;
         let addr = socket.local_addr().map_err(setting_up)?;
         let commands = runner
@@ -639,14 +641,7 @@ impl Bridge {
                             | std::io::ErrorKind::ConnectionRefused
                             | std::io::ErrorKind::ConnectionReset
                     ) => {}
-                Err(source) => {
-                    break Err(SocketError {
-                        action: "receiving on",
-                        address: self.addr,
-                        source,
-                    }
-                    .into())
-                }
+                Err(e) => break Err(SocketError::on("receiving on", self.addr)(e).into()),
             }
         };
         let wall = start.elapsed().as_secs_f64();

@@ -33,6 +33,7 @@ use thiserror::Error;
 use super::controls::ControlMap;
 use super::hil;
 use super::link::{Link, Received};
+use crate::bridge::ardupilot::mapping::MappingError;
 use crate::bridge::{RefusedSetting, SocketError};
 use crate::controller::ControlOutput;
 use crate::estimator::Estimator;
@@ -108,6 +109,15 @@ pub enum BridgeError {
     /// The world, vehicle or options cannot be served (user input).
     #[error(transparent)]
     Config(#[from] RefusedSetting),
+    /// The vehicle's rotors cannot be mapped to the autopilot's outputs (user input).
+    #[error("{field}: {source}")]
+    Channels {
+        /// The world file and field, `FILE: vehicles[N].autopilot.channels`.
+        field: String,
+        /// Why not.
+        #[source]
+        source: MappingError,
+    },
     /// The world adapted for the bridge (its control rate, duration) does not build.
     #[error(transparent)]
     World(#[from] crate::world::WorldError),
@@ -325,8 +335,9 @@ impl Bridge {
         };
         let spec = &world.vehicles()[vehicle];
         let spec_rotors = spec.model.rotors.len();
-        let map = ControlMap::new(&spec.model, &spec.autopilot).map_err(|e| {
-            RefusedSetting::new(format!("{file}: vehicles[{vehicle}].autopilot.channels"), e.to_string())
+        let map = ControlMap::new(&spec.model, &spec.autopilot).map_err(|source| BridgeError::Channels {
+            field: format!("{file}: vehicles[{vehicle}].autopilot.channels"),
+            source,
         })?;
         let imu_hz = spec.sensors.imu.rate_hz;
         if imu_hz > MAX_IMU_RATE_HZ {
@@ -389,16 +400,8 @@ impl Bridge {
         let name = world.vehicles()[vehicle].name.clone();
         let recorder = Recorder::new(&world, paths)?;
         let runner = WorldRunner::new(world)?;
-        let listener = TcpListener::bind(bind).map_err(|source| SocketError {
-            action: "cannot listen on",
-            address: bind,
-            source,
-        })?;
-        let setting_up = |source| SocketError {
-            action: "setting up",
-            address: bind,
-            source,
-        };
+        let listener = TcpListener::bind(bind).map_err(SocketError::on("cannot listen on", bind))?;
+        let setting_up = SocketError::on("setting up", bind);
         listener.set_nonblocking(true).map_err(setting_up)?;
         let addr = listener.local_addr().map_err(setting_up)?;
         let commands = vec![0.0; spec_rotors];
@@ -429,9 +432,7 @@ impl Bridge {
             last_reply_us: None,
             intro,
         };
-        let frames: Vec<SensorFrame> = (0..bridge.runner.world().vehicles().len())
-            .filter_map(|v| bridge.runner.frame(v))
-            .collect();
+        let frames = bridge.runner.frames();
         bridge.record(&frames)?;
         Ok(bridge)
     }
@@ -519,9 +520,7 @@ impl Bridge {
         let cmd = ActuatorMotors::new(stamp, &self.commands, true);
         self.runner.apply(self.vehicle, &cmd)?;
         self.runner.advance()?;
-        let frames: Vec<SensorFrame> = (0..self.runner.world().vehicles().len())
-            .filter_map(|v| self.runner.frame(v))
-            .collect();
+        let frames = self.runner.frames();
         self.record(&frames)?;
         self.report.steps += 1;
         self.report.physics_steps += self.steps_per_tick;
@@ -934,14 +933,7 @@ impl Bridge {
                 {
                     std::thread::sleep(POLL)
                 }
-                Err(source) => {
-                    return Err(SocketError {
-                        action: "accepting on",
-                        address: self.addr,
-                        source,
-                    }
-                    .into())
-                }
+                Err(e) => return Err(SocketError::on("accepting on", self.addr)(e).into()),
             }
         }
     }
